@@ -1,0 +1,87 @@
+# Breakline build / test / bench entry points.
+# Works from a fresh clone with only python3 (>=3.11), g++ and pip:
+# cmake and ninja come from PyPI into .venv.
+
+PYTHON ?= python3
+VENV   := .venv
+VPY    := $(VENV)/bin/python
+PIP    := $(VPY) -m pip
+BUILD  := build
+JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
+
+# Build requirements of pyproject.toml, installed into the venv so that the
+# package can be built with --no-build-isolation into the persistent build
+# dir build/{wheel_tag} (incremental rebuilds; an isolated build env would
+# change paths on every build and force full reconfigures).
+BUILD_REQS := "scikit-build-core>=0.11" "nanobind>=2.4" "cmake>=3.26" "ninja>=1.11"
+
+# Prefer the venv's cmake/ninja/ctest over anything on the system.
+export PATH := $(abspath $(VENV))/bin:$(PATH)
+
+CTEST_DIR := $(BUILD)/ctest
+CTEST_CONFIGURE := -S core -B $(CTEST_DIR) -G Ninja \
+	-DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" \
+	-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON -DBLCORE_SANITIZE=ON
+
+.PHONY: all venv install install-bench ctest pytest test run bench lint clean distclean help
+
+all: test
+
+help:
+	@echo "make venv      - create .venv with build requirements"
+	@echo "make install   - build and install breakline[test] into .venv (non-editable)"
+	@echo "make test      - install, then C++ tests (ASan+UBSan, ctest) and the pytest suite"
+	@echo "make run       - install, then run the breakline CLI (--help)"
+	@echo "make bench     - run bench/run_all.py against Triangle and CGAL, write BENCHMARKS.md"
+	@echo "make lint      - compile core with -Werror and byte-compile the Python sources"
+	@echo "make clean     - remove build/ and caches; make distclean also removes .venv and bench/.cache"
+
+venv: $(VENV)/.stamp
+
+$(VENV)/.stamp:
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install --upgrade pip
+	$(PIP) install $(BUILD_REQS)
+	touch $@
+
+# Non-editable install. pip always rebuilds a local directory; the
+# persistent build dir makes that incremental.
+install: venv
+	$(PIP) install --no-build-isolation ".[test]"
+
+# The bench extra's requirements, read from pyproject.toml (avoids a second build).
+install-bench: install
+	@mkdir -p $(BUILD)
+	$(VPY) -c "import tomllib; d = tomllib.load(open('pyproject.toml', 'rb')); print('\n'.join(d['project']['optional-dependencies']['bench']))" > $(BUILD)/bench-requirements.txt
+	$(PIP) install -r $(BUILD)/bench-requirements.txt
+
+ctest: venv
+	cmake $(CTEST_CONFIGURE)
+	cmake --build $(CTEST_DIR) -j $(JOBS)
+	ctest --test-dir $(CTEST_DIR) --output-on-failure -j $(JOBS)
+
+pytest: install
+	$(VPY) -m pytest
+
+test: install ctest
+	$(VPY) -m pytest
+
+run: install
+	$(VENV)/bin/breakline --help
+
+bench: install-bench
+	$(VPY) -m bench.run_all
+
+lint: venv
+	cmake -S core -B $(BUILD)/lint -G Ninja -DCMAKE_BUILD_TYPE=Release \
+		-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON -DBLCORE_WERROR=ON
+	cmake --build $(BUILD)/lint -j $(JOBS)
+	$(VPY) -m compileall -q service api bench tests
+
+clean:
+	rm -rf $(BUILD) .pytest_cache .hypothesis
+	find . -name __pycache__ -type d -not -path "./$(VENV)/*" -prune -exec rm -rf {} +
+
+distclean: clean
+	rm -rf $(VENV) bench/.cache *.egg-info

@@ -1,0 +1,320 @@
+"""Run every benchmark and write BENCHMARKS.md (and bench/results.json).
+
+    python -m bench.run_all [--tools breakline triangle cgal] [--inputs NAME ...]
+                            [--reps 3] [--timeout 900] [--out BENCHMARKS.md]
+
+Run from the repository root. Each measurement is its own fresh process
+(``python -m bench.run_one TOOL INPUT``); a (tool, input) cell reports the
+median over ``--reps`` processes. A tool that cannot be imported is shown as
+"n/a".
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import math
+import os
+import platform
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+from bench import inputs as bench_inputs
+from bench.run_one import TOOLS
+
+REPO = Path(__file__).resolve().parent.parent
+
+TOOL_LABELS = {
+    "breakline": "breakline",
+    "triangle": "Triangle (`pcQ`)",
+    "cgal": "CGAL CDT_2",
+}
+
+
+# ---------------------------------------------------------------------------
+# Running
+# ---------------------------------------------------------------------------
+
+
+def run_process(python: str, tool: str, name: str, timeout: float) -> dict[str, Any]:
+    cmd = [python, "-m", "bench.run_one", tool, name]
+    try:
+        proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"tool": tool, "input": name, "error": f"timeout after {timeout:.0f} s"}
+    lines = [ln for ln in proc.stdout.splitlines() if ln.strip().startswith("{")]
+    if lines:
+        try:
+            res = json.loads(lines[-1])
+        except json.JSONDecodeError:
+            res = {"error": "unparseable output"}
+    else:
+        res = {"error": f"exit status {proc.returncode}, no result"}
+    res.setdefault("tool", tool)
+    res.setdefault("input", name)
+    if proc.returncode != 0 and "error" not in res:
+        res["error"] = f"exit status {proc.returncode}"
+    if "error" in res and proc.stderr.strip():
+        res["stderr_tail"] = proc.stderr.strip().splitlines()[-5:]
+    return res
+
+
+def summarize(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    ok = [r for r in runs if "error" not in r]
+    if not ok:
+        first = runs[0] if runs else {}
+        return {
+            "status": "n/a" if first.get("unavailable") else "error",
+            "error": first.get("error", "no runs"),
+            "runs": runs,
+        }
+    secs = [r["seconds"] for r in ok]
+    return {
+        "status": "ok" if len(ok) == len(runs) else "partial",
+        "seconds_median": statistics.median(secs),
+        "seconds_min": min(secs),
+        "seconds_max": max(secs),
+        "peak_rss_kib": statistics.median(r["peak_rss_kib"] for r in ok),
+        "delta_rss_kib": statistics.median(r["delta_rss_kib"] for r in ok if r.get("delta_rss_kib") is not None)
+        if any(r.get("delta_rss_kib") is not None for r in ok)
+        else None,
+        "n_triangles": ok[0].get("n_triangles"),
+        "n_vertices": ok[0].get("n_vertices"),
+        "tool_version": ok[0].get("tool_version"),
+        "n_runs": len(ok),
+        "runs": runs,
+    }
+
+
+# ---------------------------------------------------------------------------
+# Machine info
+# ---------------------------------------------------------------------------
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.lower().startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _mem_total() -> str:
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemTotal:"):
+                    return f"{int(line.split()[1]) / 1024 / 1024:.1f} GiB"
+    except OSError:
+        pass
+    return "unknown"
+
+
+def _dist_version(dist: str) -> str:
+    try:
+        from importlib.metadata import version
+
+        return version(dist)
+    except Exception:
+        return "not installed"
+
+
+def _git_rev() -> str:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10
+        )
+        rev = out.stdout.strip()
+        if out.returncode != 0 or not rev:
+            return "no commit"
+        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=REPO, capture_output=True, text=True, timeout=10)
+        return rev + (" (dirty)" if dirty.stdout.strip() else "")
+    except Exception:
+        return "unknown"
+
+
+def machine_info(python: str) -> dict[str, str]:
+    try:
+        nproc = str(len(os.sched_getaffinity(0)))
+    except AttributeError:
+        nproc = str(os.cpu_count())
+    pyver = subprocess.run(
+        [python, "-c", "import platform; print(platform.python_version())"], capture_output=True, text=True
+    ).stdout.strip()
+    vers = subprocess.run(
+        [
+            python,
+            "-c",
+            "from importlib.metadata import version\n"
+            "for d in ('breakline', 'triangle', 'cgal', 'numpy'):\n"
+            "    try: print(d, version(d))\n"
+            "    except Exception: print(d, 'not installed')",
+        ],
+        capture_output=True,
+        text=True,
+    ).stdout.split("\n")
+    packages = ", ".join(v.strip() for v in vers if v.strip())
+    return {
+        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "cpu": _cpu_model(),
+        "nproc": nproc,
+        "memory": _mem_total(),
+        "os": f"{platform.system()} {platform.release()}",
+        "python": pyver or platform.python_version(),
+        "packages": packages,
+        "git": _git_rev(),
+    }
+
+
+# ---------------------------------------------------------------------------
+# Report
+# ---------------------------------------------------------------------------
+
+
+def _mib(kib: float | None) -> str:
+    return "—" if kib is None else f"{kib / 1024:.0f}"
+
+
+def _fmt_s(s: float) -> str:
+    if s >= 10:
+        return f"{s:.1f}"
+    if s >= 1:
+        return f"{s:.2f}"
+    return f"{s:.3f}"
+
+
+def _growth(results: dict, tool: str, small: str, large: str, factor: float) -> str | None:
+    a = results.get(small, {}).get(tool, {})
+    b = results.get(large, {}).get(tool, {})
+    if "seconds_median" not in a or "seconds_median" not in b or a["seconds_median"] <= 0:
+        return None
+    r = b["seconds_median"] / a["seconds_median"]
+    k = math.log(r) / math.log(factor)
+    return f"{TOOL_LABELS.get(tool, tool)}: ×{r:.1f} (≈ n^{k:.2f})"
+
+
+def render(results: dict, info: dict, tools: list[str], names: list[str], reps: int) -> str:
+    out: list[str] = []
+    out.append("# Benchmarks\n")
+    out.append(
+        "Generated by `make bench` (`python -m bench.run_all`). Every number is the median of "
+        f"{reps} runs, each in a fresh Python process (`python -m bench.run_one TOOL INPUT`).\n"
+    )
+    out.append("## Machine\n")
+    out.append("| | |\n| --- | --- |")
+    for key in ("date", "cpu", "nproc", "memory", "os", "python", "packages", "git"):
+        out.append(f"| {key} | {info[key]} |")
+    out.append("")
+    out.append("## What is measured\n")
+    out.append(
+        "- **time**: wall time of the triangulation call only; loading the input, importing the tool "
+        "and tool-specific preparation are outside the timed region.\n"
+        "- **breakline**: `breakline.triangulate(points, segments)` on the numpy arrays.\n"
+        "- **Triangle**: `triangle.triangulate({'vertices', 'segments'}, 'pcQ')` (CDT of the convex hull; "
+        "`cQ` when there are no segments); duplicate points merged beforehand.\n"
+        "- **CGAL**: `Constrained_Delaunay_triangulation_2` from the `cgal` SWIG bindings: range `insert` "
+        "of a prebuilt list of `Point_2` (spatially sorted by CGAL), then one `insert_constraint` per "
+        "segment by vertex handle (handles found with a face hint; the bindings' "
+        "`insert_constraint_range` re-locates every endpoint from scratch and is ~5× slower on terrain). "
+        "This loop runs in Python, so CGAL pays ~10 µs of interpreter overhead per segment.\n"
+        "- **peak RSS**: `getrusage(RUSAGE_SELF).ru_maxrss` of the process; **Δ RSS**: peak minus the "
+        "RSS just before the timed region (input arrays, imports and prepared objects), i.e. the memory "
+        "the triangulation itself needed.\n"
+        "- **× fastest**: median time divided by the fastest tool's median time on that input.\n"
+    )
+    for name in names:
+        _, desc = bench_inputs.INPUTS[name]
+        row0 = next((r for r in results[name].values() if "runs" in r and r["runs"] and "n_points" in r["runs"][0]), None)
+        sizes = ""
+        if row0:
+            sizes = f" — {row0['runs'][0]['n_points']:,} points, {row0['runs'][0]['n_segments']:,} segments"
+        out.append(f"## `{name}`\n")
+        out.append(f"{desc}{sizes}.\n")
+        out.append("| tool | time (s) | min–max (s) | × fastest | peak RSS (MiB) | Δ RSS (MiB) | triangles |")
+        out.append("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+        times = [r["seconds_median"] for r in results[name].values() if "seconds_median" in r]
+        fastest = min(times) if times else None
+        for tool in tools:
+            r = results[name].get(tool, {})
+            label = TOOL_LABELS.get(tool, tool)
+            if "seconds_median" not in r:
+                status = r.get("status", "n/a")
+                note = "n/a" if status == "n/a" else f"error: {r.get('error', '?')}"
+                out.append(f"| {label} | {note} | | | | | |")
+                continue
+            ratio = r["seconds_median"] / fastest if fastest else float("nan")
+            tri = f"{r['n_triangles']:,}" if r.get("n_triangles") is not None else "—"
+            out.append(
+                f"| {label} | {_fmt_s(r['seconds_median'])} | {_fmt_s(r['seconds_min'])}–{_fmt_s(r['seconds_max'])} "
+                f"| {ratio:.2f} | {_mib(r['peak_rss_kib'])} | {_mib(r['delta_rss_kib'])} | {tri} |"
+            )
+        out.append("")
+    growth = [g for t in tools if (g := _growth(results, t, "uniform_1e5", "uniform_1e6", 10.0))]
+    adv = [g for t in tools if (g := _growth(results, t, "adversarial_1000", "adversarial_4000", 4.0))]
+    if growth or adv:
+        out.append("## Scaling\n")
+    if growth:
+        out.append("Time from `uniform_1e5` to `uniform_1e6` (10× the points): " + "; ".join(growth) + ".\n")
+    if adv:
+        out.append(
+            "Time from `adversarial_1000` to `adversarial_4000` (4× the segments): " + "; ".join(adv) + ".\n"
+        )
+    return "\n".join(out).rstrip() + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--tools", nargs="+", default=list(TOOLS), choices=TOOLS)
+    ap.add_argument("--inputs", nargs="+", default=bench_inputs.DEFAULT_INPUTS, choices=list(bench_inputs.INPUTS))
+    ap.add_argument("--reps", type=int, default=3, help="processes per (tool, input); the median is reported")
+    ap.add_argument("--timeout", type=float, default=900.0, help="seconds per process")
+    ap.add_argument("--python", default=sys.executable, help="interpreter for the measurement processes")
+    ap.add_argument("--out", default=str(REPO / "BENCHMARKS.md"))
+    ap.add_argument("--json", default=str(REPO / "bench" / "results.json"))
+    args = ap.parse_args(argv)
+
+    for name in args.inputs:  # generate + cache up front, outside any measurement
+        inp = bench_inputs.load(name)
+        print(f"input {name}: {inp.n_points:,} points, {inp.n_segments:,} segments", flush=True)
+        del inp
+
+    results: dict[str, dict[str, Any]] = {}
+    for name in args.inputs:
+        results[name] = {}
+        for tool in args.tools:
+            runs = []
+            for rep in range(args.reps):
+                res = run_process(args.python, tool, name, args.timeout)
+                runs.append(res)
+                if res.get("unavailable"):
+                    break
+                if "error" in res:
+                    print(f"  {tool:10s} {name:18s} run {rep + 1}: ERROR {res['error']}", flush=True)
+                    break
+                print(
+                    f"  {tool:10s} {name:18s} run {rep + 1}: {res['seconds']:.3f} s, "
+                    f"peak {res['peak_rss_kib'] / 1024:.0f} MiB",
+                    flush=True,
+                )
+            summary = summarize(runs)
+            if summary["status"] == "n/a":
+                print(f"  {tool:10s} {name:18s} n/a: {summary['error']}", flush=True)
+            results[name][tool] = summary
+
+    info = machine_info(args.python)
+    md = render(results, info, args.tools, args.inputs, args.reps)
+    Path(args.out).write_text(md)
+    Path(args.json).write_text(json.dumps({"machine": info, "reps": args.reps, "results": results}, indent=1) + "\n")
+    print(f"wrote {args.out} and {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,95 @@
+// breakline._core: the nanobind binding of the blcore CDT.
+//
+// Arrays cross the boundary without copies where the layout allows: inputs
+// are read in place (C-contiguous float64 / int32, checked by nanobind), and
+// outputs hand the result's std::vector buffers to numpy, owned by a capsule.
+// The triangulation itself runs with the GIL released.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
+
+#include <array>
+#include <optional>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "blcore/cdt.hpp"
+
+namespace nb = nanobind;
+
+namespace {
+
+using blcore::Index;
+
+template <class T>
+nb::capsule owner_of(std::vector<T>* heap) {
+  return nb::capsule(heap, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
+}
+
+// A (rows, cols) numpy array that takes over `rows`' storage.
+template <class Scalar, class Row>
+nb::object table(std::vector<Row>&& rows, size_t cols) {
+  auto* heap = new std::vector<Row>(std::move(rows));
+  const size_t shape[2] = {heap->size(), cols};
+  return nb::cast(nb::ndarray<nb::numpy, Scalar>(reinterpret_cast<Scalar*>(heap->data()), 2,
+                                                 shape, owner_of(heap)));
+}
+
+template <class Scalar>
+nb::object column(std::vector<Scalar>&& values) {
+  auto* heap = new std::vector<Scalar>(std::move(values));
+  const size_t shape[1] = {heap->size()};
+  return nb::cast(nb::ndarray<nb::numpy, Scalar>(heap->data(), 1, shape, owner_of(heap)));
+}
+
+using PointsIn = nb::ndarray<const double, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using ZIn = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using SegmentsIn = nb::ndarray<const Index, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+
+nb::dict triangulate(PointsIn points, std::optional<ZIn> z, SegmentsIn segments) {
+  const std::span<const blcore::Vec2> pts(reinterpret_cast<const blcore::Vec2*>(points.data()),
+                                          points.shape(0));
+  std::span<const double> zs;
+  if (z) zs = std::span<const double>(z->data(), z->shape(0));
+  const std::span<const std::array<Index, 2>> segs(
+      reinterpret_cast<const std::array<Index, 2>*>(segments.data()), segments.shape(0));
+
+  blcore::CdtResult r;
+  {
+    nb::gil_scoped_release unlocked;
+    r = blcore::triangulate(pts, zs, segs);
+  }
+  std::vector<Index> crossing_vertex;
+  std::vector<std::array<Index, 2>> crossing_segments;
+  std::vector<std::array<double, 2>> crossing_z;
+  for (const blcore::ConstraintCrossing& c : r.crossings) {
+    crossing_vertex.push_back(c.vertex);
+    crossing_segments.push_back(c.segments);
+    crossing_z.push_back(c.z);
+  }
+  const bool has_z = static_cast<bool>(z);
+  nb::dict out;
+  out["vertices"] = table<double>(std::move(r.vertices), 2);
+  out["z"] = has_z ? column<double>(std::move(r.z)) : nb::none();
+  out["triangles"] = table<Index>(std::move(r.triangles), 3);
+  out["neighbors"] = table<Index>(std::move(r.neighbors), 3);
+  out["constrained_edges"] = table<Index>(std::move(r.constrained_edges), 2);
+  out["constrained_edge_segment"] = column<Index>(std::move(r.constrained_edge_segment));
+  out["vertex_map"] = column<Index>(std::move(r.vertex_map));
+  out["crossing_vertex"] = column<Index>(std::move(crossing_vertex));
+  out["crossing_segments"] = table<Index>(std::move(crossing_segments), 2);
+  out["crossing_z"] = table<double>(std::move(crossing_z), 2);
+  return out;
+}
+
+}  // namespace
+
+NB_MODULE(_core, m) {
+  m.doc() = "Breakline's C++ constrained Delaunay triangulation core (blcore).";
+  m.def("triangulate", &triangulate, nb::arg("points"), nb::arg("z").none(),
+        nb::arg("segments"),
+        "Constrained Delaunay triangulation. points: (n, 2) float64 C-contiguous; "
+        "z: (n,) float64 or None; segments: (m, 2) int32. Returns a dict of arrays; "
+        "see breakline.triangulate for their meaning. Raises ValueError on bad input.");
+}

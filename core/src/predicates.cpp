@@ -1,0 +1,346 @@
+// Breakline core -- exact fallbacks for the predicates and exact, correctly
+// rounded segment intersection.  See predicates.hpp for the filters and
+// expansion.hpp for the arithmetic (Dekker 1971, Knuth TwoSum, Shewchuk 1997).
+//
+// FP contraction must be OFF for this translation unit: if the compiler fuses
+// e.g. `a_big = c - a` (with c = splitter * a) in Dekker's split into
+// fma(splitter, a, -a), the split no longer yields 26-bit halves, the partial
+// products in TwoProduct stop being exact, and the "error-free" transforms
+// (whose proofs count every rounding) silently stop returning the exact error.
+// The build must pass -ffp-contract=off: GCC contracts across statements by
+// default even under -std=c++20 (verified: GCC 12 -O3 -march=native emits
+// vfmadd here without the flag) and ignores the STDC pragma (with a
+// -Wunknown-pragmas warning, hence the guard).  Clang and other compilers
+// honour the pragma below.
+#if defined(__clang__) || !defined(__GNUC__)
+#pragma STDC FP_CONTRACT OFF
+#endif
+
+#include "blcore/predicates.hpp"
+
+#include <bit>
+#include <cassert>
+#include <cmath>
+#include <cstdint>
+
+#include "blcore/expansion.hpp"
+
+// ---- Exactness domain of the exact stages ------------------------------------
+// Let M be the largest |coordinate| among the inputs of one call, E the
+// integer with M * 2^-E in [0.5, 1).  The exact stages first multiply every
+// coordinate by 2^-E (skipped when 0 <= E <= 60, which is equivalent for the
+// argument below), so overflow is impossible for any finite input.
+//
+// Every scaled nonzero coordinate c' is a multiple of 2^lowbit(c'), with
+// lowbit(c') >= floor(log2 |c'|) - 52.  Let lam be the minimum of these.
+// TwoSum/TwoDiff/rounding preserve "multiple of 2^g" (g >= -1074), products
+// add the exponents, so every intermediate of a degree-k polynomial in the
+// coordinates is a multiple of 2^(k*lam), and every two_product is error-free
+// as long as k*lam >= -1074 (expansion.hpp, contract 3).  Hence:
+//   orient2d (k = 2): exact if every nonzero coordinate has |c| >= 2^-484 M.
+//   incircle (k = 4): exact if every nonzero coordinate has |c| >= 2^-215 M.
+//   segment_intersection: N = coord * orient is degree 3, but the rounding
+//     test multiplies D (degree 2) by a midpoint m whose last bit is ~2^-54
+//     below the result; |result| >= 2^(3 lam - 4) (|D| <= 16 after scaling)
+//     so the test polynomial needs 5 lam - 59 >= -1074:
+//     correctly rounded if every nonzero coordinate has |c| >= 2^-150 M and
+//     the result coordinate is 0 or a normal double (|x| >= 2^-1022); a
+//     subnormal result is rounded twice (within 1 ulp).
+// Because of the scaling only the *spread* of magnitudes within one call
+// matters: e.g. UTM data (|c| up to 1e7, every nonzero |c| >= 1e-30) is well
+// inside all three domains, and so is any data set at a uniform magnitude
+// anywhere from ~1e-290 to ~1e300 (tested at 2^+-478 ~ 1e+-144).
+// Outside the domain (extreme magnitude spread inside one call) the low-order
+// bits below 2^-1074 are lost to underflow: the result is still computed
+// without UB, NaN or overflow, but the sign may be wrong when the exact value
+// is tiny relative to the discarded bits.  The filters in predicates.hpp are
+// valid for all finite inputs (they decline to decide instead).
+
+namespace blcore {
+namespace {
+
+namespace X = expansion;
+
+double pow2(int k) {  // 2^k, REQUIRES -1022 <= k <= 1023
+  return std::bit_cast<double>(static_cast<std::uint64_t>(k + 1023) << 52);
+}
+
+// E with max|v| * 2^-E in [0.5, 1); returns false if all v are 0.
+bool max_exponent(const double* v, int n, int& e) {
+  double m = 0.0;
+  for (int i = 0; i < n; ++i) m = std::fmax(m, std::fabs(v[i]));
+  if (m == 0.0) return false;
+  std::frexp(m, &e);
+  return true;
+}
+
+// v[i] *= 2^k for all i (exact unless a result is subnormal).
+void scale_all(double* v, int n, int k) {
+  while (k > 1000) {
+    for (int i = 0; i < n; ++i) v[i] *= pow2(1000);
+    k -= 1000;
+  }
+  while (k < -1000) {
+    for (int i = 0; i < n; ++i) v[i] *= pow2(-1000);
+    k += 1000;
+  }
+  const double f = pow2(k);
+  for (int i = 0; i < n; ++i) v[i] *= f;
+}
+
+// Scale into the exactness-safe range (see the domain comment).  Returns
+// false if all coordinates are zero.
+bool normalize(double* v, int n) {
+  int e;
+  if (!max_exponent(v, n, e)) return false;
+  if (e < 0 || e > 60) scale_all(v, n, -e);
+  return true;
+}
+
+// h = p*q - r*s exactly; returns length (<= 4).
+int two_two_diff_products(double p, double q, double r, double s, double* h) {
+  double x[2], y[2];
+  X::two_product(p, q, x[1], x[0]);
+  X::two_product(r, s, y[1], y[0]);
+  y[0] = -y[0];
+  y[1] = -y[1];
+  return X::sum(2, x, 2, y, h);
+}
+
+// h = dx^2 + dy^2 exactly; returns length (<= 4).
+int lift(double dx, double dy, double* h) {
+  double x[2], y[2];
+  X::two_product(dx, dx, x[1], x[0]);
+  X::two_product(dy, dy, y[1], y[0]);
+  return X::sum(2, x, 2, y, h);
+}
+
+// h = e * f exactly.  h needs 2*elen*flen entries; tmp and sc are scratch of
+// 2*elen*flen and 2*elen entries.  REQUIRES elen, flen >= 1.
+int multiply(int elen, const double* e, int flen, const double* f, double* h,
+             double* tmp, double* sc) {
+  double* acc = h;
+  double* other = tmp;
+  int n = X::scale(elen, e, f[0], acc);
+  for (int j = 1; j < flen; ++j) {
+    const int m = X::scale(elen, e, f[j], sc);
+    n = X::sum(n, acc, m, sc, other);
+    double* t = acc;
+    acc = other;
+    other = t;
+  }
+  if (acc != h)
+    for (int i = 0; i < n; ++i) h[i] = acc[i];
+  return n;
+}
+
+// Exact orientation determinant of (a, b, c) as an expansion (<= 12 terms).
+// Coordinates already normalized.
+int orient_expansion(double ax, double ay, double bx, double by, double cx,
+                     double cy, double* h) {
+  double acx, acxt, bcx, bcxt, acy, acyt, bcy, bcyt;
+  X::two_diff(ax, cx, acx, acxt);
+  X::two_diff(bx, cx, bcx, bcxt);
+  X::two_diff(ay, cy, acy, acyt);
+  X::two_diff(by, cy, bcy, bcyt);
+  if (acxt == 0.0 && bcxt == 0.0 && acyt == 0.0 && bcyt == 0.0) {
+    // Common case (Sterbenz: nearby coordinates subtract exactly).
+    return two_two_diff_products(acx, bcy, acy, bcx, h);
+  }
+  // General case: ax*by - ay*bx + bx*cy - by*cx + cx*ay - cy*ax.
+  double m1[4], m2[4], m3[4], s12[8];
+  const int n1 = two_two_diff_products(ax, by, ay, bx, m1);
+  const int n2 = two_two_diff_products(bx, cy, by, cx, m2);
+  const int n3 = two_two_diff_products(cx, ay, cy, ax, m3);
+  const int n12 = X::sum(n1, m1, n2, m2, s12);
+  return X::sum(n12, s12, n3, m3, h);
+}
+
+// h = e + s*f for s = +-1, into h (room for elen+flen).
+int add_signed(int elen, const double* e, int flen, double* f, bool negate_f,
+               double* h) {
+  if (negate_f) X::negate(flen, f);
+  return X::sum(elen, e, flen, f, h);
+}
+
+// Correctly rounded N / D.  sd = sign(D) != 0.
+double round_quotient(int nlen, const double* N, int dlen, const double* D, int sd) {
+  if (X::sign(nlen, N) == 0) return 0.0;
+  double q = X::estimate(nlen, N) / X::estimate(dlen, D);
+  if (!(q != 0.0) || !std::isfinite(q)) {  // only outside the domain
+    q = (X::sign(nlen, N) * sd > 0) ? 0x1p-1022 : -0x1p-1022;
+  }
+  constexpr int kCap = 256;  // > 2 steps never happen inside the domain
+  double sc[256], R[256], T[256];
+  for (int iter = 0; iter < kCap; ++iter) {
+    // R = N - q D
+    int n = X::scale(dlen, D, -q, sc);
+    const int rlen = X::sum(nlen, N, n, sc, R);
+    // Upper midpoint q + hu (a 2-term expansion, hu = ulp/2):
+    //   x > q + hu  <=>  sign(R - hu D) * sign(D) > 0.
+    const double up = std::nextafter(q, INFINITY);
+    const double hu = (up - q) * 0.5;
+    n = X::scale(dlen, D, -hu, sc);
+    int tlen = X::sum(rlen, R, n, sc, T);
+    if (X::sign(tlen, T) * sd > 0) {
+      q = up;
+      continue;
+    }
+    // Lower midpoint q - hd:  x < q - hd  <=>  sign(R + hd D) * sign(D) < 0.
+    const double dn = std::nextafter(q, -INFINITY);
+    const double hd = (q - dn) * 0.5;
+    n = X::scale(dlen, D, hd, sc);
+    tlen = X::sum(rlen, R, n, sc, T);
+    if (X::sign(tlen, T) * sd < 0) {
+      q = dn;
+      continue;
+    }
+    break;  // q - hd <= x <= q + hu: q is a nearest double
+  }
+  return q;
+}
+
+double clamp01(double t) {
+  if (!(t > 0.0)) return 0.0;  // also maps NaN to 0
+  if (t > 1.0) return 1.0;
+  return t;
+}
+
+}  // namespace
+
+namespace detail {
+
+double orient2d_exact(const Vec2& a, const Vec2& b, const Vec2& c) {
+  double v[6] = {a.x, a.y, b.x, b.y, c.x, c.y};
+  if (!normalize(v, 6)) return 0.0;
+  double h[16];
+  const int n = orient_expansion(v[0], v[1], v[2], v[3], v[4], v[5], h);
+  return h[n - 1];
+}
+
+double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+  double v[8] = {a.x, a.y, b.x, b.y, c.x, c.y, d.x, d.y};
+  if (!normalize(v, 8)) return 0.0;
+  const double ax = v[0], ay = v[1], bx = v[2], by = v[3];
+  const double cx = v[4], cy = v[5], dx = v[6], dy = v[7];
+
+  double adx, adxt, bdx, bdxt, cdx, cdxt, ady, adyt, bdy, bdyt, cdy, cdyt;
+  X::two_diff(ax, dx, adx, adxt);
+  X::two_diff(bx, dx, bdx, bdxt);
+  X::two_diff(cx, dx, cdx, cdxt);
+  X::two_diff(ay, dy, ady, adyt);
+  X::two_diff(by, dy, bdy, bdyt);
+  X::two_diff(cy, dy, cdy, cdyt);
+
+  double tmp[512], sc[64];
+  if (adxt == 0.0 && bdxt == 0.0 && cdxt == 0.0 && adyt == 0.0 && bdyt == 0.0 &&
+      cdyt == 0.0) {
+    // Differences exact: det = alift*(bdx cdy - cdx bdy) + blift*(cdx ady -
+    // adx cdy) + clift*(adx bdy - bdx ady); each product <= 4x4 -> 32 terms.
+    double m[4], l[4], t1[32], t2[32], t3[32], s12[64], det[96];
+    int nm = two_two_diff_products(bdx, cdy, cdx, bdy, m);
+    int nl = lift(adx, ady, l);
+    const int n1 = multiply(nm, m, nl, l, t1, tmp, sc);
+    nm = two_two_diff_products(cdx, ady, adx, cdy, m);
+    nl = lift(bdx, bdy, l);
+    const int n2 = multiply(nm, m, nl, l, t2, tmp, sc);
+    nm = two_two_diff_products(adx, bdy, bdx, ady, m);
+    nl = lift(cdx, cdy, l);
+    const int n3 = multiply(nm, m, nl, l, t3, tmp, sc);
+    const int n12 = X::sum(n1, t1, n2, t2, s12);
+    const int n = X::sum(n12, s12, n3, t3, det);
+    return det[n - 1];
+  }
+
+  // General case, raw coordinates (4x4 determinant, Laplace along the lift
+  // column):  det = |a|^2 O(b,c,d) - |b|^2 O(a,c,d) + |c|^2 O(a,b,d)
+  //               - |d|^2 O(a,b,c),  O(p,q,r) = pq + qr + rp,
+  // where pq = p.x q.y - p.y q.x.
+  double ab[4], ac[4], ad[4], bc[4], bd[4], cd[4];
+  const int nab = two_two_diff_products(ax, by, ay, bx, ab);
+  const int nac = two_two_diff_products(ax, cy, ay, cx, ac);
+  const int nad = two_two_diff_products(ax, dy, ay, dx, ad);
+  const int nbc = two_two_diff_products(bx, cy, by, cx, bc);
+  const int nbd = two_two_diff_products(bx, dy, by, dx, bd);
+  const int ncd = two_two_diff_products(cx, dy, cy, dx, cd);
+
+  // O(x,y,z) = first + second - third (third negated in place on a copy).
+  auto orient3 = [](int n1, const double* e1, int n2, const double* e2, int n3,
+                    const double* e3, double* out) {
+    double s[8], neg[4] = {};
+    const int ns = X::sum(n1, e1, n2, e2, s);
+    for (int i = 0; i < n3; ++i) neg[i] = -e3[i];
+    return X::sum(ns, s, n3, neg, out);
+  };
+  double o[12], l[4], t[4][96];
+  int nt[4];
+  int no = orient3(nbc, bc, ncd, cd, nbd, bd, o);  // O(b,c,d) = bc + cd - bd
+  int nl = lift(ax, ay, l);
+  nt[0] = multiply(no, o, nl, l, t[0], tmp, sc);
+  no = orient3(nac, ac, ncd, cd, nad, ad, o);  // O(a,c,d) = ac + cd - ad
+  nl = lift(bx, by, l);
+  nt[1] = multiply(no, o, nl, l, t[1], tmp, sc);
+  X::negate(nt[1], t[1]);
+  no = orient3(nab, ab, nbd, bd, nad, ad, o);  // O(a,b,d) = ab + bd - ad
+  nl = lift(cx, cy, l);
+  nt[2] = multiply(no, o, nl, l, t[2], tmp, sc);
+  no = orient3(nab, ab, nbc, bc, nac, ac, o);  // O(a,b,c) = ab + bc - ac
+  nl = lift(dx, dy, l);
+  nt[3] = multiply(no, o, nl, l, t[3], tmp, sc);
+  X::negate(nt[3], t[3]);
+
+  double s01[192], s23[192], det[384];
+  const int n01 = X::sum(nt[0], t[0], nt[1], t[1], s01);
+  const int n23 = X::sum(nt[2], t[2], nt[3], t[3], s23);
+  const int n = X::sum(n01, s01, n23, s23, det);
+  return det[n - 1];
+}
+
+}  // namespace detail
+
+SegmentIntersection segment_intersection(const Vec2& p0, const Vec2& p1,
+                                         const Vec2& q0, const Vec2& q1) {
+  double v[8] = {p0.x, p0.y, p1.x, p1.y, q0.x, q0.y, q1.x, q1.y};
+  int e;
+  if (!max_exponent(v, 8, e)) return {{0.0, 0.0}, 0.0, 0.0};  // precondition violated
+  scale_all(v, 8, -e);  // always: the result is rescaled exactly afterwards
+  const double p0x = v[0], p0y = v[1], p1x = v[2], p1y = v[3];
+  const double q0x = v[4], q0y = v[5], q1x = v[6], q1y = v[7];
+
+  // o0 = O(q0,q1,p0), o1 = O(q0,q1,p1): exact, opposite signs by contract.
+  double o0[16], o1[16], D[32];
+  const int n0 = orient_expansion(q0x, q0y, q1x, q1y, p0x, p0y, o0);
+  const int n1 = orient_expansion(q0x, q0y, q1x, q1y, p1x, p1y, o1);
+  const int sd = X::sign(n0, o0);
+  assert(sd != 0 && X::sign(n1, o1) == -sd && "segments must cross properly");
+
+  // D = o0 - o1 (sign of o0); intersection coordinate = (c1 o0 - c0 o1) / D.
+  double o1neg[16] = {};
+  for (int i = 0; i < n1; ++i) o1neg[i] = -o1[i];
+  const int nd = X::sum(n0, o0, n1, o1neg, D);
+
+  auto coordinate = [&](double c0, double c1) {
+    double a[32], b[32], N[64];
+    const int na = X::scale(n0, o0, c1, a);
+    const int nb = X::scale(n1, o1neg, c0, b);  // -c0 * o1
+    const int nn = X::sum(na, a, nb, b, N);
+    return round_quotient(nn, N, nd, D, sd);
+  };
+  const double x = coordinate(p0x, p1x);
+  const double y = coordinate(p0y, p1y);
+
+  SegmentIntersection r;
+  r.point = {std::ldexp(x, e), std::ldexp(y, e)};
+  r.t_on_p = clamp01(X::estimate(n0, o0) / X::estimate(nd, D));
+
+  // Parameter along q from r0 = O(p0,p1,q0), r1 = O(p0,p1,q1).
+  double r0[16], r1[16], Dq[32];
+  const int m0 = orient_expansion(p0x, p0y, p1x, p1y, q0x, q0y, r0);
+  const int m1 = orient_expansion(p0x, p0y, p1x, p1y, q1x, q1y, r1);
+  assert(X::sign(m0, r0) * X::sign(m1, r1) < 0 && "segments must cross properly");
+  const int mq = add_signed(m0, r0, m1, r1, /*negate_f=*/true, Dq);
+  r.t_on_q = clamp01(X::estimate(m0, r0) / X::estimate(mq, Dq));
+  return r;
+}
+
+}  // namespace blcore
