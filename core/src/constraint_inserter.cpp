@@ -344,7 +344,10 @@ void ConstraintInserter::split_at_crossing(const Piece& piece, Index u, Index w,
       segment_of_edge_[key(v, split_b)] = split_segment;
     }
   }
-  crossings_.push_back({v, {s, other}, {zs, zo}});
+  // Lower segment id first, so the record does not depend on which of the
+  // two was inserted first.
+  crossings_.push_back(s < other ? ConstraintCrossing{v, {s, other}, {zs, zo}}
+                                 : ConstraintCrossing{v, {other, s}, {zo, zs}});
   // Unless the new vertex landed exactly on u-w (the usual case), reroute
   // that constraint through it.
   if (v != u && v != w && mesh_.find_edge(u, w).first != kNone) {

@@ -35,7 +35,7 @@ inline constexpr Index kNoNeighbor = -1;
 /// segment). Deciding which height wins is the caller's policy.
 struct ConstraintCrossing {
   Index vertex;                   ///< id of the vertex (>= n)
-  std::array<Index, 2> segments;  ///< input segment ids that cross there
+  std::array<Index, 2> segments;  ///< the two input segment ids, lower first
   std::array<double, 2> z;        ///< z along segments[0] and segments[1]
 };
 
