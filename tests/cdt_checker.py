@@ -651,9 +651,12 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
             cr = dx * (wy - Py) - dy * (wx - Px)
             if cr == 0:
                 return True, 0
-            if w < n:
+            if w < n and N == n:
+                # no crossing was rounded, so every piece is exact
                 return False, 0
-            # rounded intersection vertex: dist(w, line)^2 = cr^2 / L2 <= (2^-50 * max|w|)^2
+            # Within tolerance: a rounded intersection vertex, or (once some
+            # crossing was rounded) an input point the rounded pieces pass
+            # through, which is as close to the segment as the rounding.: dist(w, line)^2 = cr^2 / L2 <= (2^-50 * max|w|)^2
             m = max(abs(wx), abs(wy))
             return (cr * cr) << (-2 * STEINER_REL_TOL_LOG2) <= m * m * L2, 1
 
