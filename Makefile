@@ -8,6 +8,8 @@ VPY    := $(VENV)/bin/python
 PIP    := $(VPY) -m pip
 BUILD  := build
 JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
+# Extra pip flags, e.g. `make install PIPFLAGS=-v` to see the compiler output.
+PIPFLAGS ?=
 
 # Build requirements of pyproject.toml, installed into the venv so that the
 # package can be built with --no-build-isolation into the persistent build
@@ -39,7 +41,7 @@ help:
 
 venv: $(VENV)/.stamp
 
-$(VENV)/.stamp:
+$(VENV)/.stamp: Makefile
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install --upgrade pip
 	$(PIP) install $(BUILD_REQS)
@@ -48,7 +50,7 @@ $(VENV)/.stamp:
 # Non-editable install. pip always rebuilds a local directory; the
 # persistent build dir makes that incremental.
 install: venv
-	$(PIP) install --no-build-isolation ".[test]"
+	$(PIP) install $(PIPFLAGS) --no-build-isolation ".[test]"
 
 # The bench extra's requirements, read from pyproject.toml (avoids a second build).
 install-bench: install

@@ -224,7 +224,8 @@ def render(results: dict, info: dict, tools: list[str], names: list[str], reps: 
         "segment by vertex handle (handles found with a face hint; the bindings' "
         "`insert_constraint_range` re-locates every endpoint from scratch and is ~5× slower on terrain). "
         "This loop runs in Python, so CGAL pays ~10 µs of interpreter overhead per segment.\n"
-        "- **peak RSS**: `getrusage(RUSAGE_SELF).ru_maxrss` of the process; **Δ RSS**: peak minus the "
+        "- **peak RSS**: peak resident set size of the measuring process (`VmHWM`; `getrusage` `ru_maxrss` is in "
+        "`bench/results.json` too, but on Linux it can inherit the parent's high-water mark across fork+exec); **Δ RSS**: peak minus the "
         "RSS just before the timed region (input arrays, imports and prepared objects), i.e. the memory "
         "the triangulation itself needed.\n"
         "- **× fastest**: median time divided by the fastest tool's median time on that input.\n"
@@ -280,10 +281,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default=str(REPO / "bench" / "results.json"))
     args = ap.parse_args(argv)
 
-    for name in args.inputs:  # generate + cache up front, outside any measurement
-        inp = bench_inputs.load(name)
-        print(f"input {name}: {inp.n_points:,} points, {inp.n_segments:,} segments", flush=True)
-        del inp
+    # Generate + cache every input up front, in a child process so that this
+    # (parent) process stays small.
+    subprocess.run([args.python, "-m", "bench.inputs", *args.inputs], cwd=REPO, check=True)
 
     results: dict[str, dict[str, Any]] = {}
     for name in args.inputs:

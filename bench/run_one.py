@@ -9,7 +9,12 @@ TOOL is one of ``breakline``, ``triangle``, ``cgal``; INPUT a name from
 * ``rss_before_kib``     resident set size (VmRSS) just before the timed
                          region, i.e. after loading the input, importing the
                          tool and any untimed preparation
-* ``peak_rss_kib``       peak RSS of the process, getrusage(RUSAGE_SELF).ru_maxrss
+* ``peak_rss_kib``       peak RSS of the process: VmHWM from /proc/self/status,
+                         falling back to getrusage(RUSAGE_SELF).ru_maxrss
+                         (``ru_maxrss_kib``, also reported). On Linux
+                         ru_maxrss can carry the *parent's* high-water mark
+                         across fork+exec, so it overstates small runs
+                         started from a big parent; VmHWM is per address space.
 * ``delta_rss_kib``      peak_rss_kib - rss_before_kib: memory the timed
                          region needed on top of its input
 * ``n_triangles``, ``n_vertices``  size of the output, where the tool tells
@@ -209,7 +214,9 @@ def measure(tool: str, input_name: str) -> dict:
     t0 = time.perf_counter()
     out = run()
     seconds = time.perf_counter() - t0
-    peak = _maxrss_kib()
+    ru_maxrss = _maxrss_kib()
+    hwm = _vm_status("VmHWM")
+    peak = hwm if hwm is not None else ru_maxrss
     result.update(out)
     result.update(
         {
@@ -217,7 +224,7 @@ def measure(tool: str, input_name: str) -> dict:
             "rss_before_kib": rss_before,
             "peak_rss_kib": peak,
             "delta_rss_kib": (peak - rss_before) if rss_before is not None else None,
-            "vm_hwm_kib": _vm_status("VmHWM"),
+            "ru_maxrss_kib": ru_maxrss,
         }
     )
     return result

@@ -634,6 +634,7 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
     steiner_segs: dict[int, list[int]] = {}
     problems: list[str] = []
     nprob = 0
+    segment_tests = []
     for si, (p, q) in enumerate(segs.tolist()):
         P, Q = int(vm[p]), int(vm[q])
         if P == Q:
@@ -643,7 +644,7 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
         dx, dy = Qx - Px, Qy - Py
         L2 = dx * dx + dy * dy
 
-        def on_seg(w: int) -> tuple[bool, int]:
+        def on_seg(w: int, Px=Px, Py=Py, Qx=Qx, Qy=Qy, dx=dx, dy=dy, L2=L2) -> tuple[bool, int]:
             """(is w on the open segment, distance rank 0=exact 1=within tolerance)."""
             wx, wy = ex.pt(w)
             if (wx - Px) * dx + (wy - Py) * dy <= 0 or (wx - Qx) * dx + (wy - Qy) * dy >= 0:
@@ -656,48 +657,74 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
                 return False, 0
             # Within tolerance: a rounded intersection vertex, or (once some
             # crossing was rounded) an input point the rounded pieces pass
-            # through, which is as close to the segment as the rounding.: dist(w, line)^2 = cr^2 / L2 <= (2^-50 * max|w|)^2
+            # through, which is as close to the segment as the rounding:
+            # dist(w, line)^2 = cr^2 / L2 <= (2^-50 * max|w|)^2
             m = max(abs(wx), abs(wy))
             return (cr * cr) << (-2 * STEINER_REL_TOL_LOG2) <= m * m * L2, 1
 
-        u = P
-        steps = 0
-        while u != Q:
+        segment_tests.append((P, Q, on_seg))
+        # Depth-first search for a chain of constrained edges from P to Q
+        # through vertices on the segment, with strict progress along it.
+        # Exact vertices are tried before within-tolerance ones; with
+        # tolerance several chains may look plausible, hence backtracking.
+        def candidates(u: int) -> list[int]:
             ux, uy = ex.pt(u)
-            best = None
+            found = []
             for w in adj.get(u, ()):
                 wx, wy = ex.pt(w)
                 prog = (wx - ux) * dx + (wy - uy) * dy
                 if prog <= 0:
                     continue
                 if w == Q:
-                    # Q itself: must be collinear from u (u is on the segment)
-                    cand = (0, prog)
-                else:
-                    on, rank = on_seg(w)
-                    if not on:
-                        continue
-                    cand = (rank, prog)
-                if best is None or cand < best[0]:
-                    best = (cand, w)
-            if best is None:
-                nprob += 1
-                if len(problems) < MAX_MESSAGES_PER_CHECK:
-                    problems.append(
-                        f"input segment {si} ({p},{q}) -> vertices {P}->{Q}: no constrained edge continues it from vertex {u} {ex.xy[u].tolist()}"
-                        f" after {steps} step(s)"
-                    )
-                break
-            w = best[1]
+                    found.append(((0, prog), w))
+                    continue
+                on, rank = on_seg(w)
+                if on:
+                    found.append(((rank, prog), w))
+            found.sort()
+            return [w for _, w in found]
+
+        chain = [P]
+        pending = [candidates(P)]
+        dead: set[int] = set()
+        deepest = P
+        while chain and chain[-1] != Q:
+            if not pending[-1]:
+                dead.add(chain.pop())
+                pending.pop()
+                continue
+            w = pending[-1].pop(0)
+            if w in dead or w in chain:
+                continue
+            chain.append(w)
+            pending.append(candidates(w))
+            deepest = w if len(chain) > 1 else deepest
+        if not chain or chain[-1] != Q:
+            nprob += 1
+            if len(problems) < MAX_MESSAGES_PER_CHECK:
+                problems.append(
+                    f"input segment {si} ({p},{q}) -> vertices {P}->{Q}: no chain of constrained edges covers it"
+                    f" (got as far as vertex {deepest} {ex.xy[deepest].tolist()})"
+                )
+            continue
+        for u, w in zip(chain, chain[1:]):
             used_edges.add((min(u, w), max(u, w)))
             if w >= n and w != Q:
                 steiner_segs.setdefault(w, []).append(si)
-            u = w
-            steps += 1
-            if steps > N + 1:  # cannot happen with strict progress; defensive
-                break
     col.add("segment-coverage", problems, nprob)
-    spurious = [(int(a), int(b)) for a, b in ce.tolist() if (min(a, b), max(a, b)) not in used_edges]
+    def on_some_segment(a: int, b: int) -> bool:
+        # Under tolerance a segment can have several plausible chains; an edge
+        # off the one found is fine if both ends are on (or end) one segment.
+        return any(
+            all(v in (P, Q) or on(v)[0] for v in (a, b)) and {a, b} != {P, Q} or {a, b} == {P, Q}
+            for P, Q, on in segment_tests
+        )
+
+    spurious = [
+        (int(a), int(b))
+        for a, b in ce.tolist()
+        if (min(a, b), max(a, b)) not in used_edges and not on_some_segment(int(a), int(b))
+    ]
     col.add("constrained-on-segment", [f"constrained edge {a}-{b} lies on no input segment" for a, b in spurious[:5]], len(spurious))
 
     # Steiner vertices
@@ -712,7 +739,12 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
                 if r is None:
                     continue
                 nonparallel = True
-                if not exact_steiner or (r[0] == ex.xy[w, 0] and r[1] == ex.xy[w, 1]):
+                # Input segments that do not cross exactly can still meet as
+                # pieces once an earlier crossing was rounded; such a vertex
+                # has no exact counterpart, and the chain check above already
+                # holds it within tolerance of both segments.
+                artifact = not _properly_cross(ex, vm, segs[sl[i]], segs[sl[j]])
+                if not exact_steiner or artifact or (r[0] == ex.xy[w, 0] and r[1] == ex.xy[w, 1]):
                     pairs_ok = True
                     break
             if pairs_ok or (i > 30):
@@ -722,6 +754,18 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
         elif not pairs_ok:
             sprob.append(f"Steiner vertex {w} {ex.xy[w].tolist()} is not the correctly rounded intersection of any pair of its segments {sl[:4]}")
     col.add("steiner", sprob[:MAX_MESSAGES_PER_CHECK], len(sprob))
+
+
+def _properly_cross(ex, vm, s, t) -> bool:
+    """Do input segments s and t cross at a point interior to both (exactly)?"""
+    P, Q = ex.pt(int(vm[s[0]])), ex.pt(int(vm[s[1]]))
+    R, S = ex.pt(int(vm[t[0]])), ex.pt(int(vm[t[1]]))
+
+    def orient(a, b, c):
+        v = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+        return (v > 0) - (v < 0)
+
+    return orient(P, Q, R) * orient(P, Q, S) < 0 and orient(R, S, P) * orient(R, S, Q) < 0
 
 
 def _exact_intersection(ex, vm, s, t):
@@ -740,10 +784,25 @@ def _exact_intersection(ex, vm, s, t):
     return float(x), float(y)  # Fraction -> float is correctly rounded
 
 
+def _dump_failure(points_xy, segments) -> None:
+    """With BREAKLINE_DUMP_FAILURES=DIR, save a failing input as DIR/case-N.npz
+    (exact float64 bits, unlike the repr hypothesis prints) for debugging."""
+    import os
+
+    out = os.environ.get("BREAKLINE_DUMP_FAILURES")
+    if not out:
+        return
+    os.makedirs(out, exist_ok=True)
+    k = len(os.listdir(out))
+    segs = np.empty((0, 2), np.int64) if segments is None else np.asarray(segments)
+    np.savez(os.path.join(out, f"case-{k}.npz"), points=np.asarray(points_xy), segments=segs)
+
+
 def check_cdt(points_xy, segments, tri, *, exact_steiner: bool = True) -> None:
     """Raise AssertionError describing the first violations if ``tri`` is not a CDT."""
     msgs = cdt_violations(points_xy, segments, tri, exact_steiner=exact_steiner)
     if msgs:
+        _dump_failure(points_xy, segments)
         raise AssertionError("CDT check failed:\n  " + "\n  ".join(msgs))
 
 

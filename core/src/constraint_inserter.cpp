@@ -1,5 +1,6 @@
 #include "constraint_inserter.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -279,42 +280,52 @@ void ConstraintInserter::split_at_crossing(const Piece& piece, Index u, Index w,
   const Index s = piece.segment;
   // Intersect the two INPUT segments so the new vertex is the correctly
   // rounded exact crossing (not the crossing of the current pieces, which
-  // earlier rounded crossings may have moved).
+  // earlier rounded crossings may have moved by an ulp).
   const Vec2 A = mesh_.point(endpoint(s, 0)), B = mesh_.point(endpoint(s, 1));
   const Vec2 C = mesh_.point(endpoint(other, 0)), D = mesh_.point(endpoint(other, 1));
   const bool proper = sign(orient2d(A, B, C)) * sign(orient2d(A, B, D)) < 0 &&
                       sign(orient2d(C, D, A)) * sign(orient2d(C, D, B)) < 0;
-  if (!proper) {
+  SegmentIntersection x;
+  double zs = 0, zo = 0;
+  if (proper) {
+    x = segment_intersection(A, B, C, D);
+    zs = z_along(s, x.t_on_p);
+    zo = z_along(other, x.t_on_q);
+  } else {
     // The input segments do not cross: the pieces do only because earlier
-    // crossings were rounded. There is no true crossing point to create, so
-    // route through the nearest piece endpoint instead (no new vertex).
-    const Vec2 x = segment_intersection(mesh_.point(piece.a), mesh_.point(piece.b),
-                                        mesh_.point(u), mesh_.point(w))
-                       .point;
-    Index nearest = u;
-    double best = std::numeric_limits<double>::infinity();
+    // crossings were rounded, within an ulp or so of both input segments.
+    // Route through a piece endpoint if one is that close (no sliver vertex);
+    // otherwise split both at the pieces' crossing, which is as close to
+    // both input segments as the rounding allows.
+    x = segment_intersection(mesh_.point(piece.a), mesh_.point(piece.b), mesh_.point(u),
+                             mesh_.point(w));
+    const double m = std::max(std::abs(x.point.x), std::abs(x.point.y));
+    const double snap_distance = std::ldexp(m, -51);
     for (const Index c : {u, w, piece.a, piece.b}) {
       const Vec2& p = mesh_.point(c);
-      const double d = (p.x - x.x) * (p.x - x.x) + (p.y - x.y) * (p.y - x.y);
-      if (d < best) {
-        best = d;
-        nearest = c;
+      if (std::abs(p.x - x.point.x) > snap_distance || std::abs(p.y - x.point.y) > snap_distance) {
+        continue;
       }
+      if (c == u || c == w) {
+        work_.push_back({c, piece.b, s});
+        work_.push_back({piece.a, c, s});
+      } else {
+        unmark(u, w);
+        work_.push_back({u, c, other});
+        work_.push_back({c, w, other});
+        work_.push_back(piece);
+      }
+      return;
     }
-    if (nearest == u || nearest == w) {
-      work_.push_back({nearest, piece.b, s});
-      work_.push_back({piece.a, nearest, s});
-    } else {
-      unmark(u, w);
-      work_.push_back({u, nearest, other});
-      work_.push_back({nearest, w, other});
-      work_.push_back(piece);
+    if (!z_.empty()) {
+      const auto lerp = [&](Index p, Index q, double t) {
+        const double zp = z_[static_cast<size_t>(p)];
+        return zp + t * (z_[static_cast<size_t>(q)] - zp);
+      };
+      zs = lerp(piece.a, piece.b, x.t_on_p);
+      zo = lerp(u, w, x.t_on_q);
     }
-    return;
   }
-  const SegmentIntersection x = segment_intersection(A, B, C, D);
-  const double zs = z_along(s, x.t_on_p);
-  const double zo = z_along(other, x.t_on_q);
 
   const Location loc = mesh_.locate(x.point, hint);
   Index v;

@@ -1,0 +1,95 @@
+// A triangulated irregular network (TIN) prepared for many queries: point
+// location and linear interpolation.
+//
+// The TIN is any set of counter-clockwise triangles with the neighbour table
+// of cdt.hpp (neighbor i opposite vertex i, kNoNeighbor across a boundary
+// edge). It may have holes: triangles removed from a CDT leave kNoNeighbor
+// entries inside the domain, so nothing here assumes a convex or simply
+// connected domain.
+//
+// Ownership rule (which triangle a point belongs to)
+//   A point q belongs to triangle t iff, for each edge e of t, q is strictly
+//   on the inner side of e, or exactly on e's line and e is *inclusive*:
+//     * a boundary edge (no neighbour) is always inclusive;
+//     * an interior edge is inclusive for exactly one of its two triangles,
+//       by the top-left rule of rasterizers (Pineda 1988; the D3D/OpenGL
+//       convention): for a CCW edge a->b (y up) it is inclusive iff it goes
+//       downward (b.y < a.y) or is horizontal going left (b.y == a.y, b.x < a.x).
+//   All tests are exact (orient2d), so every point of the TIN's closed domain
+//   belongs to at least one triangle, a point on an interior edge or interior
+//   vertex to exactly one, and only a point exactly on a boundary vertex can
+//   belong to several (all of which give it that vertex's z). locate() and
+//   rasterize() both use this rule, so they always agree.
+#pragma once
+
+#include <array>
+#include <span>
+#include <vector>
+
+#include "blcore/cdt.hpp"
+#include "blcore/predicates.hpp"
+
+namespace blcore {
+
+class TinIndex {
+ public:
+  /// Copies the mesh and builds the location grid (O(N + T) time and memory).
+  /// REQUIRES: triangles form a valid planar triangulation of their union
+  /// (no overlaps). Checked: indices in range, every triangle strictly CCW,
+  /// neighbour table symmetric (t's neighbour across edge (a, b) has t as
+  /// its neighbour across (b, a)).
+  /// @throws std::invalid_argument naming the first offending triangle.
+  TinIndex(std::span<const Vec2> vertices, std::span<const std::array<Index, 3>> triangles,
+           std::span<const std::array<Index, 3>> neighbors);
+
+  std::span<const Vec2> vertices() const { return vertices_; }
+  std::span<const std::array<Index, 3>> triangles() const { return triangles_; }
+  std::span<const std::array<Index, 3>> neighbors() const { return neighbors_; }
+
+  /// The lowest-id triangle that q belongs to (see the ownership rule above),
+  /// or kNoNeighbor if q is outside every triangle (or NaN).
+  Index locate(Vec2 q) const;
+  std::vector<Index> locate(std::span<const Vec2> queries) const;
+
+  /// True iff q belongs to triangle t under the ownership rule.
+  bool owns(Index t, Vec2 q) const;
+
+  /// z of the plane through triangle t's three vertices, evaluated at q
+  /// (barycentric; q is normally inside t). Returns z[v] exactly when q is
+  /// exactly vertex v of t. REQUIRES: z.size() == vertices().size().
+  double plane_value(Index t, std::span<const double> z, Vec2 q) const;
+
+  /// Linear (facet) interpolation at each query: plane_value on the triangle
+  /// locate() returns, NaN outside the TIN.
+  /// @throws std::invalid_argument if z.size() != vertices().size().
+  std::vector<double> interpolate_linear(std::span<const double> z,
+                                         std::span<const Vec2> queries) const;
+
+ private:
+  // Uniform grid over the vertices' bounding box; cell (cx, cy) lists (CSR,
+  // ascending ids) every triangle that may overlap it. The lists are
+  // conservative (each triangle is registered in every cell its clip to the
+  // cell row touches, padded), so testing them exactly gives a complete and
+  // exact point location without walking: a walk from a grid seed would
+  // still need this fallback wherever holes stop it at a kNoNeighbor edge.
+  struct Grid {
+    double x0 = 0, y0 = 0;          // lower-left corner of the grid
+    double inv_w = 0, inv_h = 0;    // 1 / cell width, 1 / cell height
+    double cell_w = 0, cell_h = 0;
+    int nx = 0, ny = 0;
+    std::vector<Index> first;       // nx * ny + 1 offsets into items
+    std::vector<Index> items;
+  };
+
+  int cell_x(double x) const;
+  int cell_y(double y) const;
+  void build_grid();
+
+  std::vector<Vec2> vertices_;
+  std::vector<std::array<Index, 3>> triangles_;
+  std::vector<std::array<Index, 3>> neighbors_;
+  Vec2 lo_{0, 0}, hi_{0, 0};  // bounding box of the triangles' vertices
+  Grid grid_;
+};
+
+}  // namespace blcore
