@@ -163,7 +163,9 @@ int add_signed(int elen, const double* e, int flen, double* f, bool negate_f,
   return X::sum(elen, e, flen, f, h);
 }
 
-// Correctly rounded N / D.  sd = sign(D) != 0.
+bool odd_significand(double q) { return (std::bit_cast<std::uint64_t>(q) & 1u) != 0; }
+
+// Correctly rounded N / D (ties to even).  sd = sign(D) != 0.
 double round_quotient(int nlen, const double* N, int dlen, const double* D, int sd) {
   if (X::sign(nlen, N) == 0) return 0.0;
   double q = X::estimate(nlen, N) / X::estimate(dlen, D);
@@ -182,19 +184,24 @@ double round_quotient(int nlen, const double* N, int dlen, const double* D, int 
     const double hu = (up - q) * 0.5;
     n = X::scale(dlen, D, -hu, sc);
     int tlen = X::sum(rlen, R, n, sc, T);
-    if (X::sign(tlen, T) * sd > 0) {
+    const int above_up = X::sign(tlen, T) * sd;
+    if (above_up > 0) {
       q = up;
       continue;
     }
+    // An exact tie goes to the even neighbour, as IEEE 754 rounding does.
+    if (above_up == 0 && odd_significand(q)) return up;
     // Lower midpoint q - hd:  x < q - hd  <=>  sign(R + hd D) * sign(D) < 0.
     const double dn = std::nextafter(q, -INFINITY);
     const double hd = (q - dn) * 0.5;
     n = X::scale(dlen, D, hd, sc);
     tlen = X::sum(rlen, R, n, sc, T);
-    if (X::sign(tlen, T) * sd < 0) {
+    const int above_dn = X::sign(tlen, T) * sd;
+    if (above_dn < 0) {
       q = dn;
       continue;
     }
+    if (above_dn == 0 && odd_significand(q)) return dn;
     break;  // q - hd <= x <= q + hu: q is a nearest double
   }
   return q;

@@ -698,3 +698,14 @@ TEST_CASE(segment_intersection_correctly_rounded) {
   CHECK_EQ(bad, 0);
   CHECK(not_naive > 0);
 }
+
+// Found by the Python property tests: the exact crossing x lies exactly
+// halfway between two doubles; the result must be the even one (as Python's
+// correctly rounded float(Fraction) gives), not merely either neighbour.
+TEST_CASE(intersection_ties_round_to_even) {
+  const blcore::Vec2 a{500001.0016, 5000000.0005}, b{500001.0, 5000000.0007};
+  const blcore::Vec2 c{500001.0, 5000000.0005}, d{500001.0016, 5000000.0007};
+  const auto x = blcore::segment_intersection(a, b, c, d);
+  CHECK_EQ(x.point.x, 500001.00080000004);
+  CHECK_EQ(x.point.y, 5000000.0006);
+}

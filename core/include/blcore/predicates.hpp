@@ -159,7 +159,7 @@ inline double incircle(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& 
 //   orient2d(q0,q1,p1) are nonzero with opposite signs, and likewise
 //   orient2d(p0,p1,q0), orient2d(p0,p1,q1).  (Checked with assert in debug.)
 // Each coordinate of .point is the double nearest to the exact intersection
-// coordinate (ties either way), within the domain documented in
+// coordinate (ties to even, as IEEE 754), within the domain documented in
 // predicates.cpp.  t_on_p / t_on_q are approximate (a few ulps), clamped to
 // [0, 1].
 SegmentIntersection segment_intersection(const Vec2& p0, const Vec2& p1,
