@@ -15,33 +15,18 @@
 #include <vector>
 
 #include "blcore/cdt.hpp"
+#include "ndarray_out.hpp"
 
 namespace nb = nanobind;
+
+void bind_terrain(nb::module_& m);  // terrain_bindings.cpp
 
 namespace {
 
 using blcore::Index;
 
-template <class T>
-nb::capsule owner_of(std::vector<T>* heap) {
-  return nb::capsule(heap, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
-}
-
-// A (rows, cols) numpy array that takes over `rows`' storage.
-template <class Scalar, class Row>
-nb::object table(std::vector<Row>&& rows, size_t cols) {
-  auto* heap = new std::vector<Row>(std::move(rows));
-  const size_t shape[2] = {heap->size(), cols};
-  return nb::cast(nb::ndarray<nb::numpy, Scalar>(reinterpret_cast<Scalar*>(heap->data()), 2,
-                                                 shape, owner_of(heap)));
-}
-
-template <class Scalar>
-nb::object column(std::vector<Scalar>&& values) {
-  auto* heap = new std::vector<Scalar>(std::move(values));
-  const size_t shape[1] = {heap->size()};
-  return nb::cast(nb::ndarray<nb::numpy, Scalar>(heap->data(), 1, shape, owner_of(heap)));
-}
+using blpy::column;
+using blpy::table;
 
 using PointsIn = nb::ndarray<const double, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
 using ZIn = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
@@ -92,4 +77,5 @@ NB_MODULE(_core, m) {
         "Constrained Delaunay triangulation. points: (n, 2) float64 C-contiguous; "
         "z: (n,) float64 or None; segments: (m, 2) int32. Returns a dict of arrays; "
         "see breakline.triangulate for their meaning. Raises ValueError on bad input.");
+  bind_terrain(m);
 }

@@ -281,15 +281,33 @@ Index Mesh::insert_vertex(Index p, const Location& loc) {
 }
 
 std::pair<Index, int> Mesh::find_edge(Index a, Index b) const {
-  const Index start = vertex_tri[static_cast<size_t>(a)];
-  if (start == kNone) return {kNone, -1};
-  Index t = start;
-  do {
-    const Triangle& T = tris[static_cast<size_t>(t)];
-    const int k = T.index_of(a);
-    if (T.v[static_cast<size_t>(ccw(k))] == b) return {t, cw(k)};
-    t = T.nbr[static_cast<size_t>(cw(k))];  // clockwise around a
-  } while (t != start);
+  // Rotate around a and around b in lockstep: the cost is the smaller of the
+  // two degrees. Constraints often end at fan centres of degree O(n) (long
+  // breaklines through dense points), where rotating around that end alone
+  // would make every lookup linear.
+  Index ta = vertex_tri[static_cast<size_t>(a)];
+  Index tb = vertex_tri[static_cast<size_t>(b)];
+  if (ta == kNone || tb == kNone) return {kNone, -1};
+  const Index start_a = ta, start_b = tb;
+  bool a_done = false, b_done = false;
+  while (!a_done || !b_done) {
+    if (!a_done) {
+      const Triangle& T = tris[static_cast<size_t>(ta)];
+      const int k = T.index_of(a);
+      if (T.v[static_cast<size_t>(ccw(k))] == b) return {ta, cw(k)};
+      ta = T.nbr[static_cast<size_t>(cw(k))];  // clockwise around a
+      a_done = ta == start_a;
+    }
+    if (!b_done) {
+      // The directed edge a->b is b->a's twin: find b with a after it
+      // clockwise, i.e. the triangle where a precedes b.
+      const Triangle& T = tris[static_cast<size_t>(tb)];
+      const int k = T.index_of(b);
+      if (T.v[static_cast<size_t>(cw(k))] == a) return {tb, ccw(k)};
+      tb = T.nbr[static_cast<size_t>(cw(k))];
+      b_done = tb == start_b;
+    }
+  }
   return {kNone, -1};
 }
 

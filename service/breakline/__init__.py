@@ -4,7 +4,17 @@ The core is an exact constrained Delaunay triangulation in C++
 (``breakline._core``); :func:`triangulate` is its Python face.
 """
 
+from .errors import BreaklineError, InputError
+from .surface import Surface, SurfaceOptions
 from .triangulation import Triangulation, triangulate
 
-__all__ = ["Triangulation", "triangulate", "__version__"]
+__all__ = [
+    "BreaklineError",
+    "InputError",
+    "Surface",
+    "SurfaceOptions",
+    "Triangulation",
+    "triangulate",
+    "__version__",
+]
 __version__ = "0.1.0"

@@ -81,6 +81,8 @@ class TinIndex {
     std::vector<Index> items;
   };
 
+  // A permutation of query indices grouped by grid cell (O(Q + cells)).
+  std::vector<size_t> cache_friendly_order(std::span<const Vec2> queries) const;
   int cell_x(double x) const;
   int cell_y(double y) const;
   void build_grid();

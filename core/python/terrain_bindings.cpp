@@ -1,0 +1,140 @@
+// breakline._core.TinIndex: the terrain kernels (location, interpolation,
+// rasterization, contours, region labels) over one prepared TIN.
+//
+// Inputs are read in place (C-contiguous float64 / int32, checked by
+// nanobind); the index copies the mesh, so later changes to the caller's
+// arrays do not affect it. Every kernel runs with the GIL released (the
+// index is immutable, so concurrent calls from several Python threads are
+// safe). Outputs take over the C++ buffers (ndarray_out.hpp).
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+#include <array>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "blcore/contour.hpp"
+#include "blcore/rasterize.hpp"
+#include "blcore/regions.hpp"
+#include "blcore/tin.hpp"
+#include "ndarray_out.hpp"
+
+namespace nb = nanobind;
+
+namespace {
+
+using blcore::Index;
+using blcore::TinIndex;
+using blcore::Vec2;
+
+using PointsIn = nb::ndarray<const double, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using ValuesIn = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using TrianglesIn = nb::ndarray<const Index, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using EdgesIn = nb::ndarray<const Index, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+
+std::span<const Vec2> points(const PointsIn& a) {
+  return {reinterpret_cast<const Vec2*>(a.data()), a.shape(0)};
+}
+std::span<const double> values(const ValuesIn& a) { return {a.data(), a.shape(0)}; }
+std::span<const std::array<Index, 3>> triples(const TrianglesIn& a) {
+  return {reinterpret_cast<const std::array<Index, 3>*>(a.data()), a.shape(0)};
+}
+std::span<const std::array<Index, 2>> pairs(const EdgesIn& a) {
+  return {reinterpret_cast<const std::array<Index, 2>*>(a.data()), a.shape(0)};
+}
+
+void init(TinIndex* self, PointsIn vertices, TrianglesIn triangles, TrianglesIn neighbors) {
+  nb::gil_scoped_release unlocked;
+  new (self) TinIndex(points(vertices), triples(triangles), triples(neighbors));
+}
+
+nb::object locate(const TinIndex& tin, PointsIn queries) {
+  std::vector<Index> out;
+  {
+    nb::gil_scoped_release unlocked;
+    out = tin.locate(points(queries));
+  }
+  return blpy::column<Index>(std::move(out));
+}
+
+nb::object interpolate_linear(const TinIndex& tin, ValuesIn z, PointsIn queries) {
+  std::vector<double> out;
+  {
+    nb::gil_scoped_release unlocked;
+    out = tin.interpolate_linear(values(z), points(queries));
+  }
+  return blpy::column<double>(std::move(out));
+}
+
+nb::object rasterize(const TinIndex& tin, ValuesIn z, double x0, double y_top, double dx,
+                     double dy, int width, int height, int row_begin, int row_end, int threads) {
+  const blcore::RasterGrid grid{x0, y_top, dx, dy, width, height};
+  std::vector<float> out;
+  {
+    nb::gil_scoped_release unlocked;
+    out = blcore::rasterize(tin, values(z), grid, row_begin, row_end, threads);
+  }
+  return blpy::grid<float>(std::move(out), static_cast<size_t>(row_end - row_begin),
+                           static_cast<size_t>(width));
+}
+
+nb::list contours(const TinIndex& tin, ValuesIn z, ValuesIn levels) {
+  std::vector<std::vector<blcore::Polyline>> lines;
+  {
+    nb::gil_scoped_release unlocked;
+    lines = blcore::contours(tin, values(z), values(levels));
+  }
+  nb::list out;
+  for (std::vector<blcore::Polyline>& level : lines) {
+    nb::list coords, closed;
+    for (blcore::Polyline& line : level) {
+      closed.append(line.closed);
+      coords.append(blpy::table<double>(std::move(line.points), 2));
+    }
+    out.append(nb::make_tuple(coords, closed));
+  }
+  return out;
+}
+
+nb::object label_regions(const TinIndex& tin, EdgesIn constrained_edges) {
+  std::vector<Index> out;
+  {
+    nb::gil_scoped_release unlocked;
+    out = blcore::label_regions(tin, pairs(constrained_edges));
+  }
+  return blpy::column<Index>(std::move(out));
+}
+
+}  // namespace
+
+void bind_terrain(nb::module_& m) {
+  nb::class_<TinIndex>(m, "TinIndex",
+                       "A TIN prepared for queries (copies the mesh). A point belongs to the "
+                       "lowest-id triangle that owns it: strictly inside, or on an inclusive "
+                       "edge (boundary edges; interior edges by the top-left rule). Exact.")
+      .def("__init__", &init, nb::arg("vertices"), nb::arg("triangles"), nb::arg("neighbors"),
+           "vertices: (N, 2) float64; triangles, neighbors: (T, 3) int32, CCW, neighbor i "
+           "opposite vertex i, -1 on the boundary (holes allowed). Raises ValueError for "
+           "bad ids, non-CCW triangles or an asymmetric neighbor table.")
+      .def_prop_ro("num_vertices", [](const TinIndex& t) { return t.vertices().size(); })
+      .def_prop_ro("num_triangles", [](const TinIndex& t) { return t.triangles().size(); })
+      .def("locate", &locate, nb::arg("queries"),
+           "(Q, 2) float64 -> (Q,) int32 triangle ids, -1 outside the TIN or for NaN.")
+      .def("interpolate_linear", &interpolate_linear, nb::arg("z"), nb::arg("queries"),
+           "z: (N,) float64; queries: (Q, 2) float64 -> (Q,) float64 facet-linear heights, "
+           "NaN outside; exactly z[v] at vertex v.")
+      .def("rasterize", &rasterize, nb::arg("z"), nb::arg("x0"), nb::arg("y_top"),
+           nb::arg("dx"), nb::arg("dy"), nb::arg("width"), nb::arg("height"),
+           nb::arg("row_begin"), nb::arg("row_end"), nb::arg("threads") = 0,
+           "Rows [row_begin, row_end) of a north-up float32 raster: pixel (r, c) is the "
+           "linear surface at (x0 + (c + 0.5) dx, y_top - (r + 0.5) dy), NaN where no "
+           "triangle covers it. threads=0: all cores. Returns (row_end - row_begin, width).")
+      .def("contours", &contours, nb::arg("z"), nb::arg("levels"),
+           "z: (N,) float64; levels: (L,) float64 -> list of L tuples (coords, closed): "
+           "coords a list of (k, 2) float64 polylines (rings repeat their first point), "
+           "closed a list of bools. Higher ground is on the left of each line.")
+      .def("label_regions", &label_regions, nb::arg("constrained_edges"),
+           "(E, 2) int32 vertex pairs -> (T,) int32 region label per triangle: triangles "
+           "connected across unconstrained edges share a label (0, 1, ... by lowest id).");
+}

@@ -1,0 +1,214 @@
+// TinIndex: mesh validation, the location grid, and exact point location.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "blcore/tin.hpp"
+
+namespace blcore {
+
+namespace {
+
+std::invalid_argument bad_triangle(size_t t, const std::string& what) {
+  return std::invalid_argument("triangle " + std::to_string(t) + ": " + what);
+}
+
+// Top-left rule for the CCW edge a->b (y up): see tin.hpp.
+bool is_top_left(const Vec2& a, const Vec2& b) {
+  return b.y < a.y || (b.y == a.y && b.x < a.x);
+}
+
+}  // namespace
+
+TinIndex::TinIndex(std::span<const Vec2> vertices,
+                   std::span<const std::array<Index, 3>> triangles,
+                   std::span<const std::array<Index, 3>> neighbors)
+    : vertices_(vertices.begin(), vertices.end()),
+      triangles_(triangles.begin(), triangles.end()),
+      neighbors_(neighbors.begin(), neighbors.end()) {
+  if (neighbors_.size() != triangles_.size()) {
+    throw std::invalid_argument("neighbors has " + std::to_string(neighbors_.size()) +
+                                " rows, triangles has " + std::to_string(triangles_.size()));
+  }
+  const auto n_vertices = static_cast<Index>(vertices_.size());
+  const auto n_triangles = static_cast<Index>(triangles_.size());
+  for (size_t t = 0; t < triangles_.size(); ++t) {
+    for (Index v : triangles_[t]) {
+      if (v < 0 || v >= n_vertices) {
+        throw bad_triangle(t, "vertex id " + std::to_string(v) + " outside 0.." +
+                                  std::to_string(n_vertices - 1));
+      }
+    }
+  }
+  for (size_t t = 0; t < triangles_.size(); ++t) {
+    const auto& T = triangles_[t];
+    if (!std::isfinite(vertices_[T[0]].x + vertices_[T[0]].y + vertices_[T[1]].x +
+                       vertices_[T[1]].y + vertices_[T[2]].x + vertices_[T[2]].y)) {
+      throw bad_triangle(t, "a vertex has a NaN or infinite coordinate");
+    }
+    if (orient2d(vertices_[T[0]], vertices_[T[1]], vertices_[T[2]]) <= 0) {
+      throw bad_triangle(t, "not strictly counter-clockwise");
+    }
+    for (int i = 0; i < 3; ++i) {
+      const Index n = neighbors_[t][i];
+      if (n == kNoNeighbor) continue;
+      if (n < 0 || n >= n_triangles) {
+        throw bad_triangle(t, "neighbor " + std::to_string(n) + " out of range");
+      }
+      const Index a = T[(i + 1) % 3], b = T[(i + 2) % 3];
+      bool points_back = false;
+      for (int j = 0; j < 3; ++j) {
+        const auto& N = triangles_[n];
+        if (neighbors_[n][j] == static_cast<Index>(t) && N[(j + 1) % 3] == b &&
+            N[(j + 2) % 3] == a) {
+          points_back = true;
+        }
+      }
+      if (!points_back) {
+        throw bad_triangle(t, "neighbor " + std::to_string(n) + " across edge (" +
+                                  std::to_string(a) + ", " + std::to_string(b) +
+                                  ") does not share that edge back");
+      }
+    }
+  }
+  build_grid();
+}
+
+int TinIndex::cell_x(double x) const {
+  const double c = std::floor((x - grid_.x0) * grid_.inv_w);
+  return static_cast<int>(std::clamp(c, 0.0, static_cast<double>(grid_.nx - 1)));
+}
+
+int TinIndex::cell_y(double y) const {
+  const double c = std::floor((y - grid_.y0) * grid_.inv_h);
+  return static_cast<int>(std::clamp(c, 0.0, static_cast<double>(grid_.ny - 1)));
+}
+
+void TinIndex::build_grid() {
+  if (triangles_.empty()) return;
+  lo_ = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  hi_ = {-lo_.x, -lo_.y};
+  for (const auto& T : triangles_) {
+    for (Index v : T) {
+      lo_.x = std::min(lo_.x, vertices_[v].x);
+      lo_.y = std::min(lo_.y, vertices_[v].y);
+      hi_.x = std::max(hi_.x, vertices_[v].x);
+      hi_.y = std::max(hi_.y, vertices_[v].y);
+    }
+  }
+  // About one cell per triangle: short lists, memory O(T).
+  const double w = hi_.x - lo_.x, h = hi_.y - lo_.y;  // > 0: triangles are non-degenerate
+  const double cells = static_cast<double>(triangles_.size());
+  const double aspect = w / h;
+  grid_.nx = static_cast<int>(std::clamp(std::ceil(std::sqrt(cells * aspect)), 1.0, 8192.0));
+  grid_.ny = static_cast<int>(std::clamp(std::ceil(std::sqrt(cells / aspect)), 1.0, 8192.0));
+  grid_.x0 = lo_.x;
+  grid_.y0 = lo_.y;
+  grid_.cell_w = w / grid_.nx;
+  grid_.cell_h = h / grid_.ny;
+  grid_.inv_w = grid_.nx / w;
+  grid_.inv_h = grid_.ny / h;
+
+  // Cells of triangle t, row by row: the x-extent of t clipped to the row's
+  // y band. Bands and extents are padded by 1% of a cell so that rounding in
+  // this floating-point clip (and in cell_x/cell_y, which are monotone) can
+  // never leave out a cell a point of t maps to.
+  auto for_each_cell = [&](const std::array<Index, 3>& T, auto&& visit) {
+    const Vec2 p[3] = {vertices_[T[0]], vertices_[T[1]], vertices_[T[2]]};
+    const double ymin = std::min({p[0].y, p[1].y, p[2].y});
+    const double ymax = std::max({p[0].y, p[1].y, p[2].y});
+    const int cy0 = cell_y(ymin), cy1 = cell_y(ymax);
+    const double pad_y = 0.01 * grid_.cell_h, pad_x = 0.01 * grid_.cell_w;
+    for (int cy = cy0; cy <= cy1; ++cy) {
+      const double band_lo = std::max(ymin, grid_.y0 + cy * grid_.cell_h - pad_y);
+      const double band_hi = std::min(ymax, grid_.y0 + (cy + 1) * grid_.cell_h + pad_y);
+      double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin;
+      auto take = [&](double x) {
+        xmin = std::min(xmin, x);
+        xmax = std::max(xmax, x);
+      };
+      for (int i = 0; i < 3; ++i) {
+        const Vec2& a = p[i];
+        const Vec2& b = p[(i + 1) % 3];
+        if (a.y >= band_lo && a.y <= band_hi) take(a.x);
+        if (a.y == b.y) continue;
+        for (double yl : {band_lo, band_hi}) {
+          if ((a.y < yl && yl < b.y) || (b.y < yl && yl < a.y)) {
+            take(a.x + (yl - a.y) * (b.x - a.x) / (b.y - a.y));
+          }
+        }
+      }
+      if (xmin > xmax) continue;
+      const int cx0 = cell_x(xmin - pad_x), cx1 = cell_x(xmax + pad_x);
+      for (int cx = cx0; cx <= cx1; ++cx) visit(cy * grid_.nx + cx);
+    }
+  };
+
+  const size_t n_cells = static_cast<size_t>(grid_.nx) * static_cast<size_t>(grid_.ny);
+  grid_.first.assign(n_cells + 1, 0);
+  for (const auto& T : triangles_) for_each_cell(T, [&](int c) { ++grid_.first[c + 1]; });
+  for (size_t c = 0; c < n_cells; ++c) grid_.first[c + 1] += grid_.first[c];
+  grid_.items.resize(static_cast<size_t>(grid_.first[n_cells]));
+  std::vector<Index> fill(grid_.first.begin(), grid_.first.end() - 1);
+  for (size_t t = 0; t < triangles_.size(); ++t) {
+    for_each_cell(triangles_[t], [&](int c) { grid_.items[fill[c]++] = static_cast<Index>(t); });
+  }
+}
+
+bool TinIndex::owns(Index t, Vec2 q) const {
+  const auto& T = triangles_[t];
+  for (int i = 0; i < 3; ++i) {
+    const Vec2& a = vertices_[T[(i + 1) % 3]];
+    const Vec2& b = vertices_[T[(i + 2) % 3]];
+    const double o = orient2d(a, b, q);
+    if (o > 0) continue;
+    if (!(o == 0)) return false;  // outside, or NaN
+    if (neighbors_[t][i] != kNoNeighbor && !is_top_left(a, b)) return false;
+  }
+  return true;
+}
+
+Index TinIndex::locate(Vec2 q) const {
+  // The negated comparisons also reject NaN.
+  if (triangles_.empty() || !(q.x >= lo_.x && q.x <= hi_.x && q.y >= lo_.y && q.y <= hi_.y)) {
+    return kNoNeighbor;
+  }
+  const int c = cell_y(q.y) * grid_.nx + cell_x(q.x);
+  for (Index k = grid_.first[c]; k < grid_.first[c + 1]; ++k) {
+    if (owns(grid_.items[k], q)) return grid_.items[k];
+  }
+  return kNoNeighbor;
+}
+
+std::vector<size_t> TinIndex::cache_friendly_order(std::span<const Vec2> queries) const {
+  // Counting sort by grid cell: consecutive queries then touch the same
+  // cell lists and triangles, instead of a cache miss per query.
+  std::vector<size_t> order(queries.size());
+  if (triangles_.empty()) {
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    return order;
+  }
+  const size_t n_cells = grid_.first.size() - 1;
+  std::vector<size_t> first(n_cells + 1, 0);
+  std::vector<std::uint32_t> cell(queries.size());
+  for (size_t i = 0; i < queries.size(); ++i) {
+    const Vec2 q = queries[i];
+    const bool finite = std::isfinite(q.x) && std::isfinite(q.y);
+    cell[i] = finite ? static_cast<std::uint32_t>(cell_y(q.y) * grid_.nx + cell_x(q.x)) : 0;
+    ++first[cell[i] + 1];
+  }
+  for (size_t c = 0; c < n_cells; ++c) first[c + 1] += first[c];
+  for (size_t i = 0; i < queries.size(); ++i) order[first[cell[i]]++] = i;
+  return order;
+}
+
+std::vector<Index> TinIndex::locate(std::span<const Vec2> queries) const {
+  std::vector<Index> out(queries.size());
+  for (size_t i : cache_friendly_order(queries)) out[i] = locate(queries[i]);
+  return out;
+}
+
+}  // namespace blcore

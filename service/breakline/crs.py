@@ -1,0 +1,166 @@
+"""Coordinate reference systems: parsing, the working CRS, geodesic measures.
+
+Conventions:
+
+* Every transformation is axis order x, y (easting, northing; or lon, lat),
+  whatever the CRS definition says (pyproj ``always_xy=True``).
+* z is carried through untouched: no vertical datum transformation.
+* Surfaces are never triangulated in degrees. Geographic (lon/lat) input is
+  projected to the WGS84 UTM zone of its centroid (:func:`utm_crs_for`).
+* Geodesic lengths are metres and areas square metres on the WGS84
+  ellipsoid (GeographicLib).
+
+pyproj and geographiclib are imported lazily, on first use.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import InputError
+
+if TYPE_CHECKING:
+    import pyproj
+
+__all__ = [
+    "CrsLike",
+    "as_crs",
+    "geodesic_area",
+    "geodesic_length",
+    "is_geographic",
+    "transform_xy",
+    "utm_crs_for",
+    "working_crs_for",
+]
+
+#: An EPSG code (``32633``), an authority string (``"EPSG:32633"``, an OGC
+#: URN), WKT / PROJ text, or a ``pyproj.CRS``.
+CrsLike = Any
+
+WGS84 = "EPSG:4326"
+
+
+def as_crs(crs: CrsLike) -> pyproj.CRS:
+    """Parse ``crs`` into a ``pyproj.CRS``.
+
+    Raises:
+        InputError: the CRS is unknown or unparsable (names it).
+    """
+    import pyproj
+
+    if isinstance(crs, pyproj.CRS):
+        return crs
+    if isinstance(crs, bool) or not isinstance(crs, (int, str)):
+        raise InputError(f"unknown CRS {crs!r}: give an EPSG code, an 'EPSG:xxxx' string or WKT")
+    try:
+        return pyproj.CRS.from_user_input(crs)
+    except pyproj.exceptions.CRSError as exc:
+        raise InputError(f"unknown CRS {crs!r}: {exc}") from None
+
+
+def is_geographic(crs: pyproj.CRS) -> bool:
+    """True for a lon/lat CRS (degrees), which is never triangulated as is."""
+    return bool(crs.is_geographic)
+
+
+def utm_crs_for(lon: float, lat: float) -> pyproj.CRS:
+    """The WGS84 UTM zone CRS (EPSG 326xx north / 327xx south) containing lon, lat.
+
+    Plain 6-degree zones: the Norway and Svalbard exceptions are not applied.
+    """
+    import pyproj
+
+    if not (math.isfinite(lon) and math.isfinite(lat) and -90.0 <= lat <= 90.0):
+        raise InputError(f"cannot choose a UTM zone for lon/lat ({lon}, {lat})")
+    lon = ((lon + 180.0) % 360.0) - 180.0
+    zone = min(60, int(math.floor((lon + 180.0) / 6.0)) + 1)
+    return pyproj.CRS.from_epsg((32600 if lat >= 0.0 else 32700) + zone)
+
+
+def working_crs_for(crs: pyproj.CRS, xy: npt.ArrayLike) -> pyproj.CRS:
+    """The CRS a surface of points ``xy`` (in ``crs``) is triangulated in.
+
+    ``crs`` itself when projected; for a geographic CRS the UTM zone of the
+    centroid of the points (their mean lon/lat in WGS84).
+    """
+    if not is_geographic(crs):
+        return crs
+    pts = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    if pts.shape[0] == 0:
+        raise InputError("cannot choose a working CRS for lon/lat input without coordinates")
+    lonlat = transform_xy(pts, crs, WGS84)
+    # Mean of unit vectors for the longitude, so data straddling the antimeridian works.
+    lam = np.radians(lonlat[:, 0])
+    lon = math.degrees(math.atan2(float(np.sin(lam).mean()), float(np.cos(lam).mean())))
+    return utm_crs_for(lon, float(lonlat[:, 1].mean()))
+
+
+def transform_xy(xy: npt.ArrayLike, src: CrsLike, dst: CrsLike) -> npt.NDArray[np.float64]:
+    """Transform (m, 2+) coordinates from ``src`` to ``dst`` (x, y order).
+
+    Columns after the second (z) are copied unchanged. Returns a new float64
+    array of the same shape.
+    """
+    import pyproj
+
+    arr = np.array(xy, dtype=np.float64, copy=True)
+    if arr.ndim != 2 or arr.shape[1] < 2:
+        raise ValueError(f"coordinates must be an (m, 2) or (m, 3) array, got shape {arr.shape}")
+    s, d = as_crs(src), as_crs(dst)
+    if s == d or arr.shape[0] == 0:
+        return arr
+    tr = pyproj.Transformer.from_crs(s, d, always_xy=True)
+    x, y = tr.transform(arr[:, 0], arr[:, 1])
+    arr[:, 0], arr[:, 1] = x, y
+    return arr
+
+
+def _as_lonlat(coords: npt.ArrayLike, what: str) -> npt.NDArray[np.float64]:
+    arr = np.asarray(coords, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] < 2:
+        raise ValueError(f"{what} must be an (m, 2) array of lon, lat in degrees, got shape {arr.shape}")
+    bad = np.flatnonzero(~np.isfinite(arr[:, :2]).all(axis=1) | (np.abs(arr[:, 1]) > 90.0))
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"{what} coordinate {i} {tuple(arr[i, :2].tolist())} is not a valid lon, lat")
+    return arr[:, :2]
+
+
+def geodesic_length(lonlat_line: npt.ArrayLike) -> float:
+    """Length in metres of a polyline of (m, 2) lon, lat degrees on WGS84.
+
+    Each segment is the geodesic between its ends. Fewer than 2 points: 0.
+    """
+    from geographiclib.geodesic import Geodesic
+
+    pts = _as_lonlat(lonlat_line, "line")
+    g = Geodesic.WGS84
+    total = 0.0
+    for (lon1, lat1), (lon2, lat2) in zip(pts[:-1], pts[1:], strict=True):
+        total += g.Inverse(lat1, lon1, lat2, lon2, Geodesic.DISTANCE)["s12"]
+    return float(total)
+
+
+def geodesic_area(lonlat_ring: npt.ArrayLike) -> float:
+    """Area in square metres enclosed by a ring of (m, 2) lon, lat degrees on WGS84.
+
+    The ring may be open or closed (a repeated first point is ignored); edges
+    are geodesics. The result is the absolute area, whatever the orientation.
+    Fewer than 3 distinct points: 0.
+    """
+    from geographiclib.geodesic import Geodesic
+
+    pts = _as_lonlat(lonlat_ring, "ring")
+    if pts.shape[0] > 1 and np.array_equal(pts[0], pts[-1]):
+        pts = pts[:-1]
+    if pts.shape[0] < 3:
+        return 0.0
+    poly = Geodesic.WGS84.Polygon()
+    for lon, lat in pts:
+        poly.AddPoint(float(lat), float(lon))
+    _, _, area = poly.Compute(False, True)
+    return float(abs(area))

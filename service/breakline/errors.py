@@ -1,0 +1,24 @@
+"""Exceptions raised by the Breakline service layer.
+
+One root, :class:`BreaklineError`; errors that a caller would expect as a
+builtin type also derive from it (``InputError`` is a ``ValueError``).
+"""
+
+from __future__ import annotations
+
+__all__ = ["BreaklineError", "InputError"]
+
+
+class BreaklineError(Exception):
+    """Root of all Breakline errors."""
+
+
+class InputError(BreaklineError, ValueError):
+    """Bad input data: the message names what is wrong and where.
+
+    "Where" is as precise as the input allows: the source (file name), the
+    feature index in a GeoJSON FeatureCollection (or the row of a text file),
+    the part / ring index, the coordinate index and the coordinate itself,
+    e.g. ``"feature 3 (lake), ring 0, coordinate 7 (512.0, 88.5): ring is not
+    closed"``.
+    """

@@ -1,0 +1,158 @@
+"""Terrain surfaces on a TIN: location, linear heights, rasters, contours.
+
+A :class:`Tin` is a triangulation with one height per vertex, e.g. the
+result of :func:`breakline.triangulate` with (n, 3) points, possibly with
+triangles removed (lakes, outside a boundary). The kernels run in C++
+(``breakline._core.TinIndex``, built on first use) with the GIL released.
+
+Which triangle owns a point on a shared edge or vertex is decided exactly
+and consistently (see ``core/include/blcore/tin.hpp``): interior edges by the
+top-left rule of rasterizers, boundary edges inclusively. ``locate``,
+``interpolate_linear`` and ``rasterize`` all use that rule, so a pixel always
+equals ``interpolate_linear`` at its centre, cast to float32.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _core
+from .triangulation import Triangulation
+
+__all__ = ["Tin"]
+
+Contour = tuple[npt.NDArray[np.float64], bool]
+
+
+def _points(points: npt.ArrayLike, name: str) -> npt.NDArray[np.float64]:
+    arr = np.asarray(points, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] < 2:
+        raise ValueError(f"{name} must be an (n, 2) array, got shape {arr.shape}")
+    return np.ascontiguousarray(arr[:, :2])
+
+
+def _table(values: npt.ArrayLike, cols: int, name: str) -> npt.NDArray[np.int32]:
+    arr = np.asarray(values)
+    if arr.size == 0:
+        return np.empty((0, cols), dtype=np.int32)
+    if arr.ndim != 2 or arr.shape[1] != cols or arr.dtype.kind not in "iu":
+        raise ValueError(f"{name} must be an (n, {cols}) integer array, got {arr.dtype} {arr.shape}")
+    return np.ascontiguousarray(arr, dtype=np.int32)
+
+
+@dataclass(frozen=True, eq=False)
+class Tin:
+    """A TIN: (N, 2) vertices, (N,) z, (T, 3) CCW triangles and their neighbours.
+
+    ``neighbors[t, i]`` is the triangle across the edge opposite
+    ``triangles[t, i]``, or -1 on the TIN's boundary (hull, holes).
+    """
+
+    vertices: npt.NDArray[np.float64]
+    z: npt.NDArray[np.float64]
+    triangles: npt.NDArray[np.int32]
+    neighbors: npt.NDArray[np.int32]
+    _index: list[_core.TinIndex] = field(default_factory=list, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "vertices", _points(self.vertices, "vertices"))
+        z = np.ascontiguousarray(self.z, dtype=np.float64)
+        if z.shape != (self.vertices.shape[0],):
+            raise ValueError(f"z must have shape ({self.vertices.shape[0]},), got {z.shape}")
+        object.__setattr__(self, "z", z)
+        object.__setattr__(self, "triangles", _table(self.triangles, 3, "triangles"))
+        object.__setattr__(self, "neighbors", _table(self.neighbors, 3, "neighbors"))
+
+    @classmethod
+    def from_triangulation(
+        cls, tri: Triangulation, z: npt.ArrayLike | None = None
+    ) -> Tin:
+        """The TIN of ``tri``; z defaults to its third vertex column."""
+        if z is None:
+            if tri.vertices.shape[1] != 3:
+                raise ValueError("the triangulation has no z column; pass z")
+            z = tri.vertices[:, 2]
+        return cls(tri.vertices[:, :2], np.asarray(z), tri.triangles, tri.neighbors)
+
+    @property
+    def index(self) -> _core.TinIndex:
+        """The C++ location index (built on first use; O(N + T))."""
+        if not self._index:
+            self._index.append(_core.TinIndex(self.vertices, self.triangles, self.neighbors))
+        return self._index[0]
+
+    def locate(self, points: npt.ArrayLike) -> npt.NDArray[np.int32]:
+        """Triangle id owning each (x, y) point, -1 outside the TIN (or NaN)."""
+        return self.index.locate(_points(points, "points"))
+
+    def interpolate_linear(self, points: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Facet-linear height at each point; NaN outside; exactly z[v] at vertex v."""
+        return self.index.interpolate_linear(self.z, _points(points, "points"))
+
+    def rasterize(
+        self,
+        transform: Sequence[float],
+        shape: tuple[int, int],
+        rows: tuple[int, int] | None = None,
+        threads: int = 0,
+    ) -> npt.NDArray[np.float32]:
+        """The linear surface sampled at pixel centres of a north-up grid.
+
+        Args:
+            transform: affine ``(a, b, c, d, e, f)`` mapping (col, row) to
+                ``x = a*col + b*row + c``, ``y = d*col + e*row + f``, in
+                GDAL/rasterio order (an ``affine.Affine`` works). Must be
+                north-up: ``b == d == 0``, ``a > 0``, ``e < 0``.
+            shape: (height, width) of the whole raster.
+            rows: optional window ``(row_begin, row_end)`` of the raster to
+                compute; a huge raster can be written window by window and
+                the pieces are bit-identical to one call.
+            threads: worker threads; 0 uses every core.
+
+        Returns:
+            float32 array of shape (row_end - row_begin, width); pixel (r, c)
+            is the height at (c + (col + 0.5) * a, f + (row + 0.5) * e), NaN
+            where no triangle covers the centre.
+        """
+        a, b, c, d, e, f = (float(v) for v in tuple(transform)[:6])
+        if b != 0 or d != 0 or not a > 0 or not e < 0:
+            raise ValueError(
+                f"transform must be north-up (b == d == 0, a > 0, e < 0), got {(a, b, c, d, e, f)}"
+            )
+        height, width = (int(v) for v in shape)
+        row_begin, row_end = (0, height) if rows is None else (int(rows[0]), int(rows[1]))
+        return self.index.rasterize(
+            self.z, c, f, a, -e, width, height, row_begin, row_end, threads
+        )
+
+    def contours(self, levels: npt.ArrayLike) -> list[tuple[float, list[Contour]]]:
+        """Contour lines traced exactly on the facets, one entry per level.
+
+        Returns ``[(level, [(coords, closed), ...]), ...]`` in the order of
+        ``levels``; coords is a (k, 2) float64 polyline with higher ground on
+        its left, and a closed ring repeats its first point at the end. Open
+        lines end on the TIN's boundary. A vertex with z >= level counts as
+        above it, so lines through vertices at the level are unbroken and
+        flat triangles at the level add nothing.
+        """
+        lv = np.ascontiguousarray(np.atleast_1d(np.asarray(levels, dtype=np.float64)))
+        if lv.ndim != 1:
+            raise ValueError(f"levels must be a 1-d sequence, got shape {lv.shape}")
+        traced = self.index.contours(self.z, lv)
+        return [
+            (float(h), list(zip(coords, closed, strict=True)))
+            for h, (coords, closed) in zip(lv, traced, strict=True)
+        ]
+
+    def regions(self, constrained_edges: npt.ArrayLike) -> npt.NDArray[np.int32]:
+        """(T,) region label per triangle; regions are separated by constrained edges.
+
+        Labels are 0, 1, ... in order of each region's lowest triangle id;
+        classify a region (e.g. inside a lake) with one test on one of its
+        triangles.
+        """
+        return self.index.label_regions(_table(constrained_edges, 2, "constrained_edges"))
