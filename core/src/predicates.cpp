@@ -213,6 +213,40 @@ double clamp01(double t) {
   return t;
 }
 
+// Exact incircle by integer arithmetic when the six coordinate differences
+// are integer multiples of one power of two spanning at most 30 bits, as on
+// integer or dyadic grids (cocircular lattices: the case that needs the
+// exact path most often). Then lifts and minors are below 2^61, their
+// products below 2^122 and the sum of three below 2^124: no overflow in
+// 128 bits. Returns false (and does nothing) when the data do not fit.
+__extension__ typedef __int128 int128;
+bool incircle_small_integers(const double* d, double& result) {
+  int e;
+  if (!max_exponent(d, 6, e)) {
+    result = 0.0;
+    return true;
+  }
+  // max|d| < 2^e; scaled by 2^(30-e) every |value| < 2^30. The scaling is
+  // exact (power of two, normalized range) and an integer check per value
+  // tells whether the data lie on that grid.
+  const double f = std::ldexp(1.0, 30 - e);
+  std::int64_t q[6];
+  for (int i = 0; i < 6; ++i) {
+    const double v = d[i] * f;
+    if (v != std::trunc(v)) return false;
+    q[i] = static_cast<std::int64_t>(v);
+  }
+  const auto lift = [](std::int64_t x, std::int64_t y) { return int128{x} * x + int128{y} * y; };
+  const auto minor = [](std::int64_t p, std::int64_t q2, std::int64_t r, std::int64_t t) {
+    return int128{p} * q2 - int128{r} * t;
+  };
+  const int128 la = lift(q[0], q[1]), lb = lift(q[2], q[3]), lc = lift(q[4], q[5]);
+  const int128 det = la * minor(q[2], q[5], q[4], q[3]) + lb * minor(q[4], q[1], q[0], q[5]) +
+                     lc * minor(q[0], q[3], q[2], q[1]);
+  result = det > 0 ? 1.0 : det < 0 ? -1.0 : 0.0;
+  return true;
+}
+
 }  // namespace
 
 namespace detail {
@@ -242,6 +276,8 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
   double tmp[512], sc[64];
   if (adxt == 0.0 && bdxt == 0.0 && cdxt == 0.0 && adyt == 0.0 && bdyt == 0.0 &&
       cdyt == 0.0) {
+    const double diffs[6] = {adx, ady, bdx, bdy, cdx, cdy};
+    if (double r; incircle_small_integers(diffs, r)) return r;
     // Differences exact: det = alift*(bdx cdy - cdx bdy) + blift*(cdx ady -
     // adx cdy) + clift*(adx bdy - bdx ady); each product <= 4x4 -> 32 terms.
     double m[4], l[4], t1[32], t2[32], t3[32], s12[64], det[96];

@@ -709,3 +709,33 @@ TEST_CASE(intersection_ties_round_to_even) {
   CHECK_EQ(x.point.x, 500001.00080000004);
   CHECK_EQ(x.point.y, 5000000.0006);
 }
+
+// The integer fast path of the exact incircle (differences on a common
+// power-of-two grid spanning <= 30 bits) against the oracle: random small
+// integer and dyadic points, many of them cocircular, at several offsets
+// and scales, and values just past the 30-bit limit (which must fall back).
+TEST_CASE(incircle_integer_path_matches_oracle) {
+  std::mt19937_64 rng(11);
+  long disagreements = 0, zeros = 0, cases = 0;
+  for (const double scale : {1.0, 0.25, 1024.0, 0x1p-20}) {
+    for (const double offset : {0.0, 1000.0, 5e6}) {
+      for (const std::int64_t range : {std::int64_t{4}, std::int64_t{1} << 29, std::int64_t{3} << 29}) {
+        std::uniform_int_distribution<std::int64_t> pick(-range, range);
+        for (int i = 0; i < 400; ++i) {
+          Vec2 p[4];
+          for (auto& q : p) {
+            q = {offset + scale * static_cast<double>(pick(rng)),
+                 offset + scale * static_cast<double>(pick(rng))};
+          }
+          const int got = sign_of(blcore::incircle(p[0], p[1], p[2], p[3]));
+          const int truth = incircle_sign(p[0], p[1], p[2], p[3]);
+          ++cases;
+          zeros += truth == 0;
+          disagreements += got != truth;
+        }
+      }
+    }
+  }
+  CHECK_EQ(disagreements, 0L);
+  CHECK_MSG(zeros > 100, "only " << zeros << " cocircular cases of " << cases);
+}
