@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "blcore/contour.hpp"
+#include "blcore/natural_neighbor.hpp"
 #include "blcore/rasterize.hpp"
 #include "blcore/regions.hpp"
 #include "blcore/tin.hpp"
@@ -65,6 +66,24 @@ nb::object interpolate_linear(const TinIndex& tin, ValuesIn z, PointsIn queries)
     out = tin.interpolate_linear(values(z), points(queries));
   }
   return blpy::column<double>(std::move(out));
+}
+
+nb::object interpolate_natural_neighbor(const TinIndex& tin, ValuesIn z, PointsIn queries,
+                                        EdgesIn constrained_edges, bool with_stats) {
+  std::vector<double> out;
+  blcore::NaturalNeighborStats stats;
+  {
+    nb::gil_scoped_release unlocked;
+    out = blcore::interpolate_natural_neighbor(tin, values(z), pairs(constrained_edges),
+                                               points(queries), &stats);
+  }
+  nb::object values_out = blpy::column<double>(std::move(out));
+  if (!with_stats) return values_out;
+  nb::dict counts;
+  counts["sibson"] = stats.sibson;
+  counts["linear_fallback"] = stats.linear_fallback;
+  counts["outside"] = stats.outside;
+  return nb::make_tuple(values_out, counts);
 }
 
 nb::object rasterize(const TinIndex& tin, ValuesIn z, double x0, double y_top, double dx,
@@ -124,6 +143,12 @@ void bind_terrain(nb::module_& m) {
       .def("interpolate_linear", &interpolate_linear, nb::arg("z"), nb::arg("queries"),
            "z: (N,) float64; queries: (Q, 2) float64 -> (Q,) float64 facet-linear heights, "
            "NaN outside; exactly z[v] at vertex v.")
+      .def("interpolate_natural_neighbor", &interpolate_natural_neighbor, nb::arg("z"),
+           nb::arg("queries"), nb::arg("constrained_edges"), nb::arg("with_stats") = false,
+           "Sibson natural neighbour heights (Q,) float64 from the constrained cavity: "
+           "never across a constrained edge; linear where Sibson is undefined (on a "
+           "constraint, next to the TIN boundary); NaN outside. with_stats=True also "
+           "returns a dict of how many queries took each path.")
       .def("rasterize", &rasterize, nb::arg("z"), nb::arg("x0"), nb::arg("y_top"),
            nb::arg("dx"), nb::arg("dy"), nb::arg("width"), nb::arg("height"),
            nb::arg("row_begin"), nb::arg("row_end"), nb::arg("threads") = 0,

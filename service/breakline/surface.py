@@ -274,14 +274,20 @@ class Surface:
 
         Args:
             xy: (m, 2) x, y (extra columns are ignored).
-            method: ``"linear"``: linear in the triangle containing the point.
+            method: ``"linear"``: linear in the triangle containing the point;
+                ``"natural_neighbor"``: Sibson's natural-neighbour interpolation,
+                whose insertion cavity stops at breaklines (so no height leaks
+                across one); on a breakline, and where the cavity reaches the
+                surface boundary, it equals the linear value.
             crs: the CRS of ``xy``; default the surface's working CRS.
 
         Returns:
             (m,) float64.
         """
-        if method != "linear":
-            raise ValueError(f"unknown method {method!r}; supported: 'linear'")
+        if method not in ("linear", "natural_neighbor"):
+            raise ValueError(
+                f"unknown method {method!r}; supported: 'linear', 'natural_neighbor'"
+            )
         q = np.asarray(xy, dtype=np.float64)
         if q.ndim == 1 and q.shape[0] >= 2:
             q = q[None, :]
@@ -294,10 +300,72 @@ class Surface:
             q = _crs.transform_xy(q, crs, self.crs)
         if self.triangles.shape[0] == 0 or q.shape[0] == 0:
             return np.full(q.shape[0], np.nan)
+        if method == "natural_neighbor":
+            # Sibson from the constrained cavity: never across a breakline.
+            return np.array(
+                self.tin.interpolate_natural_neighbor(q, self.constrained_edges), dtype=np.float64
+            )
         # Flat (lake) triangles give exactly their level: the kernel
         # interpolates relative to one corner's z.
         z = np.array(self.tin.interpolate_linear(q), dtype=np.float64)
         return z
+
+    def grid(
+        self,
+        resolution: float | None = None,
+        shape: tuple[int, int] | None = None,
+        bounds: tuple[float, float, float, float] | None = None,
+    ) -> tuple[npt.NDArray[np.float32], Any]:
+        """The surface on a north-up grid: (float32 (rows, cols), ``affine.Affine``).
+
+        Pixel centres sampled, NaN outside; at most one of ``resolution``
+        and ``shape``; default bounds: the surface's box snapped outward to
+        the resolution. See :func:`breakline.rasters.grid`.
+        """
+        from . import rasters
+
+        return rasters.grid(self, resolution, shape, bounds)
+
+    def to_geotiff(
+        self,
+        path: str | os.PathLike[str],
+        resolution: float | None = None,
+        shape: tuple[int, int] | None = None,
+        bounds: tuple[float, float, float, float] | None = None,
+        crs: _crs.CrsLike | None = None,
+        **options: Any,
+    ) -> Any:
+        """Write a float32 Cloud-Optimized GeoTIFF (nodata NaN), window by window.
+
+        See :func:`breakline.rasters.write_geotiff` (``options``: ``cog``,
+        ``progress``); returns the :class:`~breakline.rasters.GridSpec` written.
+        """
+        from . import rasters
+
+        return rasters.write_geotiff(self, path, resolution, shape, bounds, crs, **options)
+
+    def contours(
+        self,
+        interval: float | None = None,
+        base: float = 0.0,
+        levels: Sequence[float] | None = None,
+        index_every: int | None = None,
+        method: str = "tin",
+        crs: _crs.CrsLike | None = None,
+        bands: bool = False,
+        **options: Any,
+    ) -> dict[str, Any]:
+        """Contour lines as a GeoJSON FeatureCollection of LineStrings.
+
+        Properties ``elevation``, ``index``, ``closed``; coordinates in the
+        surface CRS unless ``crs``. See :func:`breakline.contours.contours`
+        (``options``: ``resolution``, ``shape`` for ``method="raster"``).
+        """
+        from . import contours
+
+        return contours.contours(
+            self, interval, base, levels, index_every, method, crs, bands, **options
+        )
 
     def diagnostics(self, crs: _crs.CrsLike | None = None) -> dict[str, Any]:
         """Every conflict as a GeoJSON FeatureCollection of Point features.
@@ -328,6 +396,39 @@ class Surface:
             for c, (x, y) in zip(items, xy, strict=True)
         ]
         return {"type": "FeatureCollection", "features": feats}
+
+    def mesh(self, format: str, path: str | os.PathLike[str] | None = None, **options: Any) -> bytes | None:
+        """The TIN as a mesh file: ``"ply"``, ``"vtp"``, ``"stl"``, ``"obj"``,
+        ``"landxml"`` or ``"geojson"``; see :func:`breakline.meshes.write_mesh`.
+
+        Returns the file's bytes, or None when written to ``path``.
+        """
+        from . import meshes
+
+        return meshes.write_mesh(self, format, path, **options)
+
+    def preview(
+        self, path: str | os.PathLike[str] | None = None, size: tuple[int, int] = (1200, 900), **options: Any
+    ) -> bytes:
+        """A PNG picture of the surface (shaded relief, contours, breaklines,
+        lakes); see :func:`breakline.preview.render_png`. Also written to
+        ``path`` if given."""
+        from . import preview
+
+        return preview.render_png(self, path, size=size, **options)
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the surface to a single binary file (atomically); see :mod:`breakline.storage`."""
+        from . import storage
+
+        storage.save(self, path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], verify: bool = True) -> Surface:
+        """A surface saved by :meth:`save`, arrays memory-mapped read-only, not re-triangulated."""
+        from . import storage
+
+        return storage.load(cls, path, verify=verify)
 
     def __repr__(self) -> str:
         crs = self.crs.to_string() if self.crs is not None else "no CRS"

@@ -93,6 +93,22 @@ class Tin:
         """Facet-linear height at each point; NaN outside; exactly z[v] at vertex v."""
         return self.index.interpolate_linear(self.z, _points(points, "points"))
 
+    def interpolate_natural_neighbor(
+        self, points: npt.ArrayLike, constrained_edges: npt.ArrayLike | None = None
+    ) -> npt.NDArray[np.float64]:
+        """Sibson natural-neighbour height at each point; NaN outside.
+
+        The insertion cavity never crosses ``constrained_edges`` ((E, 2)
+        vertex pairs: breaklines), so heights do not leak across a break.
+        Where Sibson's coordinates are undefined (on a constrained edge, or
+        when the cavity reaches the TIN boundary) the facet-linear value is
+        returned; on a breakline that is exactly the line's own height.
+        """
+        edges = np.empty((0, 2), np.int32) if constrained_edges is None else constrained_edges
+        return self.index.interpolate_natural_neighbor(
+            self.z, _points(points, "points"), np.ascontiguousarray(edges, dtype=np.int32)
+        )
+
     def rasterize(
         self,
         transform: Sequence[float],
