@@ -28,17 +28,14 @@ using blcore::Index;
 using blpy::column;
 using blpy::table;
 
-using PointsIn = nb::ndarray<const double, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
-using ZIn = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using SegmentsIn = nb::ndarray<const Index, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using blpy::EdgesIn;
+using blpy::PointsIn;
+using blpy::ValuesIn;
 
-nb::dict triangulate(PointsIn points, std::optional<ZIn> z, SegmentsIn segments) {
-  const std::span<const blcore::Vec2> pts(reinterpret_cast<const blcore::Vec2*>(points.data()),
-                                          points.shape(0));
-  std::span<const double> zs;
-  if (z) zs = std::span<const double>(z->data(), z->shape(0));
-  const std::span<const std::array<Index, 2>> segs(
-      reinterpret_cast<const std::array<Index, 2>*>(segments.data()), segments.shape(0));
+nb::dict triangulate(PointsIn points, std::optional<ValuesIn> z, EdgesIn segments) {
+  const std::span<const blcore::Vec2> pts = blpy::points(points);
+  const std::span<const double> zs = z ? blpy::values(*z) : std::span<const double>{};
+  const std::span<const std::array<Index, 2>> segs = blpy::pairs(segments);
 
   blcore::CdtResult r;
   {

@@ -1,17 +1,39 @@
-// Handing C++ result buffers to numpy without copies: the std::vector is
-// moved to the heap and owned by a capsule that numpy's array keeps alive.
+// Arrays across the binding boundary. Inputs: the accepted numpy layouts
+// (C-contiguous, CPU), read in place as spans. Outputs: C++ result buffers
+// handed to numpy without copies (the std::vector is moved to the heap and
+// owned by a capsule that numpy's array keeps alive).
 #pragma once
 
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
+#include <array>
 #include <cstddef>
+#include <span>
 #include <utility>
 #include <vector>
+
+#include "blcore/cdt.hpp"
 
 namespace blpy {
 
 namespace nb = nanobind;
+
+using PointsIn = nb::ndarray<const double, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+using ValuesIn = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using TrianglesIn = nb::ndarray<const blcore::Index, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using EdgesIn = nb::ndarray<const blcore::Index, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
+
+inline std::span<const blcore::Vec2> points(const PointsIn& a) {
+  return {reinterpret_cast<const blcore::Vec2*>(a.data()), a.shape(0)};
+}
+inline std::span<const double> values(const ValuesIn& a) { return {a.data(), a.shape(0)}; }
+inline std::span<const std::array<blcore::Index, 3>> triples(const TrianglesIn& a) {
+  return {reinterpret_cast<const std::array<blcore::Index, 3>*>(a.data()), a.shape(0)};
+}
+inline std::span<const std::array<blcore::Index, 2>> pairs(const EdgesIn& a) {
+  return {reinterpret_cast<const std::array<blcore::Index, 2>*>(a.data()), a.shape(0)};
+}
 
 template <class T>
 nb::capsule owner_of(std::vector<T>* heap) {

@@ -29,21 +29,14 @@ using blcore::Index;
 using blcore::TinIndex;
 using blcore::Vec2;
 
-using PointsIn = nb::ndarray<const double, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
-using ValuesIn = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using TrianglesIn = nb::ndarray<const Index, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
-using EdgesIn = nb::ndarray<const Index, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
-
-std::span<const Vec2> points(const PointsIn& a) {
-  return {reinterpret_cast<const Vec2*>(a.data()), a.shape(0)};
-}
-std::span<const double> values(const ValuesIn& a) { return {a.data(), a.shape(0)}; }
-std::span<const std::array<Index, 3>> triples(const TrianglesIn& a) {
-  return {reinterpret_cast<const std::array<Index, 3>*>(a.data()), a.shape(0)};
-}
-std::span<const std::array<Index, 2>> pairs(const EdgesIn& a) {
-  return {reinterpret_cast<const std::array<Index, 2>*>(a.data()), a.shape(0)};
-}
+using blpy::EdgesIn;
+using blpy::pairs;
+using blpy::points;
+using blpy::PointsIn;
+using blpy::TrianglesIn;
+using blpy::triples;
+using blpy::values;
+using blpy::ValuesIn;
 
 void init(TinIndex* self, PointsIn vertices, TrianglesIn triangles, TrianglesIn neighbors) {
   nb::gil_scoped_release unlocked;
