@@ -68,7 +68,10 @@ double pow2(int k) {  // 2^k, REQUIRES -1022 <= k <= 1023
 // E with max|v| * 2^-E in [0.5, 1); returns false if all v are 0.
 bool max_exponent(const double* v, int n, int& e) {
   double m = 0.0;
-  for (int i = 0; i < n; ++i) m = std::fmax(m, std::fabs(v[i]));
+  for (int i = 0; i < n; ++i) {
+    const double a = std::fabs(v[i]);
+    m = a > m ? a : m;  // not std::fmax: no NaN here, and it is an out-of-line call
+  }
   if (m == 0.0) return false;
   std::frexp(m, &e);
   return true;
