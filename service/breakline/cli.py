@@ -1,13 +1,30 @@
 """Command-line interface for Breakline (``breakline`` console script).
 
-Minimal skeleton; extend with real subcommands.
+Every surface command reads one or more input files (GeoJSON, CSV/XYZ,
+LAS/LAZ), merged into one surface with :meth:`Surface.from_files`, and
+writes one output file. User errors (bad input, bad options, unreadable
+or unwritable files) print one line, ``breakline: error: <message>``, on
+stderr and exit with status 2; a progress bar is drawn on stderr for long
+work when stderr is a terminal (``--quiet`` turns it off).
+
+``--crs`` is the CRS of the *inputs* that carry none (CSV/XYZ, LAS without
+one in its header); outputs are in the surface's working CRS (the
+inputs' projected CRS, or the UTM zone for lon/lat input) unless
+``--out-crs`` says otherwise.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import math
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+# Status for every user error (argparse uses it for bad usage too).
+EXIT_USAGE = 2
 
 
 def _version() -> str:
@@ -28,14 +45,343 @@ def _core_version() -> str:
     return str(fn()) if callable(fn) else "unknown"
 
 
+# --------------------------------------------------------------------------- helpers
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
+    return v
+
+
+def _finite_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return v
+
+
+def _check_output(path: str) -> None:
+    """Fail before the (slow) surface build when the output cannot be written."""
+    parent = Path(path).parent
+    if not parent.is_dir():
+        raise OSError(f"cannot write {path}: directory {str(parent)!r} does not exist")
+
+
+def _surface(args: argparse.Namespace) -> Any:
+    from .surface import Surface
+
+    _check_output(args.output)
+
+    options: dict[str, Any] = {}
+    if args.max_edge_length is not None:
+        options["max_edge_length"] = args.max_edge_length
+    surface = Surface.from_files(args.inputs, crs=args.crs, **options)
+    if not args.quiet:
+        # the full list is in Surface.diagnostics(); a terminal gets a taste
+        for w in surface.warnings[:3]:
+            print(f"breakline: warning: {w}", file=sys.stderr)
+        if len(surface.warnings) > 3:
+            print(f"breakline: warning: ... and {len(surface.warnings) - 3} more", file=sys.stderr)
+    return surface
+
+
+def _progress(args: argparse.Namespace) -> Any:
+    if args.quiet:
+        return None
+    from .progress import TerminalBar
+
+    return TerminalBar()
+
+
+# --------------------------------------------------------------------------- commands
+
+
+def _cmd_dem(args: argparse.Namespace) -> int:
+    if args.bounds:
+        from .rasters import grid_spec
+
+        grid_spec(tuple(args.bounds), args.resolution, tuple(args.shape) if args.shape else None)  # validate now
+    surface = _surface(args)
+    spec = surface.to_geotiff(
+        args.output,
+        resolution=args.resolution,
+        shape=tuple(args.shape) if args.shape else None,
+        bounds=tuple(args.bounds) if args.bounds else None,
+        crs=args.out_crs,
+        cog=not args.no_cog,
+        progress=_progress(args),
+    )
+    if not args.quiet:
+        h, w = spec.shape
+        px = f"{spec.transform.a:g} x {-spec.transform.e:g}"
+        print(f"breakline: wrote {args.output} ({w} x {h} px of {px})", file=sys.stderr)
+    return 0
+
+
+def _cmd_contours(args: argparse.Namespace) -> int:
+    from .contours import write_geojson
+
+    if args.method == "tin" and args.resolution is not None:
+        raise ValueError("--resolution applies to --method raster only")
+    surface = _surface(args)
+    fc = surface.contours(
+        args.interval,
+        base=args.base,
+        index_every=args.index_every,
+        method=args.method,
+        crs=args.out_crs,
+        resolution=args.resolution,
+    )
+    write_geojson(fc, args.output)
+    if not args.quiet:
+        print(f"breakline: wrote {args.output} ({len(fc['features'])} lines)", file=sys.stderr)
+    return 0
+
+
+_X_NAMES = ("x", "e", "easting", "lon", "longitude")
+_Y_NAMES = ("y", "n", "northing", "lat", "latitude")
+
+
+def _read_xy(path: str) -> tuple[list[str], list[str], list[float], list[float]]:
+    """x and y of a CSV file: (x texts, y texts, x, y); header optional.
+
+    Columns from a header (x/e/easting/lon, y/n/northing/lat; else the
+    first two), or the first two without one. The texts are kept so the
+    output repeats the input coordinates exactly.
+    """
+    from .errors import InputError
+
+    name = Path(path).name
+    with open(path, newline="", encoding="utf-8-sig") as f:
+        sample = f.read(4096)
+        f.seek(0)
+        delim = next((d for d in (",", ";", "\t") if d in sample), None)
+        rows = csv.reader(f, delimiter=delim) if delim else (line.split() for line in f)
+        xs_t: list[str] = []
+        ys_t: list[str] = []
+        ix, iy, first = 0, 1, True
+        for n, row in enumerate(rows, start=1):
+            row = [c.strip() for c in row]
+            if not row or not any(row) or row[0].startswith("#"):
+                continue
+            if first:
+                first = False
+                try:
+                    float(row[0]), float(row[1])
+                except (ValueError, IndexError):
+                    low = [c.lower() for c in row]
+                    ix = next((low.index(k) for k in _X_NAMES if k in low), 0)
+                    iy = next((low.index(k) for k in _Y_NAMES if k in low), 1)
+                    continue
+            try:
+                xt, yt = row[ix], row[iy]
+                float(xt), float(yt)
+            except (ValueError, IndexError):
+                raise InputError(f"{name}: line {n}: expected numbers x, y, got {row!r}") from None
+            xs_t.append(xt)
+            ys_t.append(yt)
+    return xs_t, ys_t, [float(v) for v in xs_t], [float(v) for v in ys_t]
+
+
+def _cmd_sample(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    xs_t, ys_t, xs, ys = _read_xy(args.points)
+    surface = _surface(args)
+    xy = np.column_stack([np.asarray(xs, dtype=np.float64), np.asarray(ys, dtype=np.float64)]).reshape(-1, 2)
+    z = surface.elevations(xy, crs=args.points_crs)
+    with open(args.output, "w", newline="", encoding="utf-8") as f:
+        out = csv.writer(f)
+        out.writerow(["x", "y", "z"])
+        for xt, yt, zv in zip(xs_t, ys_t, z.tolist(), strict=True):
+            out.writerow([xt, yt, repr(zv) if math.isfinite(zv) else ""])
+    if not args.quiet:
+        outside = int(np.isnan(z).sum())
+        print(f"breakline: wrote {args.output} ({z.size} points, {outside} outside the surface)", file=sys.stderr)
+    return 0
+
+
+MESH_FORMATS = ("ply", "vtp", "stl", "obj", "landxml", "geojson")  # breakline.meshes.FORMATS, without importing it
+
+
+def _cmd_mesh(args: argparse.Namespace) -> int:
+    fmt = args.format
+    if fmt is None:
+        ext = Path(args.output).suffix.lower().lstrip(".")
+        fmt = {"xml": "landxml", "json": "geojson"}.get(ext, ext)
+        if fmt not in MESH_FORMATS:
+            raise ValueError(f"cannot tell the mesh format from {args.output!r}; give --format")
+    surface = _surface(args)
+    surface.mesh(fmt, args.output, **({"offset": "auto"} if args.offset_auto else {}))
+    if not args.quiet:
+        print(f"breakline: wrote {args.output} ({fmt}, {surface.triangles.shape[0]} triangles)", file=sys.stderr)
+    return 0
+
+
+def _cmd_preview(args: argparse.Namespace) -> int:
+    surface = _surface(args)
+    options = {"interval": args.interval} if args.interval is not None else {}
+    surface.preview(args.output, size=tuple(args.size), **options)
+    if not args.quiet:
+        print(f"breakline: wrote {args.output}", file=sys.stderr)
+    return 0
+
+
+# --------------------------------------------------------------------------- parser
+
+
+def _add_inputs(p: argparse.ArgumentParser) -> None:
+    p.add_argument("inputs", nargs="+", metavar="INPUT", help="GeoJSON, CSV/XYZ or LAS/LAZ files, merged")
+    p.add_argument(
+        "--crs",
+        metavar="CRS",
+        help="CRS of inputs that carry none (CSV/XYZ; LAS without one), e.g. EPSG:32616; "
+        "GeoJSON follows its 'crs' member, else WGS84 lon/lat",
+    )
+    p.add_argument(
+        "--max-edge-length",
+        type=_positive_float,
+        metavar="L",
+        help="trim hull triangles whose outer edge is longer than L (x, y units)",
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, warnings or summary")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="breakline",
-        description="Constrained Delaunay triangulation of survey points with breaklines.",
+        description="Terrain surfaces (TINs) from survey points, breaklines and lakes: "
+        "DEMs, contours and spot heights. User errors exit with status 2.",
+        epilog="Run 'breakline COMMAND --help' for the options of a command.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.add_parser("version", help="print the package and core versions")
+
+    dem = sub.add_parser(
+        "dem",
+        help="write a DEM (float32 Cloud-Optimized GeoTIFF, nodata NaN)",
+        description="Sample the surface at pixel centres of a north-up grid and write a float32 "
+        "Cloud-Optimized GeoTIFF (nodata NaN outside the surface), window by window.",
+    )
+    _add_inputs(dem)
+    dem.add_argument("-o", "--output", required=True, metavar="DEM.tif", help="output GeoTIFF")
+    size = dem.add_mutually_exclusive_group()
+    size.add_argument("--resolution", type=_positive_float, metavar="R", help="pixel size (output CRS units)")
+    size.add_argument(
+        "--shape", type=_positive_int, nargs=2, metavar=("ROWS", "COLS"), help="raster size in pixels"
+    )
+    dem.add_argument(
+        "--bounds",
+        type=_finite_float,
+        nargs=4,
+        metavar=("XMIN", "YMIN", "XMAX", "YMAX"),
+        help="area to cover (output CRS); default the surface's box, snapped to the resolution",
+    )
+    dem.add_argument("--out-crs", metavar="CRS", help="CRS of the raster; default the surface's working CRS")
+    dem.add_argument("--no-cog", action="store_true", help="plain tiled GeoTIFF without overviews")
+    dem.set_defaults(func=_cmd_dem)
+
+    con = sub.add_parser(
+        "contours",
+        help="write contour lines (GeoJSON LineStrings)",
+        description="Trace contour lines and write them as GeoJSON LineString features with "
+        "properties elevation, index and closed.",
+    )
+    _add_inputs(con)
+    con.add_argument("-o", "--output", required=True, metavar="OUT.geojson", help="output GeoJSON")
+    con.add_argument("--interval", type=_positive_float, required=True, metavar="I", help="contour interval (z units)")
+    con.add_argument("--base", type=_finite_float, default=0.0, metavar="B", help="level counted from (default 0)")
+    con.add_argument(
+        "--index-every", type=_positive_int, metavar="K", help="mark every K-th level from the base as index"
+    )
+    con.add_argument(
+        "--method",
+        choices=("tin", "raster"),
+        default="tin",
+        help="tin: exact on the TIN (default); raster: marching squares on a grid",
+    )
+    con.add_argument("--resolution", type=_positive_float, metavar="R", help="grid pixel size for --method raster")
+    con.add_argument("--out-crs", metavar="CRS", help="CRS of the output; default the surface's working CRS")
+    con.set_defaults(func=_cmd_contours)
+
+    smp = sub.add_parser(
+        "sample",
+        help="surface heights at points (CSV x,y -> x,y,z)",
+        description="Read x, y from a CSV file (header optional; extra columns ignored) and write "
+        "x,y,z; z is empty where a point is outside the surface.",
+    )
+    _add_inputs(smp)
+    smp.add_argument("--points", required=True, metavar="PTS.csv", help="CSV of x, y")
+    smp.add_argument("-o", "--output", required=True, metavar="OUT.csv", help="output CSV")
+    smp.add_argument("--points-crs", metavar="CRS", help="CRS of the points; default the surface's working CRS")
+    smp.set_defaults(func=_cmd_sample)
+
+    # mesh and preview: thin front ends of Surface.mesh / Surface.preview
+    # (breakline.meshes, breakline.preview); their options live there.
+    mesh = sub.add_parser(
+        "mesh",
+        help="write the TIN as a mesh (PLY, VTP, STL, OBJ, LandXML, GeoJSON)",
+        description="Write the TIN's triangles (and, in LandXML, its breaklines) as a mesh file.",
+    )
+    _add_inputs(mesh)
+    mesh.add_argument("-o", "--output", required=True, metavar="OUT", help="output mesh file")
+    mesh.add_argument(
+        "--format",
+        choices=MESH_FORMATS,
+        help="mesh format; default from the output's extension (.xml: landxml, .json: geojson)",
+    )
+    mesh.add_argument(
+        "--offset-auto",
+        action="store_true",
+        help="coordinates relative to a local origin (keeps float32 formats, PLY/STL, precise)",
+    )
+    mesh.set_defaults(func=_cmd_mesh)
+
+    pre = sub.add_parser(
+        "preview",
+        help="write a PNG picture (shaded relief, contours, breaklines, lakes)",
+        description="Render a PNG preview of the surface: shaded relief, contours, breaklines and lakes.",
+    )
+    _add_inputs(pre)
+    pre.add_argument("-o", "--output", required=True, metavar="OUT.png", help="output PNG")
+    pre.add_argument(
+        "--size", type=_positive_int, nargs=2, default=(1200, 900), metavar=("W", "H"), help="pixels (1200 900)"
+    )
+    pre.add_argument("--interval", type=_positive_float, metavar="I", help="contour interval; default a nice one")
+    pre.set_defaults(func=_cmd_preview)
     return parser
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    """Exceptions that mean bad input or options, not a bug: one line, exit 2."""
+    from .errors import BreaklineError
+
+    errors: tuple[type[BaseException], ...] = (BreaklineError, ValueError, OSError)
+    try:
+        from pyproj.exceptions import ProjError
+
+        errors += (ProjError,)
+    except ImportError:  # pragma: no cover
+        pass
+    return errors
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -44,8 +390,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "version":
         print(f"breakline {_version()} (core {_core_version()})")
         return 0
-    parser.print_help()
-    return 0
+    if args.command is None:
+        parser.print_help()
+        return 0
+    try:
+        return int(args.func(args))
+    except ModuleNotFoundError as exc:  # an optional dependency (e.g. pyvista for PLY/VTP/STL)
+        print(f"{parser.prog}: error: this needs the Python package {exc.name!r}, which is not installed",
+              file=sys.stderr)
+        return EXIT_USAGE
+    except _user_errors() as exc:
+        message = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"{parser.prog}: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"{parser.prog}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -352,7 +352,6 @@ class Surface:
         index_every: int | None = None,
         method: str = "tin",
         crs: _crs.CrsLike | None = None,
-        bands: bool = False,
         **options: Any,
     ) -> dict[str, Any]:
         """Contour lines as a GeoJSON FeatureCollection of LineStrings.
@@ -360,11 +359,12 @@ class Surface:
         Properties ``elevation``, ``index``, ``closed``; coordinates in the
         surface CRS unless ``crs``. See :func:`breakline.contours.contours`
         (``options``: ``resolution``, ``shape`` for ``method="raster"``).
+        Filled bands between levels are not implemented yet.
         """
         from . import contours
 
         return contours.contours(
-            self, interval, base, levels, index_every, method, crs, bands, **options
+            self, interval, base, levels, index_every, method, crs, **options
         )
 
     def diagnostics(self, crs: _crs.CrsLike | None = None) -> dict[str, Any]:

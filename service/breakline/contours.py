@@ -1,0 +1,242 @@
+"""Contour lines of a surface as GeoJSON.
+
+Output (:func:`contours`): a GeoJSON FeatureCollection with one
+``LineString`` Feature per polyline (not one MultiLineString per level: a
+line is the unit that styling, labelling and simplification work on, and
+each carries its own ``closed`` flag). Properties:
+
+* ``elevation``: the level (z units);
+* ``index``: True on index contours, every ``index_every``-th level
+  counted from ``base`` (level ``base + k * interval`` with ``k``
+  divisible by ``index_every``); False when ``index_every`` is None;
+* ``closed``: the line is a ring (first point repeated at the end).
+
+Orientation: higher ground on the left of every line, so closed rings
+run counter-clockwise around hills and clockwise around hollows.
+
+Methods:
+
+* ``"tin"`` (default): traced exactly on the TIN's facets
+  (:meth:`breakline.tin.Tin.contours`): every vertex lies on a TIN edge at
+  the level, lines of different levels never cross, breaklines and lake
+  shores are honoured exactly. A vertex with z >= level counts as above,
+  so flat areas exactly at a level (a lake at its level) add no line.
+* ``"raster"``: marching squares (``skimage.measure.find_contours``) on
+  :meth:`Surface.grid` (pixel centres; NaN pixels are masked, so lines
+  stop at the edge of the data). Smoother looking, about one pixel from
+  the TIN lines, but blind to features smaller than a pixel.
+
+Coordinates are in the surface's CRS unless ``crs`` is given (transformed
+with pyproj, x, y order). Outside WGS84 lon/lat the collection carries the
+GeoJSON 2008 ``crs`` member (as GDAL and :func:`breakline.inputs.read_geojson`
+read it), since RFC 7946 readers would otherwise assume lon/lat.
+
+Filled bands (polygons between levels) are not implemented.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+
+from . import crs as _crs
+from .errors import InputError
+
+if TYPE_CHECKING:
+    from .surface import Surface
+
+__all__ = ["MAX_LEVELS", "contour_levels", "contours", "write_geojson"]
+
+#: Most levels one call traces (a guard against an interval far too small).
+MAX_LEVELS = 100_000
+
+Line = tuple[npt.NDArray[np.float64], bool]
+
+
+def _positive(value: Any, name: str) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return v
+
+
+def _tidy(h: float) -> float:
+    # base + k * interval carries binary noise (0.30000000000000004);
+    # 15 significant digits keep the decimal level the user meant.
+    return float(f"{h:.15g}")
+
+
+def contour_levels(zmin: float, zmax: float, interval: float, base: float = 0.0) -> npt.NDArray[np.float64]:
+    """Levels ``base + k * interval`` (k integer) with ``zmin < level <= zmax``.
+
+    A level at ``zmin`` is left out: nothing is below it, so it has no line.
+
+    Raises:
+        ValueError: interval not > 0, or more than :data:`MAX_LEVELS` levels.
+    """
+    step = _positive(interval, "interval")
+    if not (math.isfinite(base) and math.isfinite(zmin) and math.isfinite(zmax)):
+        raise ValueError(f"base and the z range must be finite, got {base!r}, {zmin!r}..{zmax!r}")
+    k0 = math.floor((zmin - base) / step)
+    k1 = math.floor((zmax - base) / step)
+    if k1 - k0 > MAX_LEVELS:
+        raise ValueError(
+            f"interval {interval!r} gives {k1 - k0} levels over z {zmin:g}..{zmax:g}; at most {MAX_LEVELS}"
+        )
+    lv = np.array([_tidy(base + k * step) for k in range(k0, k1 + 1)], dtype=np.float64)
+    return lv[(lv > zmin) & (lv <= zmax)]
+
+
+def _is_index(levels: npt.NDArray[np.float64], interval: float | None, base: float, every: int | None) -> list[bool]:
+    if every is None:
+        return [False] * levels.size
+    if isinstance(every, bool) or int(every) != every or every < 1:
+        raise ValueError(f"index_every must be an integer >= 1, got {every!r}")
+    if interval is None:
+        raise ValueError("index_every needs the interval the index contours are counted in")
+    k = (levels - base) / interval
+    kr = np.round(k)
+    on_step = np.abs(k - kr) <= 1e-9 * np.maximum(1.0, np.abs(k))
+    return [bool(o and int(r) % int(every) == 0) for o, r in zip(on_step, kr, strict=True)]
+
+
+def _tin_lines(surface: Surface, levels: npt.NDArray[np.float64]) -> list[list[Line]]:
+    return [lines for _, lines in surface.tin.contours(levels)]
+
+
+def _raster_lines(surface: Surface, levels: npt.NDArray[np.float64], **grid: Any) -> list[list[Line]]:
+    from skimage.measure import find_contours
+
+    img, t = surface.grid(**grid)
+    out: list[list[Line]] = []
+    for h in levels:
+        lines: list[Line] = []
+        # NaN pixels are masked by find_contours itself. 'high': higher
+        # pixels on the left in (row, col); (row, col) -> (x, y) is a
+        # rotation (rows run south, columns east), so also in x, y.
+        for rc in find_contours(img, float(h), positive_orientation="high"):
+            xy = np.column_stack([t.c + (rc[:, 1] + 0.5) * t.a, t.f + (rc[:, 0] + 0.5) * t.e])
+            lines.append((xy, bool(rc.shape[0] > 2 and np.array_equal(rc[0], rc[-1]))))
+        out.append(lines)
+    return out
+
+
+def _nondegenerate(line: Line) -> bool:
+    xy = line[0]
+    return bool(xy.shape[0] >= 2 and (xy != xy[0]).any())
+
+
+def _crs_member(crs: Any) -> dict[str, Any] | None:
+    c = _crs.as_crs(crs)
+    if c == _crs.as_crs(_crs.WGS84):
+        return None
+    auth = c.to_authority()
+    name = f"urn:ogc:def:crs:{auth[0]}::{auth[1]}" if auth else c.to_wkt()
+    return {"type": "name", "properties": {"name": name}}
+
+
+def contours(
+    surface: Surface,
+    interval: float | None = None,
+    base: float = 0.0,
+    levels: Sequence[float] | npt.ArrayLike | None = None,
+    index_every: int | None = None,
+    method: str = "tin",
+    crs: _crs.CrsLike | None = None,
+    *,
+    resolution: float | None = None,
+    shape: tuple[int, int] | None = None,
+) -> dict[str, Any]:
+    """Contour lines of ``surface`` as a GeoJSON FeatureCollection (module docstring).
+
+    Args:
+        surface: the surface.
+        interval: spacing of the levels (z units), from ``base``; levels
+            within the surface's z range. Exclusive with ``levels``.
+        base: the level the interval counts from (default 0).
+        levels: explicit levels instead (any order; duplicates dropped).
+            ``interval`` may still be given to count index contours.
+        index_every: mark every k-th level from ``base`` as ``index``.
+        method: ``"tin"`` (exact) or ``"raster"`` (marching squares on a grid).
+        crs: CRS of the output coordinates; default the surface's.
+        resolution, shape: the grid of ``method="raster"`` (see
+            :mod:`breakline.rasters`; default about 1000 px on the long side).
+
+    Features are ordered by level (ascending), then as traced.
+
+    Raises:
+        InputError: the surface has no triangles.
+        ValueError: bad interval / levels / index_every / method.
+    """
+    if method not in ("tin", "raster"):
+        raise ValueError(f"unknown contour method {method!r}; use 'tin' or 'raster'")
+    if method == "tin" and (resolution is not None or shape is not None):
+        raise ValueError("resolution and shape apply to method='raster' only")
+    if surface.triangles.shape[0] == 0:
+        raise InputError("the surface has no triangles, so it has no contours")
+    base = float(base)
+    if levels is not None:
+        lv = np.unique(np.asarray(levels, dtype=np.float64).ravel())
+        if not np.isfinite(lv).all():
+            raise ValueError("levels must be finite numbers")
+        step = _positive(interval, "interval") if interval is not None else None
+    elif interval is not None:
+        z = surface.tin.z[surface.triangles]
+        step = _positive(interval, "interval")
+        lv = contour_levels(float(z.min()), float(z.max()), step, base)
+    else:
+        raise ValueError("give an interval or levels")
+    index = _is_index(lv, step, base, index_every)
+    if lv.size == 0:
+        traced: list[list[Line]] = []
+    elif method == "tin":
+        traced = _tin_lines(surface, lv)
+    else:
+        traced = _raster_lines(surface, lv, resolution=resolution, shape=shape)
+
+    kept = [(i, ln) for i, lines in enumerate(traced) for ln in lines if _nondegenerate(ln)]
+    coords = [ln[0] for _, ln in kept]
+    if crs is not None and coords and not (surface.crs is not None and _crs.as_crs(crs) == surface.crs):
+        if surface.crs is None:
+            raise ValueError("this surface has no CRS, so crs= cannot be used")
+        # one transformation for all lines, split back afterwards
+        split = np.cumsum([c.shape[0] for c in coords])[:-1]
+        coords = np.split(_crs.transform_xy(np.concatenate(coords), surface.crs, crs), split)
+    feats = [
+        {
+            "type": "Feature",
+            "geometry": {"type": "LineString", "coordinates": xy.tolist()},
+            "properties": {"elevation": float(lv[i]), "index": index[i], "closed": closed},
+        }
+        for (i, (_, closed)), xy in zip(kept, coords, strict=True)
+    ]
+    fc: dict[str, Any] = {"type": "FeatureCollection", "features": feats}
+    out_crs = crs if crs is not None else surface.crs
+    member = _crs_member(out_crs) if out_crs is not None else None
+    if member is not None:
+        fc["crs"] = member
+    return fc
+
+
+def write_geojson(obj: Any, path: str | os.PathLike[str]) -> None:
+    """Write a GeoJSON object (dict) to ``path`` with orjson (fast for big collections).
+
+    Written to a temporary file beside ``path`` and renamed, so readers never
+    see a partial file. numpy scalars and arrays are serialised as numbers.
+    """
+    import orjson
+
+    data = orjson.dumps(obj, option=orjson.OPT_SERIALIZE_NUMPY)
+    out = Path(path)
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
