@@ -6,7 +6,7 @@ builtin type also derive from it (``InputError`` is a ``ValueError``).
 
 from __future__ import annotations
 
-__all__ = ["BreaklineError", "InputError"]
+__all__ = ["BreaklineError", "InputError", "StorageError"]
 
 
 class BreaklineError(Exception):
@@ -22,3 +22,9 @@ class InputError(BreaklineError, ValueError):
     e.g. ``"feature 3 (lake), ring 0, coordinate 7 (512.0, 88.5): ring is not
     closed"``.
     """
+
+
+class StorageError(BreaklineError, ValueError):
+    """A saved surface file cannot be read: not a Breakline file, an
+    unsupported format version, truncated or corrupted. The message names the
+    file and what is wrong with it."""

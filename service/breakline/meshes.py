@@ -1,0 +1,398 @@
+"""Mesh export of a surface's TIN: PLY, VTP, STL, OBJ, LandXML 1.2 and GeoJSON.
+
+Every format holds the triangles of :attr:`Surface.triangles` (CCW seen from
+above) and only the vertices they use, renumbered in their order in
+:attr:`Surface.vertices`. Coordinates are in the surface's working CRS
+(GeoJSON: WGS84 lon/lat by default, RFC 7946).
+
+``ply``, ``vtp``, ``stl``, ``obj``
+    Written by pyvista (VTK), binary where the format allows. VTP keeps
+    float64 points and a point array ``elevation`` (the true z, also when an
+    ``offset`` is applied) and the offset as field data ``offset``. PLY and
+    STL store float32 coordinates: at UTM magnitudes that is only 0.25-1 m
+    resolution, so pass ``offset="auto"`` (or an (x, y, z) triple) to write
+    coordinates relative to a local origin; without an offset a
+    :class:`PrecisionWarning` says how much is lost. OBJ is text at full
+    precision.
+``landxml``
+    LandXML 1.2 ``<Surface>`` with a TIN ``<Definition>``: ``<P id>`` points
+    as "northing easting elevation" (y x z), 1-based ids, ``<F>`` faces
+    (CCW in easting/northing) and the constrained edges (breaklines, lake
+    shores, boundary) chained into ``<Breakline brkType="standard">``
+    polylines of ``<PntList3D>``. Streamed, so its size is not limited by
+    memory; coordinates are written with the shortest exact decimal.
+``geojson``
+    A FeatureCollection of one Polygon per triangle (closed ring of 4
+    positions with z), property ``triangle`` (the index in
+    ``Surface.triangles``). Streamed in chunks via orjson.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import io
+import math
+import os
+import tempfile
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any, Literal
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from .surface import Surface
+
+__all__ = ["FORMATS", "PrecisionWarning", "chain_edges", "write_mesh"]
+
+FORMATS: tuple[str, ...] = ("ply", "vtp", "stl", "obj", "landxml", "geojson")
+_ALIASES = {"xml": "landxml", "json": "geojson"}
+_PYVISTA = ("ply", "vtp", "stl", "obj")
+_FLOAT32 = ("ply", "stl")
+_CHUNK = 65536
+LANDXML_NS = "http://www.landxml.org/schema/LandXML-1.2"
+
+Offset = Sequence[float] | Literal["auto"] | None
+
+
+class PrecisionWarning(UserWarning):
+    """Coordinates written to a float32 format lose more than 1 mm."""
+
+
+# ---------------------------------------------------------------------------
+# Shared helpers
+# ---------------------------------------------------------------------------
+
+
+def _compact(surface: Surface) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """(used vertices, triangles renumbered to them, old -> new id map (-1 unused))."""
+    v = np.asarray(surface.vertices, dtype=np.float64)
+    t = np.asarray(surface.triangles, dtype=np.int64).reshape(-1, 3)
+    used = np.zeros(v.shape[0], dtype=bool)
+    used[t.ravel()] = True
+    new_id = np.full(v.shape[0], -1, dtype=np.int64)
+    new_id[used] = np.arange(int(used.sum()))
+    return v[used], new_id[t], new_id
+
+
+def _offset(vertices: npt.NDArray[np.float64], offset: Offset) -> npt.NDArray[np.float64]:
+    if offset is None:
+        return np.zeros(3)
+    if isinstance(offset, str):
+        if offset != "auto":
+            raise ValueError(f"offset must be 'auto', an (x, y, z) triple or None, got {offset!r}")
+        if vertices.shape[0] == 0:
+            return np.zeros(3)
+        # the lower-left corner of the bounding box, rounded down to 1000 units
+        lo = vertices[:, :2].min(axis=0)
+        return np.array([math.floor(lo[0] / 1000) * 1000, math.floor(lo[1] / 1000) * 1000, 0.0])
+    o = np.asarray(offset, dtype=np.float64).ravel()
+    if o.shape != (3,) or not np.isfinite(o).all():
+        raise ValueError(f"offset must be a finite (x, y, z) triple, got {offset!r}")
+    return o
+
+
+def _write_atomic(path: Path, write: Callable[[IO[bytes]], None]) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def chain_edges(edges: npt.ArrayLike) -> list[tuple[npt.NDArray[np.int64], bool]]:
+    """Chain (E, 2) undirected edges into polylines.
+
+    Lines run between vertices whose degree is not 2 (ends, junctions);
+    what is left are closed rings. Returns ``[(vertex_ids, closed), ...]``;
+    a closed ring repeats its first vertex at the end. Every edge is in
+    exactly one polyline. Deterministic: lines start at the lowest vertex id.
+    """
+    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    if e.shape[0] == 0:
+        return []
+    ends = e.ravel()
+    order = np.argsort(ends, kind="stable")
+    verts, start = np.unique(ends[order], return_index=True)
+    count = np.diff(np.append(start, ends.size))
+    inc_edge = (order // 2).tolist()  # incident edges, grouped by vertex
+    pos = {int(v): (int(s), int(c)) for v, s, c in zip(verts, start, count, strict=True)}
+    a, b = e[:, 0].tolist(), e[:, 1].tolist()
+    used = [False] * e.shape[0]
+
+    def walk(v0: int, k: int) -> list[int]:
+        line = [v0]
+        v = v0
+        while True:
+            used[k] = True
+            v = b[k] if a[k] == v else a[k]
+            line.append(v)
+            s, c = pos[v]
+            if c != 2 or v == v0:
+                return line
+            k = next((kk for kk in inc_edge[s : s + c] if not used[kk]), -1)
+            if k < 0:
+                return line
+
+    out: list[tuple[npt.NDArray[np.int64], bool]] = []
+    for v, s, c in zip(verts.tolist(), start.tolist(), count.tolist(), strict=True):
+        if c == 2:
+            continue
+        for k in inc_edge[s : s + c]:
+            if not used[k]:
+                line = walk(v, k)
+                out.append((np.array(line, dtype=np.int64), line[0] == line[-1] and len(line) > 2))
+    for k in range(e.shape[0]):  # rings: every vertex of degree 2
+        if not used[k]:
+            line = walk(min(a[k], b[k]), k)
+            out.append((np.array(line, dtype=np.int64), True))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# pyvista formats
+# ---------------------------------------------------------------------------
+
+
+def _polydata(surface: Surface, offset: Offset) -> tuple[Any, npt.NDArray[np.float64]]:
+    import pyvista as pv
+
+    v, t, _ = _compact(surface)
+    o = _offset(v, offset)
+    faces = np.empty((t.shape[0], 4), dtype=np.int64)
+    faces[:, 0] = 3
+    faces[:, 1:] = t
+    mesh = pv.PolyData(v - o, faces.ravel() if t.shape[0] else None)
+    mesh.point_data["elevation"] = v[:, 2]
+    if offset is not None:
+        mesh.field_data["offset"] = o
+    return mesh, v - o
+
+
+def _write_pyvista(surface: Surface, fmt: str, path: Path | None, offset: Offset) -> bytes | None:
+    mesh, local = _polydata(surface, offset)
+    if fmt in _FLOAT32 and local.size:
+        big = float(np.abs(local).max())
+        lost = float(np.spacing(np.float32(big))) / 2
+        if lost > 1e-3:
+            warnings.warn(
+                f"{fmt.upper()} stores float32 coordinates: at |coordinate| up to {big:.6g} they are "
+                f"rounded by up to {lost:.3g} units; pass offset='auto' for a local origin",
+                PrecisionWarning,
+                stacklevel=4,
+            )
+    # VTK writers want a file name with the format's extension.
+    with tempfile.TemporaryDirectory(prefix="breakline-", dir=None if path is None else path.parent) as tmp:
+        out = Path(tmp) / f"mesh.{fmt}"
+        if fmt == "obj":  # text only
+            mesh.save(out)
+        else:
+            mesh.save(out, binary=True)
+        if path is None:
+            return out.read_bytes()
+        os.replace(out, path)
+        return None
+
+
+# ---------------------------------------------------------------------------
+# LandXML 1.2
+# ---------------------------------------------------------------------------
+
+
+def _units(surface: Surface) -> str:
+    unit = "metre"
+    if surface.crs is not None and surface.crs.axis_info:
+        unit = (surface.crs.axis_info[0].unit_name or "metre").lower()
+    if "foot" in unit:
+        lin = "USSurveyFoot" if "us survey" in unit else "foot"
+        return (
+            f'<Imperial areaUnit="squareFoot" linearUnit="{lin}" volumeUnit="cubicFeet" '
+            'temperatureUnit="fahrenheit" pressureUnit="inHG" angularUnit="decimal degrees" '
+            'directionUnit="decimal degrees"/>'
+        )
+    return (
+        '<Metric areaUnit="squareMeter" linearUnit="meter" volumeUnit="cubicMeter" '
+        'temperatureUnit="celsius" pressureUnit="milliBars" angularUnit="decimal degrees" '
+        'directionUnit="decimal degrees"/>'
+    )
+
+
+def _coordinate_system(surface: Surface) -> str:
+    crs = surface.crs
+    if crs is None:
+        return ""
+    attrs = [f"name={quoteattr(crs.name)}"]
+    epsg = crs.to_epsg()
+    if epsg is not None:
+        attrs.append(f'epsgCode="{epsg}"')
+    try:
+        attrs.append(f"ogcWktCode={quoteattr(crs.to_wkt('WKT1_GDAL'))}")
+    except Exception:  # noqa: BLE001 - some CRSs have no WKT1 form; the name and EPSG code remain
+        pass
+    return f"  <CoordinateSystem {' '.join(attrs)}/>\n"
+
+
+def _rows(template: str, rows: Iterator[tuple[Any, ...]] | list[tuple[Any, ...]]) -> str:
+    return "".join([template.format(*r) for r in rows])
+
+
+def write_landxml(
+    surface: Surface, f: IO[bytes], name: str = "breakline", timestamp: _dt.datetime | None = None
+) -> None:
+    """Stream the surface as LandXML 1.2 into the binary file ``f``."""
+    from . import __version__
+
+    v, t, new_id = _compact(surface)
+    ts = (timestamp or _dt.datetime.now(_dt.timezone.utc)).replace(microsecond=0)
+    zmin, zmax = (float(v[:, 2].min()), float(v[:, 2].max())) if v.shape[0] else (0.0, 0.0)
+    w = f.write
+    w(b'<?xml version="1.0" encoding="UTF-8"?>\n')
+    w(
+        (
+            f'<LandXML xmlns="{LANDXML_NS}" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" '
+            f'xsi:schemaLocation="{LANDXML_NS} http://www.landxml.org/schema/LandXML-1.2/LandXML-1.2.xsd" '
+            f'version="1.2" date="{ts.date().isoformat()}" time="{ts.time().isoformat()}">\n'
+            f"  <Units>{_units(surface)}</Units>\n"
+            f"{_coordinate_system(surface)}"
+            f'  <Application name="breakline" manufacturer="Breakline" version="{__version__}"/>\n'
+            f"  <Surfaces>\n    <Surface name={quoteattr(name)}>\n"
+        ).encode()
+    )
+    # breaklines: constrained edges of the kept triangles, chained
+    ce = np.asarray(surface.constrained_edges, dtype=np.int64).reshape(-1, 2)
+    ce = new_id[ce] if ce.size else ce
+    ce = ce[(ce >= 0).all(axis=1)]
+    lines = chain_edges(ce)
+    if lines:
+        w(b"      <SourceData>\n        <Breaklines>\n")
+        for ids, _closed in lines:
+            p = v[ids]
+            coords = " ".join(f"{n!r} {e!r} {z!r}" for e, n, z in p.tolist())
+            w(f'          <Breakline brkType="standard"><PntList3D>{coords}</PntList3D></Breakline>\n'.encode())
+        w(b"        </Breaklines>\n      </SourceData>\n")
+    w(f'      <Definition surfType="TIN" elevMin="{zmin!r}" elevMax="{zmax!r}">\n        <Pnts>\n'.encode())
+    for s in range(0, v.shape[0], _CHUNK):
+        block = v[s : s + _CHUNK].tolist()
+        w(
+            "".join(
+                [f'          <P id="{s + i + 1}">{n!r} {e!r} {z!r}</P>\n' for i, (e, n, z) in enumerate(block)]
+            ).encode()
+        )
+    w(b"        </Pnts>\n        <Faces>\n")
+    for s in range(0, t.shape[0], _CHUNK):
+        w(_rows("          <F>{} {} {}</F>\n", (t[s : s + _CHUNK] + 1).tolist()).encode())
+    w(b"        </Faces>\n      </Definition>\n    </Surface>\n  </Surfaces>\n</LandXML>\n")
+
+
+# ---------------------------------------------------------------------------
+# GeoJSON triangles
+# ---------------------------------------------------------------------------
+
+
+def write_geojson(surface: Surface, f: IO[bytes], crs: Any = None) -> None:
+    """Stream the triangles as a GeoJSON FeatureCollection of Polygons with z.
+
+    ``crs``: CRS of the output; default WGS84 lon/lat when the surface has
+    a CRS (RFC 7946), else its planar coordinates.
+    """
+    import orjson
+
+    from . import crs as _crs
+
+    v = np.asarray(surface.vertices, dtype=np.float64)
+    tris = np.asarray(surface.triangles, dtype=np.int64).reshape(-1, 3)
+    target = crs if crs is not None else (_crs.WGS84 if surface.crs is not None else None)
+    if target is not None:
+        if surface.crs is None:
+            raise ValueError("this surface has no CRS, so crs= cannot be used")
+        used = np.unique(tris)
+        out = v.copy()
+        out[used] = _crs.transform_xy(v[used], surface.crs, target)
+        v = out
+    f.write(b'{"type":"FeatureCollection","features":[')
+    ring = np.column_stack([tris, tris[:, :1]])  # closed: first position repeated
+    for s in range(0, tris.shape[0], _CHUNK):
+        # orjson writes the (k, 4, 3) block at C speed; features are then cut
+        # at "]],[[", which only occurs between two rings.
+        text = orjson.dumps(np.ascontiguousarray(v[ring[s : s + _CHUNK]]), option=orjson.OPT_SERIALIZE_NUMPY)
+        parts = text[1:-1].split(b"]],[[")
+        parts[0] = parts[0][2:]
+        parts[-1] = parts[-1][:-2]
+        if s:
+            f.write(b",")
+        f.write(
+            b",".join(
+                [
+                    b'{"type":"Feature","geometry":{"type":"Polygon","coordinates":[[[%s]]]},'
+                    b'"properties":{"triangle":%d}}' % (p, s + i)
+                    for i, p in enumerate(parts)
+                ]
+            )
+        )
+    f.write(b"]}\n")
+
+
+# ---------------------------------------------------------------------------
+# Entry point
+# ---------------------------------------------------------------------------
+
+
+def write_mesh(
+    surface: Surface,
+    format: str,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    offset: Offset = None,
+    name: str = "breakline",
+    crs: Any = None,
+    timestamp: _dt.datetime | None = None,
+) -> bytes | None:
+    """Write the surface's TIN in ``format`` (see the module doc).
+
+    Args:
+        surface: the surface.
+        format: one of :data:`FORMATS` (case-insensitive; ``"xml"`` and
+            ``"json"`` are aliases of ``"landxml"`` and ``"geojson"``).
+        path: output file, written atomically (temp file + rename); None to
+            return the bytes.
+        offset: ply/vtp/stl/obj: ``"auto"`` or (x, y, z) subtracted from the
+            coordinates (``"auto"``: the bounding box's lower-left corner
+            rounded down to 1000 units, z 0).
+        name: landxml: the ``<Surface name>``.
+        crs: geojson: output CRS (default WGS84 lon/lat if the surface has one).
+        timestamp: landxml: the ``date``/``time`` attributes (default now, UTC).
+
+    Returns:
+        The file's bytes if ``path`` is None, else None.
+    """
+    fmt = str(format).lower().lstrip(".")
+    fmt = _ALIASES.get(fmt, fmt)
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown mesh format {format!r}; supported: {', '.join(FORMATS)}")
+    if offset is not None and fmt not in _PYVISTA:
+        raise ValueError(f"offset is not supported for {fmt}")
+    out = None if path is None else Path(path)
+    if fmt in _PYVISTA:
+        return _write_pyvista(surface, fmt, out, offset)
+
+    def write(fh: IO[bytes]) -> None:
+        if fmt == "landxml":
+            write_landxml(surface, fh, name=name, timestamp=timestamp)
+        else:
+            write_geojson(surface, fh, crs=crs)
+
+    if out is None:
+        buf = io.BytesIO()
+        write(buf)
+        return buf.getvalue()
+    _write_atomic(out, write)
+    return None

@@ -1,0 +1,278 @@
+"""Saving and loading surfaces: a compact, versioned, memory-mappable file.
+
+A saved surface loads without re-triangulating: the arrays are mapped
+read-only from the file (``np.memmap``), so opening even a huge surface
+reads only its header; pages are read as the arrays are used.
+
+File layout (all integers little-endian)::
+
+    offset  size  field
+    0       8     magic b"BRKLN\\x00\\r\\n" (the \\r\\n catches text-mode mangling)
+    8       4     uint32 format version (FORMAT_VERSION)
+    12      4     uint32 header length H (bytes of UTF-8 JSON)
+    16      4     uint32 CRC-32 of the header bytes
+    20      4     uint32 reserved, 0
+    24      H     JSON header
+    ...           zero padding; every array starts on a 64-byte boundary
+                  raw C-order little-endian arrays, in header order
+
+The JSON header holds ``crs`` (WKT2 or null), ``warnings``, ``conflicts``
+(every :class:`~breakline.conflicts.Conflict`, so ``Surface.diagnostics()``
+works after loading), ``file_size``, and ``arrays``: for each of
+``vertices`` ``(N, 3) <f8``, ``triangles`` ``(T, 3) <i4``, ``neighbors``
+``(T, 3) <i4`` and ``constrained_edges`` ``(E, 2) <i4`` its ``dtype``,
+``shape``, ``offset`` (from the start of the file), ``nbytes`` and
+``crc32``.
+
+Compatibility: a reader refuses a file whose version it does not know
+(newer files need a newer Breakline); a new version bumps
+:data:`FORMAT_VERSION`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import struct
+import tempfile
+import zlib
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .conflicts import Conflict, ConflictLog
+from .errors import StorageError
+from .inputs import Where
+
+if TYPE_CHECKING:
+    from .surface import Surface
+
+__all__ = ["FORMAT_VERSION", "MAGIC", "load", "save"]
+
+MAGIC = b"BRKLN\x00\r\n"
+FORMAT_VERSION = 1
+_PREFIX = struct.Struct("<8sIIII")  # magic, version, header length, header crc, reserved
+_ALIGN = 64
+# name -> (dtype, number of columns); every array is (rows, columns)
+_ARRAYS: dict[str, tuple[str, int]] = {
+    "vertices": ("<f8", 3),
+    "triangles": ("<i4", 3),
+    "neighbors": ("<i4", 3),
+    "constrained_edges": ("<i4", 2),
+}
+# A header larger than this is not ours (protects against reading garbage).
+_MAX_HEADER = 1 << 28
+
+
+def _align(n: int) -> int:
+    return (n + _ALIGN - 1) // _ALIGN * _ALIGN
+
+
+def _flat_bytes(a: np.ndarray) -> np.ndarray:
+    """The bytes of a C-contiguous array as a flat uint8 view (no copy; works for empty arrays)."""
+    return np.ascontiguousarray(a).reshape(-1).view(np.uint8)
+
+
+def _conflict_to_json(c: Conflict) -> dict[str, Any]:
+    d = {"kind": c.kind, "x": c.x, "y": c.y, "message": c.message, "coordinate": c.coordinate, "z": list(c.z)}
+    d["where"] = dataclasses.asdict(c.where) if c.where is not None else None
+    return d
+
+
+def _conflict_from_json(d: dict[str, Any]) -> Conflict:
+    where = Where(**d["where"]) if d.get("where") is not None else None
+    return Conflict(
+        d["kind"],
+        float(d["x"]),
+        float(d["y"]),
+        d["message"],
+        where,
+        d.get("coordinate"),
+        tuple(float(v) for v in d.get("z", ())),
+    )
+
+
+def save(surface: Surface, path: str | os.PathLike[str]) -> None:
+    """Write ``surface`` to ``path`` (see the module doc for the format).
+
+    The file is written to a temporary file in the same directory, flushed
+    to disk and renamed over ``path`` (``os.replace``), so readers see the
+    old file or the complete new one, never a partial write.
+    """
+    path = Path(path)
+    arrays: dict[str, np.ndarray] = {}
+    for name, (dtype, cols) in _ARRAYS.items():
+        a = np.asarray(getattr(surface, name))
+        if a.size == 0:
+            a = a.reshape(0, cols)
+        if a.ndim != 2 or a.shape[1] != cols:
+            raise ValueError(f"Surface.{name} must be an (n, {cols}) array, got shape {a.shape}")
+        arrays[name] = np.ascontiguousarray(a, dtype=dtype)
+
+    def header_bytes(offsets: dict[str, int], file_size: int) -> bytes:
+        head = {
+            "format": "breakline-surface",
+            "version": FORMAT_VERSION,
+            "crs": surface.crs.to_wkt() if surface.crs is not None else None,
+            "warnings": list(surface.warnings),
+            "conflicts": [_conflict_to_json(c) for c in getattr(surface, "_log", ConflictLog()).items],
+            "file_size": file_size,
+            "arrays": {
+                name: {
+                    "dtype": a.dtype.str,
+                    "shape": list(a.shape),
+                    "offset": offsets[name],
+                    "nbytes": a.nbytes,
+                    "crc32": zlib.crc32(_flat_bytes(a)),
+                }
+                for name, a in arrays.items()
+            },
+        }
+        return json.dumps(head, ensure_ascii=False, separators=(",", ":")).encode("utf-8")
+
+    # The offsets depend on the header length, which depends on the offsets'
+    # digits: iterate until stable (two rounds at most in practice).
+    offsets = dict.fromkeys(arrays, 0)
+    size = 0
+    for _ in range(8):
+        head = header_bytes(offsets, size)
+        pos = _align(_PREFIX.size + len(head))
+        new_offsets = {}
+        for name, a in arrays.items():
+            new_offsets[name] = pos
+            pos = _align(pos + a.nbytes)
+        if new_offsets == offsets and pos == size:
+            break
+        offsets, size = new_offsets, pos
+    else:  # pragma: no cover - the lengths converge
+        raise RuntimeError("could not lay out the surface file header")
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(_PREFIX.pack(MAGIC, FORMAT_VERSION, len(head), zlib.crc32(head), 0))
+            f.write(head)
+            for name, a in arrays.items():
+                f.write(b"\x00" * (offsets[name] - f.tell()))
+                f.write(_flat_bytes(a))
+            f.write(b"\x00" * (size - f.tell()))
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def _read_header(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as f:
+            prefix = f.read(_PREFIX.size)
+            if len(prefix) < _PREFIX.size or prefix[:5] != MAGIC[:5]:
+                raise StorageError(f"{path}: not a Breakline surface file (no BRKLN signature)")
+            magic, version, hlen, hcrc, _ = _PREFIX.unpack(prefix)
+            if magic != MAGIC:
+                raise StorageError(f"{path}: damaged signature {magic!r} (written or copied in text mode?)")
+            if version != FORMAT_VERSION:
+                raise StorageError(
+                    f"{path}: surface file format version {version} is not supported "
+                    f"(this Breakline reads version {FORMAT_VERSION}); "
+                    + ("upgrade Breakline" if version > FORMAT_VERSION else "re-save it")
+                )
+            if hlen > _MAX_HEADER:
+                raise StorageError(f"{path}: corrupt header (length {hlen})")
+            head_bytes = f.read(hlen)
+    except OSError as e:
+        raise StorageError(f"{path}: cannot read surface file: {e}") from e
+    if len(head_bytes) != hlen:
+        raise StorageError(f"{path}: truncated surface file (header incomplete)")
+    if zlib.crc32(head_bytes) != hcrc:
+        raise StorageError(f"{path}: corrupt surface file (header checksum mismatch)")
+    try:
+        head = json.loads(head_bytes.decode("utf-8"))
+    except ValueError as e:  # pragma: no cover - the CRC catches damage first
+        raise StorageError(f"{path}: corrupt surface file header: {e}") from e
+    if not isinstance(head, dict) or head.get("format") != "breakline-surface":
+        raise StorageError(f"{path}: not a Breakline surface file (header format {head.get('format')!r})")
+    return head
+
+
+def load(cls: type[Surface], path: str | os.PathLike[str], verify: bool = True) -> Surface:
+    """Read a surface written by :func:`save`; arrays are read-only memory maps.
+
+    Args:
+        cls: the Surface class to instantiate.
+        path: the file.
+        verify: check each array's CRC-32 and that triangle, neighbour and
+            edge indices are in range. This reads the whole file once (about
+            a second per GB); ``False`` opens a file of any size at once and
+            only checks the header and the file size.
+
+    Raises:
+        StorageError: not a Breakline file, unsupported version, truncated
+            or corrupt.
+    """
+    path = Path(path)
+    head = _read_header(path)
+    size = path.stat().st_size
+    if size < int(head.get("file_size", -1)):
+        raise StorageError(f"{path}: truncated surface file ({size} of {head['file_size']} bytes)")
+    if size != int(head.get("file_size", -1)):
+        raise StorageError(f"{path}: corrupt surface file (size {size}, header says {head['file_size']})")
+    arrays: dict[str, np.ndarray] = {}
+    try:
+        specs = head["arrays"]
+        for name, (dtype, cols) in _ARRAYS.items():
+            spec = specs[name]
+            shape = tuple(int(v) for v in spec["shape"])
+            if spec["dtype"] != dtype or len(shape) != 2 or shape[1] != cols or shape[0] < 0:
+                raise StorageError(f"{path}: corrupt surface file ({name}: {spec['dtype']} {shape})")
+            offset = int(spec["offset"])
+            nbytes = shape[0] * cols * np.dtype(dtype).itemsize
+            if offset % _ALIGN or offset + nbytes > size or nbytes != int(spec["nbytes"]):
+                raise StorageError(f"{path}: corrupt surface file ({name} at {offset}, {nbytes} bytes)")
+            if shape[0] == 0:  # np.memmap cannot map zero bytes
+                a: np.ndarray = np.empty(shape, dtype=dtype)
+                a.setflags(write=False)
+            else:
+                a = np.memmap(path, dtype=dtype, mode="r", offset=offset, shape=shape)
+            if verify and zlib.crc32(_flat_bytes(a)) != int(spec["crc32"]):
+                raise StorageError(f"{path}: corrupt surface file ({name} checksum mismatch)")
+            arrays[name] = a
+    except (KeyError, TypeError, ValueError) as e:
+        if isinstance(e, StorageError):
+            raise
+        raise StorageError(f"{path}: corrupt surface file header ({type(e).__name__}: {e})") from e
+    n, t = arrays["vertices"].shape[0], arrays["triangles"].shape[0]
+    if verify:
+        for name, lo, hi in (("triangles", 0, n), ("neighbors", -1, t), ("constrained_edges", 0, n)):
+            a = arrays[name]
+            if a.size and (int(a.min()) < lo or int(a.max()) >= hi):
+                raise StorageError(f"{path}: corrupt surface file ({name} index out of range)")
+    crs = None
+    if head.get("crs") is not None:
+        import pyproj
+
+        try:
+            crs = pyproj.CRS.from_wkt(head["crs"])
+        except pyproj.exceptions.CRSError as e:
+            raise StorageError(f"{path}: the saved CRS cannot be read by this PROJ: {e}") from e
+    try:
+        log = ConflictLog([_conflict_from_json(c) for c in head.get("conflicts", [])])
+    except (KeyError, TypeError, ValueError) as e:
+        raise StorageError(f"{path}: corrupt surface file header (conflicts: {e})") from e
+    surface = cls(
+        arrays["vertices"],
+        arrays["triangles"],
+        arrays["neighbors"],
+        arrays["constrained_edges"],
+        crs,
+        log,
+    )
+    surface.warnings = [str(w) for w in head.get("warnings", [])]
+    return surface
