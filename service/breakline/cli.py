@@ -265,6 +265,12 @@ def _add_inputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, warnings or summary")
 
 
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from breakline_api.cli import run_serve
+
+    return run_serve(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="breakline",
@@ -367,6 +373,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pre.add_argument("--interval", type=_positive_float, metavar="I", help="contour interval; default a nice one")
     pre.set_defaults(func=_cmd_preview)
+    from breakline_api.cli import add_serve_arguments
+
+    srv = sub.add_parser(
+        "serve",
+        help="run the HTTP API (settings from BREAKLINE_* environment variables)",
+        description="Run the Breakline HTTP API with uvicorn; binds 127.0.0.1 unless --host is given.",
+    )
+    add_serve_arguments(srv)
+    srv.set_defaults(func=_cmd_serve)
     return parser
 
 

@@ -36,10 +36,11 @@ Filled bands (polygons between levels) are not implemented.
 
 from __future__ import annotations
 
+from .atomic import write_bytes_atomic
+
 import math
 import os
 from collections.abc import Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -232,11 +233,4 @@ def write_geojson(obj: Any, path: str | os.PathLike[str]) -> None:
     """
     import orjson
 
-    data = orjson.dumps(obj, option=orjson.OPT_SERIALIZE_NUMPY)
-    out = Path(path)
-    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
+    write_bytes_atomic(path, orjson.dumps(obj, option=orjson.OPT_SERIALIZE_NUMPY))

@@ -29,6 +29,8 @@ above) and only the vertices they use, renumbered in their order in
 
 from __future__ import annotations
 
+from .atomic import atomic_output
+
 import datetime as _dt
 import io
 import math
@@ -96,17 +98,8 @@ def _offset(vertices: npt.NDArray[np.float64], offset: Offset) -> npt.NDArray[np
 
 
 def _write_atomic(path: Path, write: Callable[[IO[bytes]], None]) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with atomic_output(path) as f:
+        write(f)
 
 
 def chain_edges(edges: npt.ArrayLike) -> list[tuple[npt.NDArray[np.int64], bool]]:

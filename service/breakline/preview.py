@@ -21,11 +21,12 @@ averaging it down. The PNG is encoded with zlib (8-bit RGB).
 
 from __future__ import annotations
 
+from .atomic import write_bytes_atomic
+
 import math
 import os
 import struct
 import zlib
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -523,8 +524,5 @@ def render_png(
     """
     png = encode_png(render(surface, size, **options))  # type: ignore[arg-type]
     if path is not None:
-        p = Path(path)
-        tmp = p.with_name(f".{p.name}.tmp")
-        tmp.write_bytes(png)
-        os.replace(tmp, p)
+        write_bytes_atomic(path, png)
     return png

@@ -31,11 +31,12 @@ Compatibility: a reader refuses a file whose version it does not know
 
 from __future__ import annotations
 
+from .atomic import atomic_output
+
 import dataclasses
 import json
 import os
 import struct
-import tempfile
 import zlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -149,24 +150,13 @@ def save(surface: Surface, path: str | os.PathLike[str]) -> None:
     else:  # pragma: no cover - the lengths converge
         raise RuntimeError("could not lay out the surface file header")
 
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(_PREFIX.pack(MAGIC, FORMAT_VERSION, len(head), zlib.crc32(head), 0))
-            f.write(head)
-            for name, a in arrays.items():
-                f.write(b"\x00" * (offsets[name] - f.tell()))
-                f.write(_flat_bytes(a))
-            f.write(b"\x00" * (size - f.tell()))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with atomic_output(path) as f:
+        f.write(_PREFIX.pack(MAGIC, FORMAT_VERSION, len(head), zlib.crc32(head), 0))
+        f.write(head)
+        for name, a in arrays.items():
+            f.write(b"\x00" * (offsets[name] - f.tell()))
+            f.write(_flat_bytes(a))
+        f.write(b"\x00" * (size - f.tell()))
 
 
 def _read_header(path: Path) -> dict[str, Any]:

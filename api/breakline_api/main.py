@@ -1,0 +1,115 @@
+"""The app factory: ``create_app(settings)``.
+
+Run with ``breakline serve`` or
+``uvicorn breakline_api.main:create_app --factory`` (settings from the
+``BREAKLINE_*`` environment, see :mod:`breakline_api.settings`).
+
+Middleware, outermost first: CORS (when origins are configured, so that
+errors carry CORS headers too), metrics, API-key auth, body limit; then
+FastAPI's routing and the problem+json exception handlers.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
+from fastapi.routing import APIRoute
+from starlette.middleware import Middleware
+
+from . import __version__, errors
+from .builder import rebuild
+from .metrics import Metrics, MetricsMiddleware
+from .middleware import PUBLIC_PATHS, ApiKeyMiddleware, BodyLimitMiddleware
+from .routes import health, surfaces
+from .settings import Settings
+from .store import SurfaceStore
+
+__all__ = ["create_app"]
+
+log = logging.getLogger("breakline_api")
+
+
+def _operation_id(route: APIRoute) -> str:
+    return f"{route.tags[0]}-{route.name}" if route.tags else route.name
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """The Breakline HTTP app; ``settings`` default: :meth:`Settings.from_env`."""
+    settings = settings if settings is not None else Settings.from_env()
+    metrics = Metrics()
+    store = SurfaceStore(settings.data_dir, builder=rebuild, cache_bytes=settings.cache_bytes)
+    metrics.gauge("breakline_surfaces", "Stored surfaces.", store.count)
+    metrics.gauge(
+        "breakline_surface_cache_bytes", "Bytes of surfaces in the in-memory cache.", lambda: store.cache_bytes
+    )
+
+    middleware: list[Middleware] = []
+    if settings.cors_origins:
+        middleware.append(
+            Middleware(
+                CORSMiddleware,
+                allow_origins=list(settings.cors_origins),
+                allow_methods=["GET", "POST", "DELETE", "OPTIONS"],
+                allow_headers=["Content-Type", "Authorization", "X-API-Key"],
+                expose_headers=["Location"],
+            )
+        )
+    middleware += [
+        Middleware(MetricsMiddleware, metrics=metrics),
+        Middleware(ApiKeyMiddleware, keys=list(settings.api_keys)),
+        Middleware(BodyLimitMiddleware, limit=settings.max_body_bytes),
+    ]
+
+    app = FastAPI(
+        title="Breakline",
+        version=__version__,
+        summary="Breakline-respecting terrain TINs (exact constrained Delaunay triangulation).",
+        description=(
+            "Build terrain surfaces from survey points, breaklines, lakes and a boundary (GeoJSON), "
+            "store them, and evaluate them. Every error is `application/problem+json` (RFC 9457)."
+        ),
+        middleware=middleware,
+        generate_unique_id_function=_operation_id,
+        openapi_tags=[
+            {"name": "surfaces", "description": "Terrain surfaces (TINs)"},
+            {"name": "health", "description": "Liveness and metrics"},
+        ],
+    )
+    app.state.settings = settings
+    app.state.store = store
+    app.state.metrics = metrics
+    errors.install(app)
+    app.include_router(health.router)
+    app.include_router(surfaces.router)
+
+    if settings.auth_enabled:
+        _document_auth(app)
+    log.info("breakline api: data dir %s, auth %s", settings.data_dir, "on" if settings.auth_enabled else "off")
+    return app
+
+
+def _document_auth(app: FastAPI) -> None:
+    """Declare the API-key schemes in the OpenAPI document (auth itself is a middleware)."""
+    base = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is not None:
+            return app.openapi_schema
+        schema = base()
+        schema.setdefault("components", {})["securitySchemes"] = {
+            "apiKey": {"type": "apiKey", "in": "header", "name": "X-API-Key"},
+            "bearer": {"type": "http", "scheme": "bearer"},
+        }
+        for path, ops in schema.get("paths", {}).items():
+            if path in PUBLIC_PATHS:
+                continue
+            for op in ops.values():
+                if isinstance(op, dict):
+                    op["security"] = [{"apiKey": []}, {"bearer": []}]
+        app.openapi_schema = schema
+        return schema
+
+    app.openapi = openapi  # type: ignore[method-assign]

@@ -1,0 +1,412 @@
+"""``/v1/surfaces``: build, list, read, delete and evaluate surfaces."""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import time
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import orjson
+from fastapi import APIRouter, Query, Request, Response
+from fastapi.concurrency import run_in_threadpool
+from fastapi.exceptions import RequestValidationError
+from pydantic import BaseModel, ValidationError
+from starlette.background import BackgroundTask
+from starlette.responses import FileResponse
+
+from .. import builder
+from ..deps import MetricsDep, SettingsDep, StoreDep
+from ..errors import PROBLEM_JSON, Problem, client_errors
+from ..schemas import (
+    GEOJSON_EXAMPLE,
+    ElevationsRequest,
+    ElevationsResponse,
+    ProblemDetails,
+    SurfaceCounts,
+    SurfacePublic,
+    SurfacesPublic,
+)
+from ..store import SurfaceRecord, SurfaceStore
+
+router = APIRouter(prefix="/v1/surfaces", tags=["surfaces"])
+
+_JSON_TYPES = ("application/json", "application/geo+json")
+
+
+def _problems(*codes: int) -> dict[int | str, dict[str, Any]]:
+    return {c: {"model": ProblemDetails, "content": {PROBLEM_JSON: {}}} for c in codes}
+
+
+def _public(rec: SurfaceRecord) -> SurfacePublic:
+    return SurfacePublic(
+        id=rec.id,
+        name=rec.name,
+        created=rec.created,
+        crs=rec.crs,
+        counts=SurfaceCounts(vertices=rec.vertices, triangles=rec.triangles, constrained_edges=rec.constrained_edges),
+        bbox=rec.bbox,
+        z_range=rec.z_range,
+        warnings=rec.warnings,
+        options=rec.options,
+    )
+
+
+def _not_found(surface_id: str) -> Problem:
+    return Problem(404, "surface-not-found", f"no surface with id {surface_id!r}", title="Surface not found")
+
+
+def _check_json_type(request: Request) -> None:
+    ctype = request.headers.get("content-type")
+    if ctype is None:
+        return
+    media = ctype.split(";", 1)[0].strip().lower()
+    if media not in _JSON_TYPES and not media.endswith("+json"):
+        raise Problem(
+            415,
+            "unsupported-media-type",
+            f"Content-Type {media!r} is not accepted; send application/json or application/geo+json",
+        )
+
+
+def _parse_model(model: type[BaseModel], body: bytes) -> Any:
+    """Validate a JSON body against ``model`` (in a worker thread); 400/422 problems."""
+    if not body.strip():
+        raise Problem(400, "invalid-json", "request body is empty; expected a JSON object", title="Invalid JSON")
+    try:
+        return model.model_validate_json(body)
+    except ValidationError as exc:
+        errors = exc.errors(include_url=False, include_input=False)
+        if errors and errors[0]["type"] == "json_invalid":
+            raise Problem(400, "invalid-json", f"request body: {errors[0]['msg']}", title="Invalid JSON") from None
+        raise RequestValidationError([{**e, "loc": ("body", *e["loc"])} for e in errors]) from None
+
+
+async def _record_or_404(store: SurfaceStore, surface_id: str) -> SurfaceRecord:
+    rec = await run_in_threadpool(store.get, surface_id)
+    if rec is None:
+        raise _not_found(surface_id)
+    return rec
+
+
+async def _surface_or_404(store: SurfaceStore, surface_id: str) -> Any:
+    surface = await run_in_threadpool(store.load, surface_id)
+    if surface is None:
+        raise _not_found(surface_id)
+    return surface
+
+
+# ---------------------------------------------------------------- create
+
+
+def _create(body: bytes, options: dict[str, Any], settings: Any, store: SurfaceStore, metrics: Any) -> SurfaceRecord:
+    obj = builder.parse_json(body)
+    n = builder.count_positions(obj)
+    if n > settings.max_surface_points:
+        raise Problem(
+            413,
+            "too-many-points",
+            f"request body: {n} coordinates exceed the limit of {settings.max_surface_points} per surface "
+            "(BREAKLINE_MAX_SURFACE_POINTS)",
+            title="Too many points",
+        )
+    t0 = time.perf_counter()
+    surface = builder.build_surface(obj, options)
+    metrics.build.observe(time.perf_counter() - t0)
+    name = obj.get("name") if isinstance(obj.get("name"), str) else None
+    meta = builder.summary(surface)
+    return store.create(surface, body, {**meta, "name": name, "created": builder.rfc3339_now(), "options": options})
+
+
+@router.post(
+    "",
+    status_code=201,
+    response_model=SurfacePublic,
+    summary="Build a surface from a GeoJSON FeatureCollection",
+    description=(
+        "The body is a GeoJSON FeatureCollection: survey points (Point/MultiPoint, `role: survey`), "
+        "breaklines (LineString/MultiLineString, `role: breakline`, 3D or 2D = draped), lakes "
+        "(Polygon, `role: lake`, `properties.elevation` or constant ring z) and a boundary "
+        "(Polygon, `role: boundary`). Coordinates are in the `crs` query parameter, else the "
+        "FeatureCollection's `crs` member, else WGS84 lon/lat (RFC 7946). The surface is built "
+        "in a projected working CRS (the input's, or the UTM zone for lon/lat). "
+        "Every conflict resolved while building is listed in `warnings`."
+    ),
+    responses={
+        201: {"headers": {"Location": {"description": "the surface's URL", "schema": {"type": "string"}}}},
+        **_problems(400, 401, 413, 415, 422),
+    },
+    openapi_extra={
+        "requestBody": {
+            "required": True,
+            "content": {
+                "application/geo+json": {"schema": {"type": "object"}, "example": GEOJSON_EXAMPLE},
+                "application/json": {"schema": {"type": "object"}, "example": GEOJSON_EXAMPLE},
+            },
+        }
+    },
+)
+async def create_surface(
+    request: Request,
+    response: Response,
+    settings: SettingsDep,
+    store: StoreDep,
+    metrics: MetricsDep,
+    crs: Annotated[
+        str | None,
+        Query(description='CRS of the coordinates: "EPSG:2056", an EPSG code or WKT', examples=["EPSG:2056"]),
+    ] = None,
+    duplicate_z: Annotated[
+        Literal["mean", "first", "min", "max"], Query(description="z of survey points at the same x, y")
+    ] = "mean",
+    crossing_z: Annotated[
+        Literal["first", "mean", "error"], Query(description="z where breaklines cross with different z")
+    ] = "first",
+    crossing_tolerance: Annotated[
+        float, Query(ge=0, allow_inf_nan=False, description="z difference that is not a conflict")
+    ] = 1e-3,
+    shore_distance: Annotated[
+        float | None, Query(ge=0, allow_inf_nan=False, description="report survey points below a lake this near")
+    ] = None,
+    max_edge_length: Annotated[
+        float | None, Query(gt=0, allow_inf_nan=False, description="trim outer triangles with longer edges")
+    ] = None,
+) -> SurfacePublic:
+    _check_json_type(request)
+    body = await request.body()
+    options: dict[str, Any] = {
+        "crs": crs,
+        "duplicate_z": duplicate_z,
+        "crossing_z": crossing_z,
+        "crossing_tolerance": crossing_tolerance,
+        "shore_distance": shore_distance,
+        "max_edge_length": max_edge_length,
+    }
+    rec = await run_in_threadpool(_create, body, options, settings, store, metrics)
+    response.headers["Location"] = f"{router.prefix}/{rec.id}"
+    return _public(rec)
+
+
+# ---------------------------------------------------------------- read / delete
+
+
+@router.get("", response_model=SurfacesPublic, summary="List stored surfaces", responses=_problems(401, 422))
+async def list_surfaces(
+    store: StoreDep,
+    limit: Annotated[int, Query(ge=1, le=1000, description="at most this many")] = 100,
+    offset: Annotated[int, Query(ge=0, description="skip this many (oldest first)")] = 0,
+) -> SurfacesPublic:
+    recs, total = await run_in_threadpool(store.list, limit, offset)
+    return SurfacesPublic(data=[_public(r) for r in recs], count=total)
+
+
+@router.get(
+    "/{surface_id}", response_model=SurfacePublic, summary="A surface's metadata", responses=_problems(401, 404)
+)
+async def get_surface(surface_id: str, store: StoreDep) -> SurfacePublic:
+    return _public(await _record_or_404(store, surface_id))
+
+
+@router.delete("/{surface_id}", status_code=204, summary="Delete a surface", responses=_problems(401, 404))
+async def delete_surface(surface_id: str, store: StoreDep) -> Response:
+    if not await run_in_threadpool(store.delete, surface_id):
+        raise _not_found(surface_id)
+    return Response(status_code=204)
+
+
+# ---------------------------------------------------------------- evaluate
+
+
+def _elevations(surface: Any, req: ElevationsRequest, surface_crs: str | None) -> bytes:
+    xy = np.asarray(req.points, dtype=np.float64).reshape(-1, 2)
+    crs = req.crs
+    if crs is not None and surface_crs is not None and crs == surface_crs:
+        crs = None  # already in the surface CRS
+    with client_errors():
+        z = surface.elevations(xy, method=req.method, crs=crs)
+    return orjson.dumps({"z": np.asarray(z, dtype=np.float64)}, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+@router.post(
+    "/{surface_id}/elevations",
+    summary="z of the surface at points",
+    description="z at each [x, y] (in `crs`, default the surface's CRS); `null` outside the surface.",
+    responses={200: {"model": ElevationsResponse}, **_problems(400, 401, 404, 413, 415, 422)},
+    openapi_extra={
+        "requestBody": {
+            "required": True,
+            "content": {
+                "application/json": {
+                    "schema": ElevationsRequest.model_json_schema(),
+                    "examples": {
+                        "surface CRS": {"value": ElevationsRequest.model_config["json_schema_extra"]["examples"][0]},  # type: ignore[index]
+                        "lon/lat": {"value": ElevationsRequest.model_config["json_schema_extra"]["examples"][1]},  # type: ignore[index]
+                    },
+                }
+            },
+        }
+    },
+)
+async def elevations(surface_id: str, request: Request, settings: SettingsDep, store: StoreDep) -> Response:
+    rec = await _record_or_404(store, surface_id)
+    _check_json_type(request)
+    body = await request.body()
+    req = await run_in_threadpool(_parse_model, ElevationsRequest, body)
+    if len(req.points) > settings.max_elevation_points:
+        raise Problem(
+            413,
+            "too-many-points",
+            f"body.points: {len(req.points)} points exceed the limit of {settings.max_elevation_points} "
+            "per request (BREAKLINE_MAX_ELEVATION_POINTS)",
+            title="Too many points",
+        )
+    surface = await _surface_or_404(store, surface_id)
+    content = await run_in_threadpool(_elevations, surface, req, rec.crs)
+    return Response(content, media_type="application/json")
+
+
+# ---------------------------------------------------------------- contours
+
+MAX_CONTOUR_LEVELS = 2000
+
+
+def _contours(surface: Any, kwargs: dict[str, Any]) -> bytes:
+    with client_errors():
+        try:
+            fc = surface.contours(**kwargs)
+        except ImportError as exc:
+            raise Problem(
+                501,
+                "not-available",
+                f"method={kwargs['method']!r} needs a package that is not installed on this server ({exc.name})",
+            ) from exc
+    return orjson.dumps(fc, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+@router.get(
+    "/{surface_id}/contours",
+    summary="Contour lines (GeoJSON)",
+    description=(
+        "Contour lines every `interval` z units from `base`, as a GeoJSON FeatureCollection of "
+        "LineStrings with properties `elevation`, `index`, `closed`; coordinates in `crs` "
+        "(default the surface's CRS)."
+    ),
+    responses={
+        200: {
+            "content": {
+                "application/geo+json": {
+                    "example": {
+                        "type": "FeatureCollection",
+                        "features": [
+                            {
+                                "type": "Feature",
+                                "geometry": {"type": "LineString", "coordinates": [[0.0, 5.0], [5.0, 0.0]]},
+                                "properties": {"elevation": 10.0, "index": False, "closed": False},
+                            }
+                        ],
+                    }
+                }
+            }
+        },
+        **_problems(401, 404, 422, 501),
+    },
+    response_class=Response,
+)
+async def contours(
+    surface_id: str,
+    store: StoreDep,
+    interval: Annotated[float, Query(gt=0, allow_inf_nan=False, description="spacing of the levels (z units)")],
+    base: Annotated[float, Query(allow_inf_nan=False, description="the level the interval counts from")] = 0.0,
+    index_every: Annotated[int | None, Query(ge=1, description="mark every k-th level as index")] = None,
+    method: Annotated[Literal["tin", "raster"], Query(description="tin: exact; raster: on a grid")] = "tin",
+    crs: Annotated[str | None, Query(description="CRS of the output coordinates")] = None,
+) -> Response:
+    rec = await _record_or_404(store, surface_id)
+    if rec.z_range is not None:
+        levels = math.floor((rec.z_range[1] - base) / interval) - math.ceil((rec.z_range[0] - base) / interval) + 1
+        if levels > MAX_CONTOUR_LEVELS:
+            raise Problem(
+                422,
+                "too-many-levels",
+                f"query.interval: {interval} gives {levels} levels over z {rec.z_range[0]:.6g} .. "
+                f"{rec.z_range[1]:.6g}, more than the limit of {MAX_CONTOUR_LEVELS}",
+                title="Too many contour levels",
+            )
+    surface = await _surface_or_404(store, surface_id)
+    kwargs = {"interval": interval, "base": base, "index_every": index_every, "method": method, "crs": crs}
+    content = await run_in_threadpool(_contours, surface, kwargs)
+    return Response(content, media_type="application/geo+json")
+
+
+# ---------------------------------------------------------------- DEM
+
+COG = "image/tiff; application=geotiff; profile=cloud-optimized"
+
+
+def _dem(surface: Any, resolution: float | None, crs: str | None, max_cells: int, tmp_dir: Any) -> Any:
+    """Write the COG to a temporary file (refused first if over the pixel limit)."""
+    with client_errors():
+        try:
+            from breakline import rasters
+        except ImportError as exc:
+            raise Problem(501, "not-available", f"DEM export needs {exc.name}, not installed on this server") from exc
+        spec = rasters.grid_spec(rasters.surface_bounds(surface, crs), resolution, None, snap=resolution is not None)
+        h, w = spec.shape
+        if h * w > max_cells:
+            raise Problem(
+                422,
+                "too-many-pixels",
+                f"query.resolution: {resolution} gives a {h} x {w} grid ({h * w} pixels), more than the limit "
+                f"of {max_cells} (BREAKLINE_MAX_RASTER_CELLS)",
+                title="Raster too large",
+            )
+        Path(tmp_dir).mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix="dem-", suffix=".tif", dir=tmp_dir)
+        os.close(fd)
+        try:
+            surface.to_geotiff(tmp, resolution=resolution, crs=crs)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    return tmp
+
+
+@router.get(
+    "/{surface_id}/dem",
+    summary="DEM as a Cloud-Optimized GeoTIFF",
+    description=(
+        "The surface sampled at pixel centres on a north-up grid, float32, nodata NaN outside the "
+        "surface; `resolution` in the units of `crs` (default the surface's CRS; without a "
+        "resolution about 1000 pixels on the long side). Streamed as a COG."
+    ),
+    responses={200: {"content": {COG: {}}}, **_problems(401, 404, 422, 501)},
+    response_class=Response,
+)
+async def dem(
+    surface_id: str,
+    settings: SettingsDep,
+    store: StoreDep,
+    resolution: Annotated[
+        float | None, Query(gt=0, allow_inf_nan=False, description="pixel size in `crs` units", examples=[1.0])
+    ] = None,
+    crs: Annotated[str | None, Query(description="CRS of the raster", examples=["EPSG:2056"])] = None,
+) -> Response:
+    await _record_or_404(store, surface_id)
+    surface = await _surface_or_404(store, surface_id)
+    tmp = await run_in_threadpool(_dem, surface, resolution, crs, settings.max_raster_cells, settings.data_dir / "tmp")
+
+    def cleanup() -> None:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+
+    return FileResponse(
+        tmp,
+        media_type=COG,
+        filename=f"{surface_id}.tif",
+        background=BackgroundTask(cleanup),
+    )

@@ -1,0 +1,141 @@
+"""Request and response bodies (pydantic v2), with OpenAPI examples."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = [
+    "ElevationsRequest",
+    "ElevationsResponse",
+    "GEOJSON_EXAMPLE",
+    "Health",
+    "ProblemDetails",
+    "SurfaceCounts",
+    "SurfacePublic",
+    "SurfacesPublic",
+]
+
+GEOJSON_EXAMPLE: dict[str, Any] = {
+    "type": "FeatureCollection",
+    "crs": {"type": "name", "properties": {"name": "EPSG:2056"}},
+    "features": [
+        {
+            "type": "Feature",
+            "properties": {"role": "survey"},
+            "geometry": {
+                "type": "MultiPoint",
+                "coordinates": [[0, 0, 10.0], [100, 0, 12.0], [100, 100, 15.0], [0, 100, 11.0], [50, 50, 9.5]],
+            },
+        },
+        {
+            "type": "Feature",
+            "properties": {"role": "breakline"},
+            "geometry": {"type": "LineString", "coordinates": [[10, 10, 10.2], [90, 90, 14.1]]},
+        },
+        {
+            "type": "Feature",
+            "properties": {"role": "lake", "elevation": 9.0},
+            "geometry": {"type": "Polygon", "coordinates": [[[40, 55], [60, 55], [50, 70], [40, 55]]]},
+        },
+    ],
+}
+
+
+class SurfaceCounts(BaseModel):
+    vertices: int = Field(description="vertices of the TIN (survey points, constraint vertices, crossings)")
+    triangles: int = Field(description="triangles inside the surface")
+    constrained_edges: int = Field(description="breakline, shore and boundary edges")
+
+
+class SurfacePublic(BaseModel):
+    """Metadata of a stored surface."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "id": "3f2b8c0e9a1d4b7c8e6f5a4b3c2d1e0f",
+                    "name": "synthetic valley",
+                    "created": "2025-01-31T12:00:00.000000Z",
+                    "crs": "EPSG:32632",
+                    "counts": {"vertices": 1842, "triangles": 3236, "constrained_edges": 387},
+                    "bbox": [440180.1, 5205050.3, 441010.4, 5205720.9],
+                    "z_range": [452.1, 590.3],
+                    "warnings": ["point_in_lake: feature 0 (survey), coordinate 25 ... lies inside lake feature 7"],
+                    "options": {"duplicate_z": "mean", "crossing_z": "first"},
+                }
+            ]
+        }
+    )
+
+    id: str = Field(description="surface id (32 hex digits)")
+    name: str | None = Field(default=None, description="the FeatureCollection's `name` member, if any")
+    created: str = Field(description="creation time, RFC 3339 (UTC)")
+    crs: str | None = Field(description='working CRS: "EPSG:n", else WKT2; null for planar data without a CRS')
+    counts: SurfaceCounts
+    bbox: list[float] | None = Field(description="[min x, min y, max x, max y] of the triangles, in `crs`")
+    z_range: list[float] | None = Field(description="[min z, max z] of the triangles' vertices")
+    warnings: list[str] = Field(description="every conflict resolved while building")
+    options: dict[str, Any] = Field(description="the build options and input `crs` the surface was built with")
+
+
+class SurfacesPublic(BaseModel):
+    data: list[SurfacePublic]
+    count: int = Field(description="total number of stored surfaces")
+
+
+class ElevationsRequest(BaseModel):
+    """Points to evaluate the surface at."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        allow_inf_nan=False,
+        json_schema_extra={
+            "examples": [
+                {"points": [[2600010.0, 1200020.0], [2600050.5, 1200075.25]]},
+                {"points": [[8.216, 46.999]], "crs": "EPSG:4326", "method": "linear"},
+            ]
+        },
+    )
+
+    points: list[tuple[float, float]] = Field(description="[x, y] pairs (finite numbers)")
+    crs: str | None = Field(default=None, description="CRS of the points; default the surface's CRS")
+    method: str = Field(default="linear", description='"linear" (in the containing triangle)')
+
+
+class ElevationsResponse(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [{"z": [12.25, None]}]})
+
+    z: list[float | None] = Field(description="z at each point, in order; null outside the surface")
+
+
+class ProblemDetails(BaseModel):
+    """An error (RFC 9457, `application/problem+json`)."""
+
+    model_config = ConfigDict(
+        extra="allow",
+        json_schema_extra={
+            "examples": [
+                {
+                    "type": "urn:breakline:problem:invalid-input",
+                    "title": "Invalid input",
+                    "status": 422,
+                    "detail": "feature 0 (survey), coordinate 5 (8.2, nan, 455.3): coordinate is NaN or infinite",
+                    "instance": "/v1/surfaces",
+                }
+            ]
+        },
+    )
+
+    type: str
+    title: str
+    status: int
+    detail: str
+    instance: str
+
+
+class Health(BaseModel):
+    status: str = Field(examples=["ok"])
+    version: str = Field(examples=["0.1.0"])

@@ -1,0 +1,88 @@
+"""Service settings, read from ``BREAKLINE_*`` environment variables.
+
+Plain environment parsing into a validated pydantic model (no extra
+dependency). Unsafe values (non-positive limits, an empty API key) are
+refused when the settings are built, so a misconfigured server does not
+start.
+
+==============================  ===================================  ==============
+variable                        meaning                              default
+==============================  ===================================  ==============
+``BREAKLINE_DATA_DIR``          SQLite metadata + surface files      ``./breakline-data``
+``BREAKLINE_MAX_BODY_BYTES``    request body size limit (413)        64 MiB
+``BREAKLINE_MAX_SURFACE_POINTS``  coordinates in one surface input   2,000,000
+``BREAKLINE_MAX_ELEVATION_POINTS``  points in one elevations request 1,000,000
+``BREAKLINE_MAX_RASTER_CELLS``  pixels in one DEM                    100,000,000
+``BREAKLINE_CACHE_BYTES``       in-memory LRU of loaded surfaces     512 MiB
+``BREAKLINE_API_KEYS``          comma-separated keys; empty: no auth  (none)
+``BREAKLINE_CORS_ORIGINS``      comma-separated origins, ``*`` all   (none)
+==============================  ===================================  ==============
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+__all__ = ["Settings"]
+
+_PREFIX = "BREAKLINE_"
+
+
+def _csv(value: str) -> list[str]:
+    return [v.strip() for v in value.split(",") if v.strip()]
+
+
+class Settings(BaseModel):
+    """Validated service settings (immutable)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    data_dir: Path = Field(default=Path("breakline-data"), description="metadata database and surface files")
+    max_body_bytes: int = Field(default=64 * 1024 * 1024, gt=0, description="request body limit in bytes")
+    max_surface_points: int = Field(default=2_000_000, gt=0, description="coordinates in one surface input")
+    max_elevation_points: int = Field(default=1_000_000, gt=0, description="points in one elevations request")
+    max_raster_cells: int = Field(default=100_000_000, gt=0, description="pixels in one DEM")
+    cache_bytes: int = Field(default=512 * 1024 * 1024, ge=0, description="LRU cache of loaded surfaces")
+    api_keys: tuple[str, ...] = Field(default=(), description="accepted API keys; empty: no authentication")
+    cors_origins: tuple[str, ...] = Field(default=(), description="allowed CORS origins; empty: no CORS")
+
+    @field_validator("api_keys")
+    @classmethod
+    def _keys_not_blank(cls, keys: tuple[str, ...]) -> tuple[str, ...]:
+        for i, k in enumerate(keys):
+            if not k or k != k.strip():
+                raise ValueError(f"API key {i} is empty or has surrounding blanks")
+            if len(k) < 8:
+                raise ValueError(f"API key {i} is shorter than 8 characters")
+        return keys
+
+    @property
+    def auth_enabled(self) -> bool:
+        return bool(self.api_keys)
+
+    @classmethod
+    def from_env(cls, environ: Mapping[str, str] | None = None, **overrides: object) -> Settings:
+        """Settings from ``BREAKLINE_*`` variables (default ``os.environ``), then ``overrides``."""
+        env = os.environ if environ is None else environ
+        values: dict[str, object] = {}
+        for name in (
+            "data_dir",
+            "max_body_bytes",
+            "max_surface_points",
+            "max_elevation_points",
+            "max_raster_cells",
+            "cache_bytes",
+        ):
+            raw = env.get(_PREFIX + name.upper())
+            if raw is not None and raw.strip():
+                values[name] = raw.strip()
+        for name in ("api_keys", "cors_origins"):
+            raw = env.get(_PREFIX + name.upper())
+            if raw is not None:
+                values[name] = tuple(_csv(raw))
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        return cls.model_validate(values)

@@ -1,0 +1,319 @@
+"""Surface store: SQLite metadata + surface files in the data dir, and an LRU cache.
+
+Layout of ``data_dir``::
+
+    breakline.sqlite3          metadata, one row per surface (stdlib sqlite3, WAL)
+    surfaces/<id>.geojson      the request body as received (the source of truth)
+    surfaces/<id>.brk          the built surface (``Surface.save``), when available
+
+Every file is written to a temporary name in the same directory, flushed
+and renamed (``os.replace``), so a crash leaves either no file or a
+complete one; the metadata row is inserted only after the files exist and
+deleted before them, so a row always has its files.
+
+Loading a surface (:meth:`SurfaceStore.load`): from the cache, else from
+``<id>.brk`` with ``Surface.load``, else (no binary file, an old format, a
+damaged file) by rebuilding from ``<id>.geojson`` and the stored options
+with the ``builder`` given to the store. Loaded surfaces are kept in an
+in-memory LRU cache bounded by the bytes of their arrays.
+
+All methods are blocking (disk, SQLite, possibly a rebuild): call them from
+a worker thread. They are thread-safe.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import re
+import sqlite3
+import threading
+import uuid
+from collections import OrderedDict
+from collections.abc import Callable, Iterator
+from contextlib import closing, contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from breakline.atomic import write_bytes_atomic
+
+__all__ = ["SurfaceRecord", "SurfaceStore", "surface_nbytes"]
+
+log = logging.getLogger("breakline_api.store")
+
+_ID = re.compile(r"^[0-9a-f]{32}$")
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS surfaces (
+    id TEXT PRIMARY KEY,
+    name TEXT,
+    created TEXT NOT NULL,
+    crs TEXT,
+    vertices INTEGER NOT NULL,
+    triangles INTEGER NOT NULL,
+    constrained_edges INTEGER NOT NULL,
+    bbox TEXT,
+    z_range TEXT,
+    warnings TEXT NOT NULL,
+    options TEXT NOT NULL,
+    binary INTEGER NOT NULL,
+    source_bytes INTEGER NOT NULL
+);
+CREATE INDEX IF NOT EXISTS surfaces_created ON surfaces (created, id);
+"""
+_COLUMNS = (
+    "id, name, created, crs, vertices, triangles, constrained_edges, bbox, z_range, warnings, options, binary, "
+    "source_bytes"
+)
+
+Builder = Callable[[bytes, dict[str, Any]], Any]
+
+
+@dataclass(frozen=True)
+class SurfaceRecord:
+    """Metadata of one stored surface."""
+
+    id: str
+    name: str | None
+    created: str
+    crs: str | None
+    vertices: int
+    triangles: int
+    constrained_edges: int
+    bbox: list[float] | None
+    z_range: list[float] | None
+    warnings: list[str]
+    options: dict[str, Any]
+    binary: bool
+    source_bytes: int
+
+    @classmethod
+    def _from_row(cls, row: tuple[Any, ...]) -> SurfaceRecord:
+        (id_, name, created, crs, nv, nt, ne, bbox, zr, warnings, options, binary, nbytes) = row
+        return cls(
+            id_,
+            name,
+            created,
+            crs,
+            int(nv),
+            int(nt),
+            int(ne),
+            json.loads(bbox) if bbox else None,
+            json.loads(zr) if zr else None,
+            json.loads(warnings),
+            json.loads(options),
+            bool(binary),
+            int(nbytes),
+        )
+
+
+def surface_nbytes(surface: Any) -> int:
+    """Bytes of a surface's arrays (its evaluation TIN roughly doubles them)."""
+    n = 0
+    for name in ("vertices", "triangles", "neighbors", "constrained_edges"):
+        a = getattr(surface, name, None)
+        n += int(getattr(a, "nbytes", 0))
+    return 2 * n
+
+
+class _LRU:
+    """Thread-safe LRU of loaded surfaces, bounded by bytes."""
+
+    def __init__(self, max_bytes: int) -> None:
+        self.max_bytes = max_bytes
+        self._items: OrderedDict[str, tuple[Any, int]] = OrderedDict()
+        self._bytes = 0
+        self._lock = threading.Lock()
+
+    def get(self, key: str) -> Any | None:
+        with self._lock:
+            item = self._items.get(key)
+            if item is None:
+                return None
+            self._items.move_to_end(key)
+            return item[0]
+
+    def put(self, key: str, value: Any, nbytes: int) -> None:
+        with self._lock:
+            old = self._items.pop(key, None)
+            if old is not None:
+                self._bytes -= old[1]
+            if nbytes > self.max_bytes:
+                return
+            self._items[key] = (value, nbytes)
+            self._bytes += nbytes
+            while self._bytes > self.max_bytes and self._items:
+                _, (_, n) = self._items.popitem(last=False)
+                self._bytes -= n
+
+    def pop(self, key: str) -> None:
+        with self._lock:
+            old = self._items.pop(key, None)
+            if old is not None:
+                self._bytes -= old[1]
+
+    @property
+    def nbytes(self) -> int:
+        return self._bytes
+
+
+class SurfaceStore:
+    """Stored surfaces in ``data_dir`` (see the module doc).
+
+    Args:
+        data_dir: created if missing.
+        builder: ``builder(source_bytes, options) -> Surface``, used to
+            rebuild a surface whose binary file is missing or unreadable.
+        cache_bytes: bound of the in-memory LRU cache (0: no caching).
+    """
+
+    def __init__(self, data_dir: str | os.PathLike[str], builder: Builder, cache_bytes: int = 512 << 20) -> None:
+        self.data_dir = Path(data_dir)
+        self.files = self.data_dir / "surfaces"
+        self.files.mkdir(parents=True, exist_ok=True)
+        self.db_path = self.data_dir / "breakline.sqlite3"
+        self._builder = builder
+        self._cache = _LRU(cache_bytes)
+        self._load_locks: dict[str, threading.Lock] = {}
+        self._locks_lock = threading.Lock()
+        with self._db() as db:
+            db.execute("PRAGMA journal_mode=WAL")
+            db.executescript(_SCHEMA)
+
+    # ------------------------------------------------------------ internals
+
+    @contextmanager
+    def _db(self) -> Iterator[sqlite3.Connection]:
+        with closing(sqlite3.connect(self.db_path, timeout=30)) as conn, conn:  # one transaction
+            yield conn
+
+    def _paths(self, surface_id: str) -> tuple[Path, Path]:
+        return self.files / f"{surface_id}.geojson", self.files / f"{surface_id}.brk"
+
+    @staticmethod
+    def valid_id(surface_id: str) -> bool:
+        return bool(_ID.match(surface_id))
+
+    # ------------------------------------------------------------------ API
+
+    def create(self, surface: Any, source: bytes, record: dict[str, Any]) -> SurfaceRecord:
+        """Persist a built surface, its source and metadata; returns the record.
+
+        ``record`` holds every :class:`SurfaceRecord` field but ``id``,
+        ``binary`` and ``source_bytes``.
+        """
+        surface_id = uuid.uuid4().hex
+        src, brk = self._paths(surface_id)
+        write_bytes_atomic(src, source)
+        binary = callable(getattr(surface, "save", None))
+        if binary:
+            try:
+                surface.save(brk)  # atomic itself (temp file + fsync + rename)
+            except Exception:
+                log.exception("could not save surface %s; it will be rebuilt from its source", surface_id)
+                binary = False
+        rec = SurfaceRecord(id=surface_id, binary=binary, source_bytes=len(source), **record)
+        try:
+            with self._db() as db:
+                db.execute(
+                    f"INSERT INTO surfaces ({_COLUMNS}) VALUES ({', '.join('?' * 13)})",
+                    (
+                        rec.id,
+                        rec.name,
+                        rec.created,
+                        rec.crs,
+                        rec.vertices,
+                        rec.triangles,
+                        rec.constrained_edges,
+                        json.dumps(rec.bbox) if rec.bbox is not None else None,
+                        json.dumps(rec.z_range) if rec.z_range is not None else None,
+                        json.dumps(rec.warnings),
+                        json.dumps(rec.options),
+                        int(rec.binary),
+                        rec.source_bytes,
+                    ),
+                )
+        except BaseException:
+            self._unlink(surface_id)
+            raise
+        self._cache.put(surface_id, surface, surface_nbytes(surface))
+        return rec
+
+    def get(self, surface_id: str) -> SurfaceRecord | None:
+        if not self.valid_id(surface_id):
+            return None
+        with self._db() as db:
+            row = db.execute(f"SELECT {_COLUMNS} FROM surfaces WHERE id = ?", (surface_id,)).fetchone()
+        return SurfaceRecord._from_row(row) if row else None
+
+    def list(self, limit: int = 100, offset: int = 0) -> tuple[list[SurfaceRecord], int]:
+        """Records oldest first (``limit``, ``offset``), and the total count."""
+        with self._db() as db:
+            rows = db.execute(
+                f"SELECT {_COLUMNS} FROM surfaces ORDER BY created, id LIMIT ? OFFSET ?", (limit, offset)
+            ).fetchall()
+            total = db.execute("SELECT COUNT(*) FROM surfaces").fetchone()[0]
+        return [SurfaceRecord._from_row(r) for r in rows], int(total)
+
+    def count(self) -> int:
+        with self._db() as db:
+            return int(db.execute("SELECT COUNT(*) FROM surfaces").fetchone()[0])
+
+    def delete(self, surface_id: str) -> bool:
+        """Remove a surface; False if there is none with that id."""
+        if not self.valid_id(surface_id):
+            return False
+        with self._db() as db:
+            gone = db.execute("DELETE FROM surfaces WHERE id = ?", (surface_id,)).rowcount > 0
+        self._cache.pop(surface_id)
+        if gone:
+            self._unlink(surface_id)
+        return gone
+
+    def _unlink(self, surface_id: str) -> None:
+        for p in self._paths(surface_id):
+            try:
+                p.unlink()
+            except FileNotFoundError:
+                pass
+
+    def load(self, surface_id: str) -> Any | None:
+        """The surface (cached, loaded or rebuilt); None if there is none with that id."""
+        s = self._cache.get(surface_id)
+        if s is not None:
+            return s
+        with self._locks_lock:
+            lock = self._load_locks.setdefault(surface_id, threading.Lock())
+        with lock:  # one load per surface at a time; the others wait and hit the cache
+            try:
+                s = self._cache.get(surface_id)
+                if s is not None:
+                    return s
+                rec = self.get(surface_id)
+                if rec is None:
+                    return None
+                s = self._read(rec)
+                if s.triangles.shape[0]:
+                    _ = s.tin  # build the evaluation TIN once, here, not in concurrent requests
+                self._cache.put(surface_id, s, surface_nbytes(s))
+                return s
+            finally:
+                with self._locks_lock:
+                    self._load_locks.pop(surface_id, None)
+
+    def _read(self, rec: SurfaceRecord) -> Any:
+        from breakline import Surface
+
+        src, brk = self._paths(rec.id)
+        loader = getattr(Surface, "load", None)
+        if rec.binary and callable(loader) and brk.exists():
+            try:
+                return loader(brk)
+            except Exception:
+                log.warning("surface %s: cannot load %s; rebuilding from its source", rec.id, brk, exc_info=True)
+        return self._builder(src.read_bytes(), rec.options)
+
+    @property
+    def cache_bytes(self) -> int:
+        return self._cache.nbytes
