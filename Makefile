@@ -34,7 +34,7 @@ help:
 	@echo "make venv      - create .venv with build requirements"
 	@echo "make install   - build and install breakline[test] into .venv (non-editable)"
 	@echo "make test      - install, then C++ tests (ASan+UBSan, ctest) and the pytest suite"
-	@echo "make run       - install, then run the breakline CLI (--help)"
+	@echo "make run       - install, then serve the API with the demo surface (http://127.0.0.1:8000/docs)"
 	@echo "make bench     - run bench/run_all.py against Triangle and CGAL, write BENCHMARKS.md"
 	@echo "make lint      - compile core with -Werror and byte-compile the Python sources"
 	@echo "make clean     - remove build/ and caches; make distclean also removes .venv and bench/.cache"
@@ -69,8 +69,13 @@ pytest: install
 test: install ctest
 	$(VPY) -m pytest
 
+# Serve the API on $(HOST):$(PORT) with the demo valley loaded into an
+# empty $(RUN_DATA) (make run PORT=8080 RUN_DATA=/some/dir).
+HOST     ?= 127.0.0.1
+PORT     ?= 8000
+RUN_DATA ?= $(BUILD)/run-data
 run: install
-	$(VENV)/bin/breakline --help
+	$(VENV)/bin/breakline serve --demo --host $(HOST) --port $(PORT) --data-dir $(RUN_DATA)
 
 bench: install-bench
 	$(VPY) -m bench.run_all

@@ -4,13 +4,21 @@
 same options to another parser (the ``breakline`` CLI's subcommands).
 Settings come from the ``BREAKLINE_*`` environment; the options given here
 override them. The server binds 127.0.0.1 unless ``--host`` says otherwise.
+
+``--demo``: when the data dir holds no surface, build the demo valley
+(``data/demo/valley.geojson``) into it first. The wheel does not ship
+``data/``: the file is looked up at ``BREAKLINE_DEMO_FILE``, next to the
+source tree this module runs from, then under the working directory; when
+it is absent the server starts without it (one log line).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 __all__ = ["add_serve_arguments", "run_serve", "serve_main"]
 
@@ -24,7 +32,48 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     )
     parser.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
     parser.add_argument("--no-access-log", action="store_true", help="do not log every request")
+    parser.add_argument(
+        "--demo",
+        action="store_true",
+        help="if the data dir has no surfaces, load the demo valley (data/demo/valley.geojson) first",
+    )
     return parser
+
+
+DEMO_RELATIVE = Path("data") / "demo" / "valley.geojson"
+
+
+def find_demo() -> Path | None:
+    """The demo FeatureCollection: ``$BREAKLINE_DEMO_FILE``, the source tree, the working directory."""
+    candidates = []
+    if os.environ.get("BREAKLINE_DEMO_FILE"):
+        candidates.append(Path(os.environ["BREAKLINE_DEMO_FILE"]))
+    candidates += [Path(__file__).resolve().parents[2] / DEMO_RELATIVE, Path.cwd() / DEMO_RELATIVE]
+    return next((p for p in candidates if p.is_file()), None)
+
+
+def load_demo(settings: object) -> str | None:
+    """Build the demo surface into an empty data dir; its id, or None (not needed, or no demo file)."""
+    from . import builder
+    from .store import SurfaceStore
+
+    store = SurfaceStore(settings.data_dir, builder=builder.rebuild)  # type: ignore[attr-defined]
+    if store.count():
+        print(f"breakline serve --demo: {store.count()} surface(s) stored already; no demo loaded", file=sys.stderr)
+        return None
+    path = find_demo()
+    if path is None:
+        print(f"breakline serve --demo: {DEMO_RELATIVE} not found; starting without the demo", file=sys.stderr)
+        return None
+    body = path.read_bytes()
+    obj = builder.parse_json(body)
+    surface = builder.build_surface(obj, {})
+    name = obj.get("name") if isinstance(obj.get("name"), str) else "demo valley"
+    rec = store.create(
+        surface, body, {**builder.summary(surface), "name": name, "created": builder.rfc3339_now(), "options": {}}
+    )
+    print(f"breakline serve --demo: loaded {path} as surface {rec.id}", file=sys.stderr)
+    return rec.id
 
 
 def run_serve(args: argparse.Namespace) -> int:
@@ -40,6 +89,10 @@ def run_serve(args: argparse.Namespace) -> int:
     except ValidationError as exc:
         print(f"breakline serve: invalid settings:\n{exc}", file=sys.stderr)
         return 2
+    if getattr(args, "demo", False):
+        load_demo(settings)
+        host = "localhost" if args.host in ("0.0.0.0", "::") else args.host
+        print(f"breakline serve: API docs at http://{host}:{args.port}/docs", file=sys.stderr, flush=True)
     uvicorn.run(
         create_app(settings),
         host=args.host,
@@ -53,7 +106,10 @@ def run_serve(args: argparse.Namespace) -> int:
 
 
 def serve_main(argv: Sequence[str] | None = None) -> int:
-    """``breakline serve [--host H] [--port P] [--data-dir D] ...``."""
+    """``breakline serve [--host H] [--port P] [--data-dir D] [--demo] ...`` (a leading ``serve`` is allowed)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["serve"]:
+        argv = argv[1:]
     parser = add_serve_arguments(argparse.ArgumentParser(prog="breakline serve", description="Run the HTTP API."))
     return run_serve(parser.parse_args(argv))
 

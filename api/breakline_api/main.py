@@ -12,6 +12,8 @@ FastAPI's routing and the problem+json exception handlers.
 from __future__ import annotations
 
 import logging
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI
@@ -23,7 +25,8 @@ from . import __version__, errors
 from .builder import rebuild
 from .metrics import Metrics, MetricsMiddleware
 from .middleware import PUBLIC_PATHS, ApiKeyMiddleware, BodyLimitMiddleware
-from .routes import health, surfaces
+from .jobs import JobManager, make_runners
+from .routes import health, jobs, surfaces
 from .settings import Settings
 from .store import SurfaceStore
 
@@ -45,6 +48,24 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     metrics.gauge(
         "breakline_surface_cache_bytes", "Bytes of surfaces in the in-memory cache.", lambda: store.cache_bytes
     )
+
+    manager = JobManager(
+        settings.data_dir,
+        make_runners(store, settings, metrics),
+        workers=settings.job_workers,
+        max_queued=settings.max_queued_jobs,
+    )
+    manager.discard_surface = store.delete
+    for status in ("queued", "running"):
+        metrics.gauge(f"breakline_jobs_{status}", f"Jobs {status}.", lambda s=status: manager.count(s))
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        manager.start()  # restart recovery, then the workers
+        try:
+            yield
+        finally:
+            manager.stop()
 
     middleware: list[Middleware] = []
     if settings.cors_origins:
@@ -72,18 +93,22 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             "store them, and evaluate them. Every error is `application/problem+json` (RFC 9457)."
         ),
         middleware=middleware,
+        lifespan=lifespan,
         generate_unique_id_function=_operation_id,
         openapi_tags=[
             {"name": "surfaces", "description": "Terrain surfaces (TINs)"},
+            {"name": "jobs", "description": "Contours, DEMs and builds in the background"},
             {"name": "health", "description": "Liveness and metrics"},
         ],
     )
     app.state.settings = settings
     app.state.store = store
     app.state.metrics = metrics
+    app.state.jobs = manager
     errors.install(app)
     app.include_router(health.router)
     app.include_router(surfaces.router)
+    app.include_router(jobs.router)
 
     if settings.auth_enabled:
         _document_auth(app)

@@ -14,6 +14,8 @@ Metrics:
     gauge: stored surfaces (read from the store at scrape time).
 ``breakline_surface_cache_bytes``
     gauge: bytes of the surfaces held in the in-memory cache.
+``breakline_jobs_queued``, ``breakline_jobs_running``
+    gauges: background jobs waiting and running (read from the job table).
 """
 
 from __future__ import annotations

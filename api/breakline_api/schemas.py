@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = [
     "ElevationsRequest",
     "ElevationsResponse",
+    "BuildOptions",
+    "BuildParams",
+    "ContoursParams",
+    "DemParams",
+    "JobPublic",
+    "JobRequest",
     "GEOJSON_EXAMPLE",
     "Health",
     "ProblemDetails",
@@ -139,3 +145,86 @@ class ProblemDetails(BaseModel):
 class Health(BaseModel):
     status: str = Field(examples=["ok"])
     version: str = Field(examples=["0.1.0"])
+
+
+# ---------------------------------------------------------------- jobs
+
+
+class ContoursParams(BaseModel):
+    """``type: contours``: the query parameters of ``GET /v1/surfaces/{id}/contours``."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    interval: float = Field(gt=0, description="spacing of the levels (z units)")
+    base: float = Field(default=0.0, description="the level the interval counts from")
+    index_every: int | None = Field(default=None, ge=1, description="mark every k-th level as index")
+    method: Literal["tin", "raster"] = Field(default="tin", description="tin: exact; raster: on a grid")
+    crs: str | None = Field(default=None, description="CRS of the output coordinates")
+
+
+class DemParams(BaseModel):
+    """``type: dem``: the query parameters of ``GET /v1/surfaces/{id}/dem``."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    resolution: float | None = Field(default=None, gt=0, description="pixel size in `crs` units")
+    crs: str | None = Field(default=None, description="CRS of the raster")
+
+
+class BuildOptions(BaseModel):
+    """The build options (the query parameters of ``POST /v1/surfaces``)."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    crs: str | None = None
+    duplicate_z: Literal["mean", "first", "min", "max"] = "mean"
+    crossing_z: Literal["first", "mean", "error"] = "first"
+    crossing_tolerance: float = Field(default=1e-3, ge=0)
+    shore_distance: float | None = Field(default=None, ge=0)
+    max_edge_length: float | None = Field(default=None, gt=0)
+
+
+class BuildParams(BaseModel):
+    """``type: build``: the FeatureCollection and the build options."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    geojson: dict[str, Any] = Field(description="the GeoJSON FeatureCollection (as for POST /v1/surfaces)")
+    options: BuildOptions = Field(default_factory=BuildOptions)
+
+
+class JobRequest(BaseModel):
+    """A job to run in the background."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {"type": "contours", "surface": "3f2b8c0e9a1d4b7c8e6f5a4b3c2d1e0f", "params": {"interval": 5}},
+                {"type": "dem", "surface": "3f2b8c0e9a1d4b7c8e6f5a4b3c2d1e0f", "params": {"resolution": 1.0}},
+                {"type": "build", "params": {"geojson": GEOJSON_EXAMPLE, "options": {"duplicate_z": "mean"}}},
+            ]
+        },
+    )
+
+    type: Literal["contours", "dem", "build"]
+    surface: str | None = Field(default=None, description="the surface (contours, dem); none for build")
+    params: dict[str, Any] = Field(default_factory=dict, description="parameters of the job type")
+
+
+class JobPublic(BaseModel):
+    """A job's state."""
+
+    id: str = Field(description="job id (32 hex digits)")
+    type: Literal["contours", "dem", "build"]
+    surface: str | None = Field(description="the input surface (contours, dem)")
+    params: dict[str, Any] = Field(description="the job's parameters (build: the options only)")
+    status: Literal["queued", "running", "succeeded", "failed", "cancelled"]
+    progress: float = Field(ge=0, le=1, description="fraction done, 0..1 (1 when succeeded)")
+    stage: str | None = Field(default=None, description="what the job is doing (dem, cog, build, contours)")
+    created: str = Field(description="RFC 3339 (UTC)")
+    started: str | None = None
+    finished: str | None = None
+    cancel_requested: bool = Field(description="DELETE was called; the job stops at its next step")
+    error: dict[str, Any] | None = Field(default=None, description="why it failed: a problem (RFC 9457)")
+    result: str | None = Field(default=None, description="URL of the result, once succeeded")

@@ -16,6 +16,10 @@ variable                        meaning                              default
 ``BREAKLINE_CACHE_BYTES``       in-memory LRU of loaded surfaces     512 MiB
 ``BREAKLINE_API_KEYS``          comma-separated keys; empty: no auth  (none)
 ``BREAKLINE_CORS_ORIGINS``      comma-separated origins, ``*`` all   (none)
+``BREAKLINE_JOB_WORKERS``       worker threads running jobs          2
+``BREAKLINE_MAX_QUEUED_JOBS``   waiting jobs; beyond: 429            100
+``BREAKLINE_SYNC_BUILD_MAX_POINTS``  larger ``POST /v1/surfaces``    200,000
+                                bodies become a build job (202)
 ==============================  ===================================  ==============
 """
 
@@ -47,6 +51,11 @@ class Settings(BaseModel):
     max_elevation_points: int = Field(default=1_000_000, gt=0, description="points in one elevations request")
     max_raster_cells: int = Field(default=100_000_000, gt=0, description="pixels in one DEM")
     cache_bytes: int = Field(default=512 * 1024 * 1024, ge=0, description="LRU cache of loaded surfaces")
+    job_workers: int = Field(default=2, gt=0, le=64, description="worker threads running jobs")
+    max_queued_jobs: int = Field(default=100, gt=0, description="jobs waiting at most (429 beyond)")
+    sync_build_max_points: int = Field(
+        default=200_000, gt=0, description="POST /v1/surfaces with more coordinates returns a build job (202)"
+    )
     api_keys: tuple[str, ...] = Field(default=(), description="accepted API keys; empty: no authentication")
     cors_origins: tuple[str, ...] = Field(default=(), description="allowed CORS origins; empty: no CORS")
 
@@ -76,6 +85,9 @@ class Settings(BaseModel):
             "max_elevation_points",
             "max_raster_cells",
             "cache_bytes",
+            "job_workers",
+            "max_queued_jobs",
+            "sync_build_max_points",
         ):
             raw = env.get(_PREFIX + name.upper())
             if raw is not None and raw.strip():

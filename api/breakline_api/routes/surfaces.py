@@ -102,7 +102,10 @@ async def _surface_or_404(store: SurfaceStore, surface_id: str) -> Any:
 # ---------------------------------------------------------------- create
 
 
-def _create(body: bytes, options: dict[str, Any], settings: Any, store: SurfaceStore, metrics: Any) -> SurfaceRecord:
+def _create(
+    body: bytes, options: dict[str, Any], settings: Any, store: SurfaceStore, metrics: Any, jobs: Any = None
+) -> Any:
+    """The new surface's record; or, over ``sync_build_max_points`` coordinates, a queued build job."""
     obj = builder.parse_json(body)
     n = builder.count_positions(obj)
     if n > settings.max_surface_points:
@@ -113,6 +116,12 @@ def _create(body: bytes, options: dict[str, Any], settings: Any, store: SurfaceS
             "(BREAKLINE_MAX_SURFACE_POINTS)",
             title="Too many points",
         )
+    if jobs is not None and n > settings.sync_build_max_points:
+        from .jobs import submit
+
+        if not isinstance(obj, dict):
+            builder.build_surface(obj, options)  # raises the 422 problem now, not in the job
+        return submit(jobs, "build", None, {"options": options}, body)
     t0 = time.perf_counter()
     surface = builder.build_surface(obj, options)
     metrics.build.observe(time.perf_counter() - t0)
@@ -133,11 +142,14 @@ def _create(body: bytes, options: dict[str, Any], settings: Any, store: SurfaceS
         "(Polygon, `role: boundary`). Coordinates are in the `crs` query parameter, else the "
         "FeatureCollection's `crs` member, else WGS84 lon/lat (RFC 7946). The surface is built "
         "in a projected working CRS (the input's, or the UTM zone for lon/lat). "
-        "Every conflict resolved while building is listed in `warnings`."
+        "Every conflict resolved while building is listed in `warnings`. "
+        "A body with more than `BREAKLINE_SYNC_BUILD_MAX_POINTS` coordinates is built in the background: "
+        "202 with a `build` job (`Location: /v1/jobs/{id}`; its result is the surface)."
     ),
     responses={
         201: {"headers": {"Location": {"description": "the surface's URL", "schema": {"type": "string"}}}},
-        **_problems(400, 401, 413, 415, 422),
+        202: {"description": "a large input: a build job was queued", "content": {"application/json": {}}},
+        **_problems(400, 401, 413, 415, 422, 429),
     },
     openapi_extra={
         "requestBody": {
@@ -185,7 +197,11 @@ async def create_surface(
         "shore_distance": shore_distance,
         "max_edge_length": max_edge_length,
     }
-    rec = await run_in_threadpool(_create, body, options, settings, store, metrics)
+    rec = await run_in_threadpool(_create, body, options, settings, store, metrics, request.app.state.jobs)
+    if not isinstance(rec, SurfaceRecord):  # a build job (over BREAKLINE_SYNC_BUILD_MAX_POINTS)
+        from .jobs import accepted
+
+        return accepted(rec)  # type: ignore[return-value]
     response.headers["Location"] = f"{router.prefix}/{rec.id}"
     return _public(rec)
 

@@ -1,0 +1,235 @@
+"""``/v1/jobs``: contours, DEMs and surface builds in the background (see :mod:`breakline_api.jobs`)."""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any
+
+import orjson
+from fastapi import APIRouter, Depends, Request, Response
+from fastapi.concurrency import run_in_threadpool
+from starlette.responses import FileResponse
+
+from ..deps import StoreDep
+from ..errors import Problem
+from ..jobs import JobManager, JobRecord, QueueFull
+from ..schemas import BuildParams, ContoursParams, DemParams, JobPublic, JobRequest, SurfacePublic
+from ..store import SurfaceStore
+from .surfaces import COG, MAX_CONTOUR_LEVELS, _check_json_type, _parse_model, _problems, _public
+
+router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
+
+
+def get_jobs(request: Request) -> JobManager:
+    return request.app.state.jobs  # type: ignore[no-any-return]
+
+
+JobsDep = Annotated[JobManager, Depends(get_jobs)]
+
+
+def job_public(rec: JobRecord) -> JobPublic:
+    return JobPublic(
+        id=rec.id,
+        type=rec.type,  # type: ignore[arg-type]
+        surface=rec.surface,
+        params=rec.params,
+        status=rec.status,  # type: ignore[arg-type]
+        progress=rec.progress,
+        stage=rec.stage,
+        created=rec.created,
+        started=rec.started,
+        finished=rec.finished,
+        cancel_requested=rec.cancel_requested,
+        error=rec.error,
+        result=f"{router.prefix}/{rec.id}/result" if rec.status == "succeeded" else None,
+    )
+
+
+def accepted(rec: JobRecord) -> Response:
+    """202 with the job and its Location."""
+    return Response(
+        job_public(rec).model_dump_json(),
+        status_code=202,
+        media_type="application/json",
+        headers={"Location": f"{router.prefix}/{rec.id}"},
+    )
+
+
+def submit(jobs: JobManager, type_: str, surface: str | None, params: dict[str, Any], inputs: bytes | None) -> JobRecord:
+    try:
+        return jobs.submit(type_, surface, params, inputs)
+    except QueueFull:
+        raise Problem(
+            429,
+            "too-many-jobs",
+            f"{jobs.max_queued} jobs are waiting already (BREAKLINE_MAX_QUEUED_JOBS); retry later",
+            title="Too many jobs",
+            headers={"Retry-After": "5"},
+        ) from None
+
+
+def _not_found(job_id: str) -> Problem:
+    return Problem(404, "job-not-found", f"no job with id {job_id!r}", title="Job not found")
+
+
+async def _job_or_404(jobs: JobManager, job_id: str) -> JobRecord:
+    rec = await run_in_threadpool(jobs.get, job_id) if SurfaceStore.valid_id(job_id) else None
+    if rec is None:
+        raise _not_found(job_id)
+    return rec
+
+
+def _prepare(req: JobRequest, store: SurfaceStore) -> tuple[dict[str, Any], bytes | None]:
+    """Validated params (what the row stores) and the input file (build); blocking."""
+    from fastapi.exceptions import RequestValidationError
+    from pydantic import ValidationError
+
+    models = {"contours": ContoursParams, "dem": DemParams, "build": BuildParams}
+    try:
+        p = models[req.type].model_validate(req.params)
+    except ValidationError as exc:
+        errs = exc.errors(include_url=False, include_input=False)
+        raise RequestValidationError([{**e, "loc": ("body", "params", *e["loc"])} for e in errs]) from None
+    if req.type == "build":
+        assert isinstance(p, BuildParams)
+        if req.surface is not None:
+            raise Problem(422, "invalid-input", "body.surface: a build job takes no surface", title="Invalid input")
+        return {"options": p.options.model_dump()}, orjson.dumps(p.geojson)
+    if req.surface is None:
+        raise Problem(422, "invalid-input", f"body.surface: a {req.type} job needs a surface id", title="Invalid input")
+    rec = store.get(req.surface)
+    if rec is None:
+        raise Problem(404, "surface-not-found", f"no surface with id {req.surface!r}", title="Surface not found")
+    params = p.model_dump()
+    if isinstance(p, ContoursParams) and rec.z_range is not None:
+        levels = math.floor((rec.z_range[1] - p.base) / p.interval) - math.ceil((rec.z_range[0] - p.base) / p.interval)
+        if levels + 1 > MAX_CONTOUR_LEVELS:
+            raise Problem(
+                422,
+                "too-many-levels",
+                f"params.interval: {p.interval} gives {levels + 1} levels, more than the limit of {MAX_CONTOUR_LEVELS}",
+                title="Too many contour levels",
+            )
+    return params, None
+
+
+@router.post(
+    "",
+    status_code=202,
+    response_model=JobPublic,
+    summary="Start a job (contours, dem, build)",
+    description=(
+        "Queues a job and returns it (202, `Location: /v1/jobs/{id}`); the job is stored before the "
+        "response is sent. `contours`: `params` as the contours query (`interval`, `base`, ...); `dem`: "
+        "`resolution`, `crs`; `build`: `geojson` (a FeatureCollection) and `options` (the build options "
+        "of `POST /v1/surfaces`). 429 when `BREAKLINE_MAX_QUEUED_JOBS` jobs are waiting."
+    ),
+    responses={
+        202: {"headers": {"Location": {"description": "the job's URL", "schema": {"type": "string"}}}},
+        **_problems(400, 401, 404, 413, 415, 422, 429),
+    },
+    openapi_extra={
+        "requestBody": {"required": True, "content": {"application/json": {"schema": JobRequest.model_json_schema()}}}
+    },
+)
+async def create_job(request: Request, store: StoreDep, jobs: JobsDep) -> Response:
+    _check_json_type(request)
+    body = await request.body()
+    req = await run_in_threadpool(_parse_model, JobRequest, body)
+    params, inputs = await run_in_threadpool(_prepare, req, store)
+    rec = await run_in_threadpool(submit, jobs, req.type, req.surface, params, inputs)
+    return accepted(rec)
+
+
+@router.get("/{job_id}", response_model=JobPublic, summary="A job's state", responses=_problems(401, 404))
+async def get_job(job_id: str, jobs: JobsDep) -> JobPublic:
+    return job_public(await _job_or_404(jobs, job_id))
+
+
+@router.delete(
+    "/{job_id}",
+    response_model=JobPublic,
+    summary="Cancel a job",
+    description=(
+        "A queued job is cancelled at once (200). A running job is asked to stop (202, "
+        "`cancel_requested: true`): a DEM stops between raster windows; contours and builds cannot be "
+        "interrupted, they run to the end and their result is discarded. The job ends `cancelled`. "
+        "409 if the job has finished already."
+    ),
+    responses={202: {"model": JobPublic}, **_problems(401, 404, 409)},
+)
+async def cancel_job(job_id: str, jobs: JobsDep) -> Response:
+    rec = await _job_or_404(jobs, job_id)
+    if rec.status in ("succeeded", "failed", "cancelled"):
+        raise Problem(409, "job-finished", f"job {job_id} has finished ({rec.status})", title="Job finished")
+    rec = await run_in_threadpool(jobs.cancel, job_id)
+    assert rec is not None
+    status = 202 if rec.status == "running" else 200
+    return Response(job_public(rec).model_dump_json(), status_code=status, media_type="application/json")
+
+
+def _result_file(jobs: JobManager, rec: JobRecord) -> Any:
+    assert rec.result is not None
+    path = jobs.path(rec.result["file"])
+    if not path.exists():
+        raise Problem(410, "result-gone", f"the result of job {rec.id} is no longer stored", title="Result gone")
+    return path
+
+
+async def _succeeded(jobs: JobManager, job_id: str) -> JobRecord:
+    rec = await _job_or_404(jobs, job_id)
+    if rec.status != "succeeded":
+        detail = f"job {job_id} is {rec.status}"
+        if rec.error:
+            detail += f": {rec.error.get('detail', '')}"
+        raise Problem(409, "job-not-succeeded", detail, title="No result", extra={"job_status": rec.status})
+    return rec
+
+
+@router.get(
+    "/{job_id}/result",
+    summary="The result of a succeeded job",
+    description=(
+        "`contours`: the GeoJSON FeatureCollection (by value). `dem`: a reference "
+        '`{"href": "/v1/jobs/{id}/result/file", ...}` to the stored COG. `build`: the new surface\'s '
+        "metadata, `Location: /v1/surfaces/{id}`. 409 while the job is not `succeeded`."
+    ),
+    response_class=Response,
+    responses={200: {"content": {"application/geo+json": {}, "application/json": {}}}, **_problems(401, 404, 409, 410)},
+)
+async def job_result(job_id: str, jobs: JobsDep, store: StoreDep) -> Response:
+    rec = await _succeeded(jobs, job_id)
+    assert rec.result is not None
+    if rec.type == "contours":
+        path = _result_file(jobs, rec)
+        return Response(await run_in_threadpool(path.read_bytes), media_type="application/geo+json")
+    if rec.type == "dem":
+        _result_file(jobs, rec)
+        ref = {
+            "href": f"{router.prefix}/{job_id}/result/file",
+            "media_type": COG,
+            **{k: v for k, v in rec.result.items() if k != "file"},
+        }
+        return Response(orjson.dumps(ref), media_type="application/json")
+    sid = rec.result["surface"]
+    srec = await run_in_threadpool(store.get, sid)
+    if srec is None:
+        raise Problem(410, "result-gone", f"surface {sid} built by job {job_id} was deleted", title="Result gone")
+    body: SurfacePublic = _public(srec)
+    return Response(body.model_dump_json(), media_type="application/json", headers={"Location": f"/v1/surfaces/{sid}"})
+
+
+@router.get(
+    "/{job_id}/result/file",
+    summary="The COG of a succeeded dem job",
+    response_class=Response,
+    responses={200: {"content": {COG: {}}}, **_problems(401, 404, 409, 410)},
+)
+async def job_result_file(job_id: str, jobs: JobsDep) -> Response:
+    rec = await _succeeded(jobs, job_id)
+    if rec.type != "dem":
+        raise Problem(404, "not-found", f"job {job_id} ({rec.type}) has no result file; see its result")
+    return FileResponse(_result_file(jobs, rec), media_type=COG, filename=f"{rec.surface}-{job_id}.tif")
+
+
+__all__ = ["JobsDep", "accepted", "router", "submit"]
