@@ -280,6 +280,16 @@ def render(results: dict, info: dict, tools: list[str], names: list[str], reps: 
     return "\n".join(out).rstrip() + "\n"
 
 
+def _write_keeping_terrain(out_path: Path, md: str) -> None:
+    """Write md to out_path, keeping the section bench/terrain_eval.py wrote there."""
+    if out_path.exists():
+        old = out_path.read_text()
+        begin, end = "<!-- terrain-eval:begin -->", "<!-- terrain-eval:end -->"
+        if begin in old and end in old:
+            md += "\n" + begin + old.split(begin, 1)[1].split(end, 1)[0] + end + "\n"
+    out_path.write_text(md)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--tools", nargs="+", default=list(TOOLS), choices=TOOLS)
@@ -300,7 +310,7 @@ def main(argv: list[str] | None = None) -> int:
         res = saved["results"]
         names = [n for n in res if n in bench_inputs.INPUTS]
         tools = [t for t in TOOLS if any(t in res[n] for n in names)]
-        Path(args.out).write_text(render(res, saved["machine"], tools, names, saved["reps"]))
+        _write_keeping_terrain(Path(args.out), render(res, saved["machine"], tools, names, saved["reps"]))
         print(f"wrote {args.out}")
         return 0
 
@@ -337,7 +347,7 @@ def main(argv: list[str] | None = None) -> int:
     info = machine_info(args.python)
     info["load at start"] = f"{load_at_start} (1/5/15-min load average; > 0.5 means other work shared the CPUs)"
     md = render(results, info, args.tools, args.inputs, args.reps)
-    Path(args.out).write_text(md)
+    _write_keeping_terrain(Path(args.out), md)
     Path(args.json).write_text(json.dumps({"machine": info, "reps": args.reps, "results": results}, indent=1) + "\n")
     print(f"wrote {args.out} and {args.json}")
     return 0

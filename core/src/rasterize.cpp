@@ -29,6 +29,24 @@ RowRange candidate_rows(const RasterGrid& g, double ymin, double ymax, int lo, i
   return {static_cast<int>(f), static_cast<int>(l)};
 }
 
+// Bound on |x - X| for the crossing x computed by crossing_x() of an edge
+// (a, b) with a row y strictly between a.y and b.y, X the exact crossing:
+// the quotient has relative error <= 5u + O(u^2) and |quotient| <= |b.x - a.x|,
+// the final sum adds u |x|, so |x - X| <= ~8u (|a.x| + |b.x|). kCrossTol is
+// 32u (4x that, and it absorbs the rounding of x +- margin); kCrossGuard
+// covers underflow in the product, which crossing_fast_ok() limits to
+// 2^-1075 / 2^-500.
+constexpr double kCrossTol = 32.0 * 0x1p-53;
+constexpr double kCrossGuard = 0x1p-500;
+
+double crossing_x(const Vec2& a, const Vec2& b, double y) {
+  return a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y);
+}
+
+bool crossing_fast_ok(const Vec2& a, const Vec2& b) {
+  return std::abs(b.y - a.y) > 0x1p-500 && std::abs(a.x) + std::abs(b.x) < 0x1p500;
+}
+
 class TriangleScanner {
  public:
   TriangleScanner(const TinIndex& tin, std::span<const double> z, const RasterGrid& g,
@@ -43,47 +61,74 @@ class TriangleScanner {
     const double ymin = std::min({p[0].y, p[1].y, p[2].y});
     const double ymax = std::max({p[0].y, p[1].y, p[2].y});
     const RowRange rows = candidate_rows(g_, ymin, ymax, r0, r1);
+    if (rows.first > rows.last) return;
+    const Facet facet(p[0], p[1], p[2], z_[T[0]], z_[T[1]], z_[T[2]]);
     for (int r = rows.first; r <= rows.last; ++r) {
       const double y = g_.y_top - (r + 0.5) * g_.dy;
       if (y < ymin || y > ymax) continue;
       double xl = std::numeric_limits<double>::infinity(), xr = -xl;
+      // Span: exact ownership is needed only within `margin` of its float
+      // ends, and only when the row meets no vertex (then exactly two edges
+      // cross it strictly, and a centre strictly between the two exact
+      // crossings is strictly inside t).
+      double margin = 0;
+      int crossings = 0;
+      bool fast = true;
       for (int i = 0; i < 3; ++i) {
         const Vec2& a = p[i];
         const Vec2& b = p[(i + 1) % 3];
         if (a.y == y) {
           xl = std::min(xl, a.x);
           xr = std::max(xr, a.x);
+          fast = false;
         }
         if ((a.y < y && y < b.y) || (b.y < y && y < a.y)) {
-          const double x = a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y);
+          const double x = crossing_x(a, b, y);
           xl = std::min(xl, x);
           xr = std::max(xr, x);
+          ++crossings;
+          fast = fast && crossing_fast_ok(a, b);
+          margin = std::max(margin, kCrossTol * (std::abs(a.x) + std::abs(b.x)) + kCrossGuard);
         }
       }
       if (xl > xr) continue;
-      scan_row(t, r, y, xl, xr);
+      fast = fast && crossings == 2 && std::isfinite(xl) && std::isfinite(xr);
+      scan_row(t, facet, r, y, xl, xr, fast, margin);
     }
   }
 
  private:
   Vec2 centre(int c, double y) const { return {g_.x0 + (c + 0.5) * g_.dx, y}; }
 
-  void scan_row(Index t, int r, double y, double xl, double xr) const {
+  void scan_row(Index t, const Facet& facet, int r, double y, double xl, double xr, bool fast,
+                double margin) const {
     const int last_col = g_.width - 1;
     const double cl = std::ceil((xl - g_.x0) / g_.dx - 0.5) - 1.0;
     const double cr = std::floor((xr - g_.x0) / g_.dx - 0.5) + 1.0;
     if (cr < 0 || cl > last_col || g_.width == 0) return;
+    // Certainly in / out away from the span ends; exact test near them.
+    const double in_lo = xl + margin, in_hi = xr - margin;
+    const double out_lo = xl - margin, out_hi = xr + margin;
+    auto owned = [&](int c) {
+      const Vec2 q = centre(c, y);
+      if (fast) {
+        if (q.x < out_lo || q.x > out_hi) return false;
+        if (q.x > in_lo && q.x < in_hi) return true;
+      }
+      return tin_.owns(t, q);
+    };
     int lo = static_cast<int>(std::max(cl, 0.0));
     const int hi_est = static_cast<int>(std::min(cr, static_cast<double>(last_col)));
-    while (lo <= hi_est && !tin_.owns(t, centre(lo, y))) ++lo;
+    while (lo <= hi_est && !owned(lo)) ++lo;
     if (lo > hi_est) return;  // no owned centre in this row
-    while (lo > 0 && tin_.owns(t, centre(lo - 1, y))) --lo;
+    while (lo > 0 && owned(lo - 1)) --lo;
     int hi = hi_est;
-    while (hi > lo && !tin_.owns(t, centre(hi, y))) --hi;
-    while (hi < last_col && tin_.owns(t, centre(hi + 1, y))) ++hi;
+    while (hi > lo && !owned(hi)) --hi;
+    while (hi < last_col && owned(hi + 1)) ++hi;
     float* row = out_ + static_cast<size_t>(r - row_begin_) * static_cast<size_t>(g_.width);
     for (int c = lo; c <= hi; ++c) {
-      row[c] = static_cast<float>(tin_.plane_value(t, z_, centre(c, y)));
+      std::atomic_ref<float>(row[c]).store(static_cast<float>(facet.value(centre(c, y))),
+                                           std::memory_order_relaxed);
     }
   }
 
@@ -120,49 +165,26 @@ std::vector<float> rasterize(const TinIndex& tin, std::span<const double> z,
   if (rows == 0 || grid.width == 0) return out;
 
   if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  // Several bands per thread so uneven terrain still balances.
-  const int n_bands = std::min(rows, threads * 8);
-  const int band_rows = (rows + n_bands - 1) / n_bands;
-
-  // Bucket the triangles by band (CSR), keeping each one's candidate rows.
-  const auto V = tin.vertices();
-  const auto Ts = tin.triangles();
-  std::vector<RowRange> tri_rows(Ts.size());
-  std::vector<size_t> first(static_cast<size_t>(n_bands) + 1, 0);
-  for (size_t t = 0; t < Ts.size(); ++t) {
-    const auto& T = Ts[t];
-    const double ymin = std::min({V[T[0]].y, V[T[1]].y, V[T[2]].y});
-    const double ymax = std::max({V[T[0]].y, V[T[1]].y, V[T[2]].y});
-    tri_rows[t] = candidate_rows(grid, ymin, ymax, row_begin, row_end - 1);
-    if (tri_rows[t].first > tri_rows[t].last) continue;
-    for (int b = (tri_rows[t].first - row_begin) / band_rows;
-         b <= (tri_rows[t].last - row_begin) / band_rows; ++b) {
-      ++first[static_cast<size_t>(b) + 1];
-    }
-  }
-  for (int b = 0; b < n_bands; ++b) first[b + 1] += first[b];
-  std::vector<Index> bucket(first[n_bands]);
-  {
-    std::vector<size_t> fill(first.begin(), first.end() - 1);
-    for (size_t t = 0; t < Ts.size(); ++t) {
-      if (tri_rows[t].first > tri_rows[t].last) continue;
-      for (int b = (tri_rows[t].first - row_begin) / band_rows;
-           b <= (tri_rows[t].last - row_begin) / band_rows; ++b) {
-        bucket[fill[b]++] = static_cast<Index>(t);
+  // Triangles are scanned in id order, in chunks handed out to the threads:
+  // a CDT's ids are spatially coherent, so consecutive triangles touch nearby
+  // vertices and pixels, and no per-call O(T) bucketing pass is needed. Each
+  // pixel is owned by one triangle, except a centre exactly on a boundary
+  // vertex (all its owners write that vertex's z); stores are relaxed
+  // atomics so even that case is race-free.
+  const size_t n_tri = tin.triangles().size();
+  constexpr size_t kChunk = 4096;
+  const size_t n_chunks = (n_tri + kChunk - 1) / kChunk;
+  const TriangleScanner scanner(tin, z, grid, row_begin, out.data());
+  std::atomic<size_t> next_chunk{0};
+  auto work = [&] {
+    for (size_t k = next_chunk++; k < n_chunks; k = next_chunk++) {
+      const size_t end = std::min(n_tri, (k + 1) * kChunk);
+      for (size_t t = k * kChunk; t < end; ++t) {
+        scanner.scan(static_cast<Index>(t), row_begin, row_end - 1);
       }
     }
-  }
-
-  const TriangleScanner scanner(tin, z, grid, row_begin, out.data());
-  std::atomic<int> next_band{0};
-  auto work = [&] {
-    for (int b = next_band++; b < n_bands; b = next_band++) {
-      const int r0 = row_begin + b * band_rows;
-      const int r1 = std::min(row_end, r0 + band_rows) - 1;
-      for (size_t k = first[b]; k < first[b + 1]; ++k) scanner.scan(bucket[k], r0, r1);
-    }
   };
-  const int n_threads = std::min(threads, n_bands);
+  const int n_threads = static_cast<int>(std::min<size_t>(static_cast<size_t>(threads), n_chunks));
   std::vector<std::thread> pool;
   for (int i = 1; i < n_threads; ++i) pool.emplace_back(work);
   work();

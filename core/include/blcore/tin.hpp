@@ -31,6 +31,37 @@
 
 namespace blcore {
 
+/// The plane through one facet, prepared for many evaluations: the one
+/// formula behind TinIndex::plane_value and rasterize() (so a DEM pixel is
+/// bit for bit interpolate_linear at its centre).
+struct Facet {
+  Vec2 a, b, c;        // the triangle's vertices, in its order
+  double za, zb, zc;   // their z
+  double dzb, dzc;     // zb - za, zc - za
+
+  Facet(const Vec2& a_, const Vec2& b_, const Vec2& c_, double za_, double zb_, double zc_)
+      : a(a_), b(b_), c(c_), za(za_), zb(zb_), zc(zc_), dzb(zb_ - za_), dzc(zc_ - za_) {}
+
+  double value(Vec2 q) const {
+    // A query on a vertex gets that vertex's z bit for bit (the formula below
+    // would round it); this also makes every triangle of a fan agree there.
+    if (a.x == q.x && a.y == q.y) return za;
+    if (b.x == q.x && b.y == q.y) return zb;
+    if (c.x == q.x && c.y == q.y) return zc;
+    // Barycentric weights as sub-triangle areas taken relative to q, so large
+    // (e.g. UTM) coordinates cancel before any product is formed.
+    const double ax = a.x - q.x, ay = a.y - q.y;
+    const double bx = b.x - q.x, by = b.y - q.y;
+    const double cx = c.x - q.x, cy = c.y - q.y;
+    const double wa = bx * cy - by * cx;  // area (q, b, c)
+    const double wb = cx * ay - cy * ax;  // area (q, c, a)
+    const double wc = ax * by - ay * bx;  // area (q, a, b)
+    // Relative to za so that a flat triangle (a lake) gives its level
+    // exactly: both differences are then zero, whatever the weights.
+    return za + (wb * dzb + wc * dzc) / (wa + wb + wc);
+  }
+};
+
 class TinIndex {
  public:
   /// Copies the mesh and builds the location grid (O(N + T) time and memory).
