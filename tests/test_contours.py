@@ -15,16 +15,6 @@ from breakline.contours import contour_levels, write_geojson
 DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
 
 
-@pytest.fixture(scope="module")
-def valley() -> breakline.Surface:
-    return breakline.Surface.from_geojson(DEMO / "valley.geojson")
-
-
-@pytest.fixture(scope="module")
-def jacksboro() -> breakline.Surface:
-    return breakline.Surface.from_files([DEMO / "jacksboro.csv"], crs=32616, max_edge_length=2000)
-
-
 def _hill(n: int = 61, size: float = 100.0) -> breakline.Surface:
     """A smooth Gaussian hill on a tilted plane, sampled on a fine lattice."""
     g = np.linspace(0.0, size, n)

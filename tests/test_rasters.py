@@ -17,16 +17,6 @@ from breakline.rasters import GridSpec, grid_spec
 DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
 
 
-@pytest.fixture(scope="module")
-def valley() -> breakline.Surface:
-    return breakline.Surface.from_geojson(DEMO / "valley.geojson")
-
-
-@pytest.fixture(scope="module")
-def jacksboro() -> breakline.Surface:
-    return breakline.Surface.from_files([DEMO / "jacksboro.csv"], crs=32616, max_edge_length=2000)
-
-
 def _centres(transform, shape) -> np.ndarray:
     return GridSpec(transform, shape).centres((0, shape[0]))
 
