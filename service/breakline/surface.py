@@ -310,6 +310,24 @@ class Surface:
         z = np.array(self.tin.interpolate_linear(q), dtype=np.float64)
         return z
 
+    def profile(
+        self,
+        line: npt.ArrayLike,
+        spacing: float | None = None,
+        crs: _crs.CrsLike | None = None,
+        method: str = "linear",
+    ) -> dict[str, Any]:
+        """Heights along a polyline: ``{"distance", "x", "y", "z"}`` arrays.
+
+        Samples at the line's vertices, every ``spacing`` (working units) and
+        at every crossing with a TIN edge, so the profile is exact on the TIN.
+        Distances are geodesic when ``crs`` is geographic. See
+        :func:`breakline.profile.profile`.
+        """
+        from .profile import profile
+
+        return profile(self, line, spacing=spacing, crs=crs, method=method)
+
     def grid(
         self,
         resolution: float | None = None,
