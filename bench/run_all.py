@@ -281,12 +281,13 @@ def render(results: dict, info: dict, tools: list[str], names: list[str], reps: 
 
 
 def _write_keeping_terrain(out_path: Path, md: str) -> None:
-    """Write md to out_path, keeping the section bench/terrain_eval.py wrote there."""
+    """Write md to out_path, keeping the sections bench/terrain_eval.py and bench/load_test.py wrote there."""
     if out_path.exists():
         old = out_path.read_text()
-        begin, end = "<!-- terrain-eval:begin -->", "<!-- terrain-eval:end -->"
-        if begin in old and end in old:
-            md += "\n" + begin + old.split(begin, 1)[1].split(end, 1)[0] + end + "\n"
+        for tag in ("terrain-eval", "load-test"):
+            begin, end = f"<!-- {tag}:begin -->", f"<!-- {tag}:end -->"
+            if begin in old and end in old:
+                md += "\n" + begin + old.split(begin, 1)[1].split(end, 1)[0] + end + "\n"
     out_path.write_text(md)
 
 

@@ -185,6 +185,17 @@ class JobManager:
             row = db.execute(f"SELECT {_COLUMNS} FROM jobs WHERE id = ?", (job_id,)).fetchone()
         return JobRecord._from_row(row) if row else None
 
+    def list(self, limit: int = 100, offset: int = 0, status: str | None = None) -> tuple[list[JobRecord], int]:
+        """Jobs newest first (``created``, then id, descending), optionally of one status; and their total."""
+        where, args = ("WHERE status = ?", [status]) if status is not None else ("", [])
+        with self._db() as db:
+            rows = db.execute(
+                f"SELECT {_COLUMNS} FROM jobs {where} ORDER BY created DESC, id DESC LIMIT ? OFFSET ?",
+                [*args, limit, offset],
+            ).fetchall()
+            total = int(db.execute(f"SELECT COUNT(*) FROM jobs {where}", args).fetchone()[0])
+        return [JobRecord._from_row(r) for r in rows], total
+
     def count(self, status: str) -> int:
         with self._db() as db:
             return int(db.execute("SELECT COUNT(*) FROM jobs WHERE status = ?", (status,)).fetchone()[0])

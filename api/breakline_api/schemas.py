@@ -14,6 +14,7 @@ __all__ = [
     "ContoursParams",
     "DemParams",
     "JobPublic",
+    "JobsPublic",
     "JobRequest",
     "GEOJSON_EXAMPLE",
     "Health",
@@ -228,3 +229,8 @@ class JobPublic(BaseModel):
     cancel_requested: bool = Field(description="DELETE was called; the job stops at its next step")
     error: dict[str, Any] | None = Field(default=None, description="why it failed: a problem (RFC 9457)")
     result: str | None = Field(default=None, description="URL of the result, once succeeded")
+
+
+class JobsPublic(BaseModel):
+    data: list[JobPublic] = Field(description="the jobs, newest first")
+    count: int = Field(description="total number of jobs (of the `status` asked for)")

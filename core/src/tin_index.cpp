@@ -192,14 +192,23 @@ std::vector<size_t> TinIndex::cache_friendly_order(std::span<const Vec2> queries
     return order;
   }
   const size_t n_cells = grid_.first.size() - 1;
-  std::vector<size_t> first(n_cells + 1, 0);
   std::vector<std::uint32_t> cell(queries.size());
   for (size_t i = 0; i < queries.size(); ++i) {
     const Vec2 q = queries[i];
     const bool finite = std::isfinite(q.x) && std::isfinite(q.y);
     cell[i] = finite ? static_cast<std::uint32_t>(cell_y(q.y) * grid_.nx + cell_x(q.x)) : 0;
-    ++first[cell[i] + 1];
   }
+  if (queries.size() * 16 < n_cells) {
+    // Few queries on a big TIN (an HTTP request of 1000 points on a 1e6
+    // vertex surface): a counting sort's pass over every cell would cost
+    // more than the queries themselves, so sort the queries instead.
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t a, size_t b) { return cell[a] < cell[b]; });
+    return order;
+  }
+  std::vector<size_t> first(n_cells + 1, 0);
+  for (size_t i = 0; i < queries.size(); ++i) ++first[cell[i] + 1];
   for (size_t c = 0; c < n_cells; ++c) first[c + 1] += first[c];
   for (size_t i = 0; i < queries.size(); ++i) order[first[cell[i]]++] = i;
   return order;

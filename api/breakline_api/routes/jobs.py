@@ -3,17 +3,17 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import orjson
-from fastapi import APIRouter, Depends, Request, Response
+from fastapi import APIRouter, Depends, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
 from starlette.responses import FileResponse
 
 from ..deps import StoreDep
 from ..errors import Problem
 from ..jobs import JobManager, JobRecord, QueueFull
-from ..schemas import BuildParams, ContoursParams, DemParams, JobPublic, JobRequest, SurfacePublic
+from ..schemas import BuildParams, ContoursParams, DemParams, JobPublic, JobRequest, JobsPublic, SurfacePublic
 from ..store import SurfaceStore
 from .surfaces import COG, MAX_CONTOUR_LEVELS, _check_json_type, _parse_model, _problems, _public
 
@@ -139,6 +139,26 @@ async def create_job(request: Request, store: StoreDep, jobs: JobsDep) -> Respon
     params, inputs = await run_in_threadpool(_prepare, req, store)
     rec = await run_in_threadpool(submit, jobs, req.type, req.surface, params, inputs)
     return accepted(rec)
+
+
+@router.get(
+    "",
+    response_model=JobsPublic,
+    summary="List jobs",
+    description="Jobs newest first (by `created`), optionally only those with `status`; `count` is their total.",
+    responses=_problems(401, 422),
+)
+async def list_jobs(
+    jobs: JobsDep,
+    limit: Annotated[int, Query(ge=1, le=1000, description="at most this many")] = 100,
+    offset: Annotated[int, Query(ge=0, description="skip this many (newest first)")] = 0,
+    status: Annotated[
+        Literal["queued", "running", "succeeded", "failed", "cancelled"] | None,
+        Query(description="only jobs with this status"),
+    ] = None,
+) -> JobsPublic:
+    recs, total = await run_in_threadpool(jobs.list, limit, offset, status)
+    return JobsPublic(data=[job_public(r) for r in recs], count=total)
 
 
 @router.get("/{job_id}", response_model=JobPublic, summary="A job's state", responses=_problems(401, 404))

@@ -426,3 +426,115 @@ async def dem(
         filename=f"{surface_id}.tif",
         background=BackgroundTask(cleanup),
     )
+
+
+# ---------------------------------------------------------------- mesh
+
+MeshFormat = Literal["ply", "vtp", "stl", "obj", "landxml", "geojson"]
+
+#: media type and file extension of each mesh format. PLY and VTP have no
+#: registered media type: application/octet-stream (binary PLY; VTK XML
+#: PolyData with appended binary data). STL and OBJ: the IANA ``model/``
+#: types. LandXML has no registered type: application/xml.
+MESH_TYPES: dict[str, tuple[str, str]] = {
+    "ply": ("application/octet-stream", "ply"),
+    "vtp": ("application/octet-stream", "vtp"),
+    "stl": ("model/stl", "stl"),
+    "obj": ("model/obj", "obj"),
+    "landxml": ("application/xml", "xml"),
+    "geojson": ("application/geo+json", "geojson"),
+}
+
+
+def _mesh(surface: Any, fmt: str, kwargs: dict[str, Any]) -> bytes:
+    with client_errors():
+        try:
+            data = surface.mesh(fmt, **kwargs)
+        except ImportError as exc:
+            raise Problem(
+                501, "not-available", f"format={fmt!r} needs {exc.name}, not installed on this server"
+            ) from exc
+    assert data is not None
+    return bytes(data)
+
+
+@router.get(
+    "/{surface_id}/mesh",
+    summary="The TIN as a mesh file",
+    description=(
+        "The surface's triangles (and only the vertices they use) as a file: `ply` (binary, float32, "
+        "`application/octet-stream`), `vtp` (VTK XML PolyData, float64, `application/octet-stream`), "
+        "`stl` (binary, float32, `model/stl`), `obj` (text, `model/obj`), `landxml` (LandXML 1.2 TIN "
+        "with breaklines, `application/xml`) or `geojson` (one Polygon per triangle, WGS84 lon/lat when "
+        "the surface has a CRS, `application/geo+json`). Coordinates in the surface's CRS except "
+        "geojson. PLY and STL store float32: pass `offset=auto` to write ply/vtp/stl/obj coordinates "
+        "relative to a local origin (the bounding box's lower-left corner rounded down to 1000 units). "
+        "Sent as an attachment (`Content-Disposition`)."
+    ),
+    responses={
+        200: {"content": {t: {} for t in dict.fromkeys(t for t, _ in MESH_TYPES.values())}},
+        **_problems(401, 404, 422, 501),
+    },
+    response_class=Response,
+)
+async def mesh(
+    surface_id: str,
+    store: StoreDep,
+    format: Annotated[MeshFormat, Query(description="the file format")],
+    offset: Annotated[
+        Literal["auto"] | None, Query(description="ply/vtp/stl/obj: write coordinates relative to a local origin")
+    ] = None,
+) -> Response:
+    rec = await _record_or_404(store, surface_id)
+    if offset is not None and format in ("landxml", "geojson"):
+        raise Problem(
+            422,
+            "invalid-input",
+            f"query.offset: not supported for format={format!r} (only ply, vtp, stl, obj)",
+            title="Invalid input",
+        )
+    kwargs: dict[str, Any] = {}
+    if offset is not None:
+        kwargs["offset"] = offset
+    if format == "landxml":
+        kwargs["name"] = rec.name or "breakline"
+    surface = await _surface_or_404(store, surface_id)
+    content = await run_in_threadpool(_mesh, surface, format, kwargs)
+    media_type, ext = MESH_TYPES[format]
+    return Response(
+        content,
+        media_type=media_type,
+        headers={"Content-Disposition": f'attachment; filename="{surface_id}.{ext}"'},
+    )
+
+
+# ---------------------------------------------------------------- preview
+
+MIN_PREVIEW, MAX_PREVIEW = 16, 4000
+
+
+def _preview(surface: Any, size: tuple[int, int]) -> bytes:
+    with client_errors():
+        return bytes(surface.preview(size=size))
+
+
+@router.get(
+    "/{surface_id}/preview.png",
+    summary="A PNG picture of the surface",
+    description=(
+        "Shaded relief with contours, breaklines and lakes, `width` x `height` pixels "
+        f"({MIN_PREVIEW}..{MAX_PREVIEW} each)."
+    ),
+    responses={200: {"content": {"image/png": {}}}, **_problems(401, 404, 422)},
+    response_class=Response,
+)
+async def preview(
+    surface_id: str,
+    store: StoreDep,
+    width: Annotated[int, Query(ge=MIN_PREVIEW, le=MAX_PREVIEW, description="pixels")] = 1200,
+    height: Annotated[int, Query(ge=MIN_PREVIEW, le=MAX_PREVIEW, description="pixels")] = 900,
+) -> Response:
+    await _record_or_404(store, surface_id)
+    surface = await _surface_or_404(store, surface_id)
+    content = await run_in_threadpool(_preview, surface, (width, height))
+    return Response(content, media_type="image/png")

@@ -1,0 +1,355 @@
+"""Bounded loopback load test of the Breakline HTTP service.
+
+Starts the real server (``python -m breakline_api.cli serve``) on 127.0.0.1
+with a temporary data dir, creates a 1,000,000-vertex surface over HTTP
+(``uniform_1e6`` scaled to a 10 km square in EPSG:32633, smooth z, one
+MultiPoint survey feature), then for each concurrency level (default 1, 4
+and 16 client threads, one ``httpx.Client`` each) sends
+``POST /v1/surfaces/{id}/elevations`` requests of 1000 random points for a
+fixed duration after a warm-up, and records latency p50/p99 and throughput.
+
+Every level is bounded in time (``--duration``) and in count
+(``--max-requests``); only loopback traffic. Results go to
+``bench/load_results.json`` and into ``BENCHMARKS.md`` between
+``<!-- load-test:begin -->`` and ``<!-- load-test:end -->`` (replaced if
+present, else appended; other sections are kept).
+
+Usage::
+
+    python -m bench.load_test [--levels 1 4 16] [--duration 10] [--warmup 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import httpx
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+from bench import inputs as bench_inputs  # noqa: E402
+
+BEGIN, END = "<!-- load-test:begin -->", "<!-- load-test:end -->"
+CRS = "EPSG:32633"
+X0, Y0, SIDE = 500_000.0, 5_000_000.0, 10_000.0
+TARGET_P99_MS = 50.0
+
+
+def smooth_z(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """A smooth terrain (metres) over the 10 km square."""
+    u, v = (x - X0) / SIDE, (y - Y0) / SIDE
+    return 400.0 + 80.0 * np.sin(2 * np.pi * u) * np.cos(2 * np.pi * v) + 50.0 * u + 20.0 * v * v
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def start_server(data_dir: Path, log_path: Path, timeout: float = 60.0) -> tuple[subprocess.Popen[bytes], str, Any]:
+    port = free_port()
+    env = {k: v for k, v in os.environ.items() if not k.startswith("BREAKLINE_")}
+    env.update(
+        {
+            "BREAKLINE_MAX_BODY_BYTES": str(512 * 1024 * 1024),
+            "BREAKLINE_MAX_SURFACE_POINTS": "5000000",
+            "BREAKLINE_SYNC_BUILD_MAX_POINTS": "5000000",
+            "BREAKLINE_CACHE_BYTES": str(2 * 1024 * 1024 * 1024),
+        }
+    )
+    cmd = [sys.executable, "-m", "breakline_api.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
+    cmd += ["--data-dir", str(data_dir), "--log-level", "warning", "--no-access-log"]
+    log = open(log_path, "ab")  # noqa: SIM115 - closed by the caller
+    proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + timeout
+    while True:
+        if proc.poll() is not None:
+            raise RuntimeError(f"server exited with {proc.returncode}: {log_path.read_text()[-3000:]}")
+        try:
+            if httpx.get(url + "/healthz", timeout=2.0).status_code == 200:
+                return proc, url, log
+        except httpx.TransportError:
+            pass
+        if time.monotonic() > deadline:
+            proc.terminate()
+            raise RuntimeError(f"server not ready after {timeout} s: {log_path.read_text()[-3000:]}")
+        time.sleep(0.1)
+
+
+def stop_server(proc: subprocess.Popen[bytes]) -> None:
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=15)
+
+
+def survey_body(n_name: str) -> tuple[bytes, int]:
+    pts = bench_inputs.load(n_name).points
+    x = X0 + pts[:, 0] * SIDE
+    y = Y0 + pts[:, 1] * SIDE
+    xyz = np.column_stack([x, y, smooth_z(x, y)])
+    # fast, compact JSON of the coordinates (json.dumps of 1e6 lists is slow)
+    coords = ",".join(f"[{a:.3f},{b:.3f},{c:.3f}]" for a, b, c in xyz.tolist())
+    head = '{"type":"FeatureCollection","name":"load-test uniform_1e6","features":[{"type":"Feature",'
+    head += '"properties":{"role":"survey"},"geometry":{"type":"MultiPoint","coordinates":['
+    return (head + coords + "]}}]}").encode(), int(xyz.shape[0])
+
+
+def create_surface(url: str, body: bytes) -> tuple[str, dict[str, Any], float]:
+    t0 = time.perf_counter()
+    with httpx.Client(base_url=url, timeout=300.0) as c:
+        r = c.post("/v1/surfaces", params={"crs": CRS}, content=body, headers={"Content-Type": "application/json"})
+        if r.status_code == 202:  # built as a job: poll it
+            job = r.json()
+            deadline = time.monotonic() + 300
+            while job["status"] not in ("succeeded", "failed", "cancelled"):
+                if time.monotonic() > deadline:
+                    raise RuntimeError("build job did not finish in 300 s")
+                time.sleep(0.5)
+                job = c.get(f"/v1/jobs/{job['id']}").json()
+            if job["status"] != "succeeded":
+                raise RuntimeError(f"build job {job['status']}: {job}")
+            r = c.get(f"/v1/jobs/{job['id']}/result")
+        r.raise_for_status()
+        rec = r.json()
+    return rec["id"], rec, time.perf_counter() - t0
+
+
+def _bodies(n_bodies: int, n_points: int, seed: int) -> list[bytes]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n_bodies):
+        xy = np.column_stack([X0 + rng.random(n_points) * SIDE, Y0 + rng.random(n_points) * SIDE])
+        out.append(json.dumps({"points": np.round(xy, 3).tolist()}).encode())
+    return out
+
+
+def run_level(
+    url: str, sid: str, clients: int, duration: float, warmup: float, max_requests: int, bodies: list[bytes], n_points: int
+) -> dict[str, Any]:
+    """``clients`` threads hammer the elevations endpoint; latencies of the measured window only."""
+    path = f"/v1/surfaces/{sid}/elevations"
+    headers = {"Content-Type": "application/json"}
+    lock = threading.Lock()
+    latencies: list[float] = []
+    errors: list[str] = []
+    count = [0]  # measured requests started (the max_requests bound)
+    start_barrier = threading.Barrier(clients + 1)
+    t_measure = [0.0]
+    t_stop = [0.0]
+
+    def worker(k: int) -> None:
+        with httpx.Client(base_url=url, timeout=30.0) as c:
+            c.get("/healthz")  # open the connection
+            start_barrier.wait()
+            i = k
+            while True:
+                now = time.perf_counter()
+                if now >= t_stop[0]:
+                    return
+                measured = now >= t_measure[0]
+                if measured:
+                    with lock:
+                        if count[0] >= max_requests:
+                            return
+                        count[0] += 1
+                body = bodies[i % len(bodies)]
+                i += clients
+                t0 = time.perf_counter()
+                try:
+                    r = c.post(path, content=body, headers=headers)
+                    ok = r.status_code == 200 and len(r.json()["z"]) == n_points
+                    err = None if ok else f"HTTP {r.status_code}"
+                except Exception as e:  # noqa: BLE001 - counted, reported
+                    err = type(e).__name__
+                dt = time.perf_counter() - t0
+                if measured:
+                    with lock:
+                        if err is None:
+                            latencies.append(dt)
+                        else:
+                            errors.append(err)
+
+    threads = [threading.Thread(target=worker, args=(k,), daemon=True) for k in range(clients)]
+    for t in threads:
+        t.start()
+    # set the window before releasing the workers
+    t_measure[0] = time.perf_counter() + 1e9
+    t_stop[0] = t_measure[0] + 1e9
+    now = time.perf_counter()
+    t_measure[0] = now + warmup
+    t_stop[0] = now + warmup + duration
+    start_barrier.wait()
+    for t in threads:
+        t.join(timeout=warmup + duration + 60)
+    # a request in flight at t_stop still counts (its latency is real); wall = until the last finished
+    wall = max(time.perf_counter() - t_measure[0], 1e-9)
+    wall = min(wall, duration + 30)
+    lat = np.array(latencies) * 1000.0
+    n_ok = int(lat.size)
+    res: dict[str, Any] = {
+        "clients": clients,
+        "duration_s": round(wall, 3),
+        "requests": n_ok,
+        "errors": len(errors),
+        "error_kinds": sorted(set(errors)),
+        "points_per_request": n_points,
+    }
+    if n_ok:
+        res.update(
+            {
+                "latency_ms_p50": round(float(np.percentile(lat, 50)), 2),
+                "latency_ms_p90": round(float(np.percentile(lat, 90)), 2),
+                "latency_ms_p99": round(float(np.percentile(lat, 99)), 2),
+                "latency_ms_max": round(float(lat.max()), 2),
+                "latency_ms_mean": round(float(lat.mean()), 2),
+                "requests_per_s": round(n_ok / wall, 1),
+                "points_per_s": round(n_ok * n_points / wall, 0),
+            }
+        )
+    return res
+
+
+def render(results: dict[str, Any]) -> str:
+    m = results["machine"]
+    s = results["surface"]
+    lines = [
+        BEGIN,
+        "## HTTP service load test\n",
+        f"`python -m bench.load_test` — real server (`breakline_api.cli serve`, one uvicorn worker) on "
+        f"127.0.0.1, loopback only; clients are threads in one separate process, one `httpx.Client` "
+        f"(keep-alive) each. Machine: {m['cpus']} CPUs, {m['platform']}, Python {m['python']}.\n",
+        f"Surface: `uniform_1e6` scaled to a 10 km square in {CRS}, smooth z, created by "
+        f"`POST /v1/surfaces` ({s['body_mib']:.1f} MiB GeoJSON body) in {s['create_s']:.1f} s; "
+        f"{s['vertices']:,} vertices, {s['triangles']:,} triangles.\n",
+        f"Each request: `POST /v1/surfaces/{{id}}/elevations` with {results['points_per_request']} random points "
+        f"in the square (linear). Per level: {results['warmup_s']:g} s warm-up, then {results['duration_s']:g} s "
+        f"measured (at most {results['max_requests']:,} requests).\n",
+        "| clients | requests | errors | p50 (ms) | p90 (ms) | p99 (ms) | max (ms) | requests/s | points/s |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for r in results["levels"]:
+        if not r["requests"]:
+            lines.append(f"| {r['clients']} | 0 | {r['errors']} | | | | | | |")
+            continue
+        lines.append(
+            f"| {r['clients']} | {r['requests']:,} | {r['errors']} | {r['latency_ms_p50']:.1f} | "
+            f"{r['latency_ms_p90']:.1f} | {r['latency_ms_p99']:.1f} | {r['latency_ms_max']:.1f} | "
+            f"{r['requests_per_s']:.0f} | {r['points_per_s']:,.0f} |"
+        )
+    lines.append("")
+    c = results["checks"]
+    lines.append(
+        f"Target p99 < {TARGET_P99_MS:g} ms at {c['p99_clients']} clients: **{'met' if c['p99_met'] else 'NOT met'}** "
+        f"(p99 {c['p99_ms']} ms). Throughput 1 → 4 clients: ×{c['speedup_1_to_4']} "
+        f"({'grows' if c['grows_1_to_4'] else 'does not grow'}).\n"
+    )
+    lines.append(END)
+    return "\n".join(lines) + "\n"
+
+
+def write_markdown(path: Path, section: str) -> None:
+    old = path.read_text() if path.exists() else ""
+    if BEGIN in old and END in old:
+        before, rest = old.split(BEGIN, 1)
+        after = rest.split(END, 1)[1].lstrip("\n")
+        new = before + section + ("\n" + after if after else "")
+    else:
+        new = old.rstrip("\n") + "\n\n" + section if old else section
+    path.write_text(new)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--levels", nargs="+", type=int, default=[1, 4, 16])
+    ap.add_argument("--duration", type=float, default=10.0, help="measured seconds per level")
+    ap.add_argument("--warmup", type=float, default=2.0, help="unmeasured seconds per level first")
+    ap.add_argument("--max-requests", type=int, default=100_000, help="measured requests per level at most")
+    ap.add_argument("--points", type=int, default=1000, help="points per elevations request")
+    ap.add_argument("--input", default="uniform_1e6", choices=list(bench_inputs.INPUTS))
+    ap.add_argument("--out", default=str(REPO / "BENCHMARKS.md"))
+    ap.add_argument("--json", default=str(REPO / "bench" / "load_results.json"))
+    args = ap.parse_args(argv)
+
+    body, n_in = survey_body(args.input)
+    bodies = _bodies(64, args.points, seed=7)
+    with tempfile.TemporaryDirectory(prefix="breakline-load-") as tmp:
+        data_dir = Path(tmp) / "data"
+        proc, url, log = start_server(data_dir, Path(tmp) / "server.log")
+        try:
+            sid, rec, create_s = create_surface(url, body)
+            counts = rec.get("counts", {})
+            print(f"surface {sid}: {n_in:,} input points, created in {create_s:.1f} s: {counts}", flush=True)
+            levels = []
+            for k in args.levels:
+                r = run_level(url, sid, k, args.duration, args.warmup, args.max_requests, bodies, args.points)
+                levels.append(r)
+                print(json.dumps(r), flush=True)
+            rss_kib = None
+            try:
+                for line in Path(f"/proc/{proc.pid}/status").read_text().splitlines():
+                    if line.startswith("VmHWM:"):
+                        rss_kib = int(line.split()[1])
+            except OSError:
+                pass
+        finally:
+            stop_server(proc)
+            log.close()
+
+    by = {r["clients"]: r for r in levels}
+    top = max(args.levels)
+    p99 = by[top].get("latency_ms_p99")
+    rps1, rps4 = by.get(1, {}).get("requests_per_s"), by.get(4, {}).get("requests_per_s")
+    speed = round(rps4 / rps1, 2) if rps1 and rps4 else None
+    results = {
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
+        "surface": {
+            "input": args.input,
+            "crs": CRS,
+            "input_points": n_in,
+            "body_mib": round(len(body) / 2**20, 2),
+            "create_s": round(create_s, 2),
+            "vertices": counts.get("vertices"),
+            "triangles": counts.get("triangles"),
+        },
+        "server_peak_rss_mib": round(rss_kib / 1024, 1) if rss_kib else None,
+        "points_per_request": args.points,
+        "warmup_s": args.warmup,
+        "duration_s": args.duration,
+        "max_requests": args.max_requests,
+        "levels": levels,
+        "checks": {
+            "p99_clients": top,
+            "p99_ms": p99,
+            "p99_target_ms": TARGET_P99_MS,
+            "p99_met": p99 is not None and p99 < TARGET_P99_MS and by[top]["errors"] == 0,
+            "speedup_1_to_4": speed,
+            "grows_1_to_4": speed is not None and speed > 1.1,
+        },
+    }
+    Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+    write_markdown(Path(args.out), render(results))
+    print(json.dumps(results["checks"]))
+    print(f"wrote {args.json} and {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
