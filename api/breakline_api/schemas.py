@@ -112,6 +112,48 @@ class ElevationsRequest(BaseModel):
     method: str = Field(default="linear", description='"linear" (in the containing triangle)')
 
 
+class LineString(BaseModel):
+    """A GeoJSON LineString (RFC 7946); extra coordinates (z) are ignored."""
+
+    model_config = ConfigDict(extra="allow", allow_inf_nan=False)
+
+    type: Literal["LineString"]
+    coordinates: list[list[float]] = Field(min_length=2, description="[x, y] (or [x, y, z]) positions")
+
+
+class ProfileRequest(BaseModel):
+    """A line to sample the surface along."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        allow_inf_nan=False,
+        json_schema_extra={
+            "examples": [
+                {
+                    "line": {"type": "LineString", "coordinates": [[2600010.0, 1200020.0], [2600500.0, 1200300.0]]},
+                    "spacing": 10.0,
+                }
+            ]
+        },
+    )
+
+    line: LineString
+    spacing: float | None = Field(default=None, gt=0, description="extra samples every `spacing` (surface units)")
+    crs: str | None = Field(default=None, description="CRS of the line and of the returned x, y; default the surface's")
+    method: str = Field(default="linear", description='"linear" or "natural_neighbor"')
+
+
+class ProfileResponse(BaseModel):
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"distance": [0.0, 4.2], "x": [1.0, 4.0], "y": [2.0, 5.0], "z": [12.5, None]}]}
+    )
+
+    distance: list[float] = Field(description="distance along the line (geodesic metres for a lon/lat crs)")
+    x: list[float]
+    y: list[float]
+    z: list[float | None] = Field(description="null outside the surface")
+
+
 class ElevationsResponse(BaseModel):
     model_config = ConfigDict(json_schema_extra={"examples": [{"z": [12.25, None]}]})
 

@@ -188,8 +188,6 @@ def test_concurrent_elevations(server: Any, demo: dict[str, Any]) -> None:
 
 
 def test_contours(client: Any, synthetic: dict[str, Any]) -> None:
-    if not hasattr(Surface, "contours"):
-        pytest.skip("Surface.contours is not available")
     local = Surface.from_geojson(synthetic)
     sid = _create(client, synthetic)["id"]
     r = client.get(f"/v1/surfaces/{sid}/contours", params={"interval": 2.5, "base": 0.5})
@@ -260,3 +258,31 @@ def test_dem_cog(client: Any, synthetic: dict[str, Any], tmp_path: Any) -> None:
         assert tuple(ds.transform) == tuple(transform)
         got = ds.read(1)
     assert np.array_equal(got, expected, equal_nan=True)
+
+
+def test_profile(client: Any, synthetic: dict[str, Any], problem: Any) -> None:
+    local = Surface.from_geojson(synthetic)
+    sid = _create(client, synthetic)["id"]
+    v = local.vertices[np.unique(local.triangles)]
+    lo, hi = v[:, :2].min(axis=0), v[:, :2].max(axis=0)
+    line = [[float(lo[0]), float(lo[1])], [float(hi[0]), float(hi[1])]]
+    r = client.post(
+        f"/v1/surfaces/{sid}/profile",
+        json={"line": {"type": "LineString", "coordinates": line}, "spacing": 5.0},
+    )
+    assert r.status_code == 200, r.text
+    got = r.json()
+    exp = local.profile(np.array(line), spacing=5.0)
+    assert np.array_equal(np.array(got["distance"]), exp["distance"])
+    assert np.array_equal(np.array(got["x"]), exp["x"])
+    _assert_same_z(got["z"], exp["z"])
+    bad = client.post(
+        f"/v1/surfaces/{sid}/profile", json={"line": {"type": "LineString", "coordinates": [line[0]]}}
+    )
+    problem(bad, 422)
+    bad = client.post(
+        f"/v1/surfaces/{sid}/profile",
+        json={"line": {"type": "LineString", "coordinates": line}, "spacing": -1},
+    )
+    problem(bad, 422)
+    assert "spacing" in bad.json()["detail"]

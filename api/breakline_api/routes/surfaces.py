@@ -26,6 +26,8 @@ from ..schemas import (
     ElevationsRequest,
     ElevationsResponse,
     ProblemDetails,
+    ProfileRequest,
+    ProfileResponse,
     SurfaceCounts,
     SurfacePublic,
     SurfacesPublic,
@@ -281,6 +283,52 @@ async def elevations(surface_id: str, request: Request, settings: SettingsDep, s
         )
     surface = await _surface_or_404(store, surface_id)
     content = await run_in_threadpool(_elevations, surface, req, rec.crs)
+    return Response(content, media_type="application/json")
+
+
+def _profile(surface: Any, req: ProfileRequest, surface_crs: str | None) -> bytes:
+    line = np.array([c[:2] for c in req.line.coordinates], dtype=np.float64)
+    crs = req.crs
+    if crs is not None and surface_crs is not None and crs == surface_crs:
+        crs = None  # already in the surface CRS
+    with client_errors():
+        p = surface.profile(line, spacing=req.spacing, crs=crs, method=req.method)
+    return orjson.dumps(p, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+@router.post(
+    "/{surface_id}/profile",
+    summary="heights along a line",
+    description="Distance along the LineString, x, y and z at its vertices, every `spacing` and at every "
+    "crossing with a TIN edge (so the profile is exact on the TIN); `null` z outside the surface.",
+    responses={200: {"model": ProfileResponse}, **_problems(400, 401, 404, 413, 415, 422)},
+    openapi_extra={
+        "requestBody": {
+            "required": True,
+            "content": {
+                "application/json": {
+                    "schema": ProfileRequest.model_json_schema(),
+                    "example": ProfileRequest.model_config["json_schema_extra"]["examples"][0],  # type: ignore[index]
+                }
+            },
+        }
+    },
+)
+async def profile(surface_id: str, request: Request, settings: SettingsDep, store: StoreDep) -> Response:
+    rec = await _record_or_404(store, surface_id)
+    _check_json_type(request)
+    body = await request.body()
+    req = await run_in_threadpool(_parse_model, ProfileRequest, body)
+    if len(req.line.coordinates) > settings.max_elevation_points:
+        raise Problem(
+            413,
+            "too-many-points",
+            f"body.line.coordinates: {len(req.line.coordinates)} positions exceed the limit of "
+            f"{settings.max_elevation_points} per request (BREAKLINE_MAX_ELEVATION_POINTS)",
+            title="Too many points",
+        )
+    surface = await _surface_or_404(store, surface_id)
+    content = await run_in_threadpool(_profile, surface, req, rec.crs)
     return Response(content, media_type="application/json")
 
 
