@@ -187,3 +187,14 @@ def install(app: FastAPI) -> None:
             "the server failed to process the request; the error is logged",
             _instance(request),
         )
+
+
+def check_point_limit(n: int, limit: int, where: str, noun: str, per: str, setting: str) -> None:
+    """Refuse (413, before any work) a request carrying more than ``limit`` points."""
+    if n > limit:
+        raise Problem(
+            413,
+            "too-many-points",
+            f"{where}: {n} {noun} exceed the limit of {limit} per {per} ({setting})",
+            title="Too many points",
+        )

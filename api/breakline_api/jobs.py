@@ -55,7 +55,7 @@ import orjson
 from breakline.atomic import write_bytes_atomic
 
 from .builder import rfc3339_now
-from .errors import Problem
+from .errors import Problem, check_point_limit
 
 __all__ = ["Cancelled", "JobManager", "JobRecord", "QueueFull"]
 
@@ -490,14 +490,9 @@ def make_runners(store: Any, settings: Any, metrics: Any) -> dict[str, Runner]:
         options = dict(rec.params.get("options", {}))
         obj = builder.parse_json(body)
         n = builder.count_positions(obj)
-        if n > settings.max_surface_points:
-            raise Problem(
-                413,
-                "too-many-points",
-                f"params.geojson: {n} coordinates exceed the limit of {settings.max_surface_points} per surface "
-                "(BREAKLINE_MAX_SURFACE_POINTS)",
-                title="Too many points",
-            )
+        check_point_limit(
+            n, settings.max_surface_points, "params.geojson", "coordinates", "surface", "BREAKLINE_MAX_SURFACE_POINTS"
+        )
         hook("build", 0, 1)
         t0 = time.perf_counter()
         surface = builder.build_surface(obj, options)  # not interruptible

@@ -20,7 +20,7 @@ from starlette.responses import FileResponse
 
 from .. import builder
 from ..deps import MetricsDep, SettingsDep, StoreDep
-from ..errors import PROBLEM_JSON, Problem, client_errors
+from ..errors import PROBLEM_JSON, Problem, check_point_limit, client_errors
 from ..schemas import (
     GEOJSON_EXAMPLE,
     ElevationsRequest,
@@ -110,14 +110,9 @@ def _create(
     """The new surface's record; or, over ``sync_build_max_points`` coordinates, a queued build job."""
     obj = builder.parse_json(body)
     n = builder.count_positions(obj)
-    if n > settings.max_surface_points:
-        raise Problem(
-            413,
-            "too-many-points",
-            f"request body: {n} coordinates exceed the limit of {settings.max_surface_points} per surface "
-            "(BREAKLINE_MAX_SURFACE_POINTS)",
-            title="Too many points",
-        )
+    check_point_limit(
+        n, settings.max_surface_points, "request body", "coordinates", "surface", "BREAKLINE_MAX_SURFACE_POINTS"
+    )
     if jobs is not None and n > settings.sync_build_max_points:
         from .jobs import submit
 
@@ -273,14 +268,10 @@ async def elevations(surface_id: str, request: Request, settings: SettingsDep, s
     _check_json_type(request)
     body = await request.body()
     req = await run_in_threadpool(_parse_model, ElevationsRequest, body)
-    if len(req.points) > settings.max_elevation_points:
-        raise Problem(
-            413,
-            "too-many-points",
-            f"body.points: {len(req.points)} points exceed the limit of {settings.max_elevation_points} "
-            "per request (BREAKLINE_MAX_ELEVATION_POINTS)",
-            title="Too many points",
-        )
+    check_point_limit(
+        len(req.points), settings.max_elevation_points, "body.points", "points", "request",
+        "BREAKLINE_MAX_ELEVATION_POINTS",
+    )
     surface = await _surface_or_404(store, surface_id)
     content = await run_in_threadpool(_elevations, surface, req, rec.crs)
     return Response(content, media_type="application/json")
@@ -319,14 +310,10 @@ async def profile(surface_id: str, request: Request, settings: SettingsDep, stor
     _check_json_type(request)
     body = await request.body()
     req = await run_in_threadpool(_parse_model, ProfileRequest, body)
-    if len(req.line.coordinates) > settings.max_elevation_points:
-        raise Problem(
-            413,
-            "too-many-points",
-            f"body.line.coordinates: {len(req.line.coordinates)} positions exceed the limit of "
-            f"{settings.max_elevation_points} per request (BREAKLINE_MAX_ELEVATION_POINTS)",
-            title="Too many points",
-        )
+    check_point_limit(
+        len(req.line.coordinates), settings.max_elevation_points, "body.line.coordinates", "positions", "request",
+        "BREAKLINE_MAX_ELEVATION_POINTS",
+    )
     surface = await _surface_or_404(store, surface_id)
     content = await run_in_threadpool(_profile, surface, req, rec.crs)
     return Response(content, media_type="application/json")
