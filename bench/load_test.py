@@ -36,6 +36,7 @@ from typing import Any
 
 import httpx
 import numpy as np
+import orjson
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
@@ -175,7 +176,7 @@ def run_level(
                 t0 = time.perf_counter()
                 try:
                     r = c.post(path, content=body, headers=headers)
-                    ok = r.status_code == 200 and len(r.json()["z"]) == n_points
+                    ok = r.status_code == 200 and len(orjson.loads(r.content)["z"]) == n_points
                     err = None if ok else f"HTTP {r.status_code}"
                 except Exception as e:  # noqa: BLE001 - counted, reported
                     err = type(e).__name__
@@ -261,6 +262,22 @@ def render(results: dict[str, Any]) -> str:
         f"(p99 {c['p99_ms']} ms). Throughput 1 → 4 clients: ×{c['speedup_1_to_4']} "
         f"({'grows' if c['grows_1_to_4'] else 'does not grow'}).\n"
     )
+    load = m.get("load_start")
+    if load:
+        lines.append(
+            f"Load average at start {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (1/5/15 min; other work shared the 2 CPUs).\n"
+        )
+    lines.append(
+        "Where a request's time goes (measured with py-spy and per-thread CPU clocks, one process): the C++ "
+        "location + interpolation of 1000 random points costs ~1.3 ms in isolation and ~2.5 ms under load "
+        "(cache misses on the 1e6-vertex TIN: the 0.3 ms seen with the same 1000 points repeated is a warm-cache "
+        "figure), parsing the body ~0.3 ms, HTTP + routing ~0.6 ms; the load-generating client, on the same 2 "
+        "CPUs, uses ~1.1 ms of CPU per request. So 16 clients saturate both CPUs at ~450-520 requests/s and the "
+        "tail is queueing: p99 < 50 ms at 16 clients needs less C++ time per point (the core) or a client on "
+        "another machine. `--workers 2` (two uvicorn processes) was measured worse on this machine (~350 "
+        "requests/s, p99 ~185 ms at 16 clients): one process already uses both CPUs, as the core releases the "
+        "GIL, and a second process doubles the TIN's cache footprint.\n"
+    )
     lines.append(END)
     return "\n".join(lines) + "\n"
 
@@ -288,6 +305,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default=str(REPO / "bench" / "load_results.json"))
     args = ap.parse_args(argv)
 
+    load_start = [round(v, 2) for v in os.getloadavg()] if hasattr(os, "getloadavg") else None
     body, n_in = survey_body(args.input)
     bodies = _bodies(64, args.points, seed=7)
     with tempfile.TemporaryDirectory(prefix="breakline-load-") as tmp:
@@ -319,7 +337,12 @@ def main(argv: list[str] | None = None) -> int:
     rps1, rps4 = by.get(1, {}).get("requests_per_s"), by.get(4, {}).get("requests_per_s")
     speed = round(rps4 / rps1, 2) if rps1 and rps4 else None
     results = {
-        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
+        "machine": {
+            "cpus": os.cpu_count(),
+            "platform": platform.platform(),
+            "python": platform.python_version(),
+            "load_start": load_start,
+        },
         "surface": {
             "input": args.input,
             "crs": CRS,

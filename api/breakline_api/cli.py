@@ -5,6 +5,10 @@ same options to another parser (the ``breakline`` CLI's subcommands).
 Settings come from the ``BREAKLINE_*`` environment; the options given here
 override them. The server binds 127.0.0.1 unless ``--host`` says otherwise.
 
+``--workers N``: N server processes (uvicorn's multi-process mode) on one
+port and one data dir; they share the SQLite metadata and job queue (a job
+is claimed by exactly one process), each keeps its own surface cache.
+
 ``--demo``: when the data dir holds no surface, build the demo valley
 (``data/demo/valley.geojson``) into it first. The wheel does not ship
 ``data/``: the file is looked up at ``BREAKLINE_DEMO_FILE``, next to the
@@ -19,6 +23,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 __all__ = ["add_serve_arguments", "run_serve", "serve_main"]
 
@@ -29,6 +34,13 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     parser.add_argument("--data-dir", default=None, help="metadata and surface files (env BREAKLINE_DATA_DIR)")
     parser.add_argument(
         "--max-body-bytes", type=int, default=None, help="request body limit (env BREAKLINE_MAX_BODY_BYTES)"
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="server processes sharing the data dir (env BREAKLINE_WORKERS, default 1); each has its own "
+        "surface cache and BREAKLINE_JOB_WORKERS job threads",
     )
     parser.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
     parser.add_argument("--no-access-log", action="store_true", help="do not log every request")
@@ -86,22 +98,33 @@ def run_serve(args: argparse.Namespace) -> int:
 
     try:
         settings = Settings.from_env(data_dir=args.data_dir, max_body_bytes=args.max_body_bytes)
-    except ValidationError as exc:
+        workers = int(args.workers if getattr(args, "workers", None) is not None else os.environ.get("BREAKLINE_WORKERS", "1"))
+    except (ValidationError, ValueError) as exc:
         print(f"breakline serve: invalid settings:\n{exc}", file=sys.stderr)
+        return 2
+    if workers < 1:
+        print(f"breakline serve: --workers must be at least 1, got {workers}", file=sys.stderr)
         return 2
     if getattr(args, "demo", False):
         load_demo(settings)
         host = "localhost" if args.host in ("0.0.0.0", "::") else args.host
         print(f"breakline serve: API docs at http://{host}:{args.port}/docs", file=sys.stderr, flush=True)
-    uvicorn.run(
-        create_app(settings),
-        host=args.host,
-        port=args.port,
-        log_level=args.log_level,
-        access_log=not args.no_access_log,
+    options: dict[str, Any] = {
+        "host": args.host,
+        "port": args.port,
+        "log_level": args.log_level,
+        "access_log": not args.no_access_log,
         # the app's body limit applies per request; refuse absurd headers early too
-        h11_max_incomplete_event_size=64 * 1024,
-    )
+        "h11_max_incomplete_event_size": 64 * 1024,
+    }
+    if workers == 1:
+        uvicorn.run(create_app(settings), **options)
+        return 0
+    # several processes: uvicorn imports the app factory in each; the
+    # settings reach them through the environment (command-line overrides too)
+    os.environ["BREAKLINE_DATA_DIR"] = str(Path(settings.data_dir).resolve())
+    os.environ["BREAKLINE_MAX_BODY_BYTES"] = str(settings.max_body_bytes)
+    uvicorn.run("breakline_api.main:create_app", factory=True, workers=workers, **options)
     return 0
 
 

@@ -1,4 +1,8 @@
-"""Request dependencies: the app's settings, store and metrics (``Annotated`` aliases)."""
+"""Request dependencies: the app's settings, store and metrics (``Annotated`` aliases).
+
+The getters are ``async`` on purpose: FastAPI runs a plain ``def``
+dependency in the thread pool, a hop per dependency per request.
+"""
 
 from __future__ import annotations
 
@@ -13,15 +17,15 @@ from .store import SurfaceStore
 __all__ = ["MetricsDep", "SettingsDep", "StoreDep"]
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     return request.app.state.settings  # type: ignore[no-any-return]
 
 
-def get_store(request: Request) -> SurfaceStore:
+async def get_store(request: Request) -> SurfaceStore:
     return request.app.state.store  # type: ignore[no-any-return]
 
 
-def get_metrics(request: Request) -> Metrics:
+async def get_metrics(request: Request) -> Metrics:
     return request.app.state.metrics  # type: ignore[no-any-return]
 
 

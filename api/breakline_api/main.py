@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import AsyncIterator
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import asynccontextmanager
 from typing import Any
 
@@ -54,10 +55,17 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         make_runners(store, settings, metrics),
         workers=settings.job_workers,
         max_queued=settings.max_queued_jobs,
+        retention=settings.job_retention_seconds,
+        cleanup_interval=settings.job_cleanup_seconds,
     )
     manager.discard_surface = store.delete
     for status in ("queued", "running"):
         metrics.gauge(f"breakline_jobs_{status}", f"Jobs {status}.", lambda s=status: manager.count(s))
+
+    # point evaluations (elevations, profile) run here, first come first served:
+    # a few threads keep both cores busy (the core releases the GIL) without
+    # the convoy of many threads taking turns at the GIL, which stretches the tail
+    eval_pool = ThreadPoolExecutor(max_workers=settings.eval_threads, thread_name_prefix="breakline-eval")
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -66,6 +74,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             manager.stop()
+            eval_pool.shutdown(wait=False, cancel_futures=True)
 
     middleware: list[Middleware] = []
     if settings.cors_origins:
@@ -105,6 +114,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.store = store
     app.state.metrics = metrics
     app.state.jobs = manager
+    app.state.eval_pool = eval_pool
     errors.install(app)
     app.include_router(health.router)
     app.include_router(surfaces.router)

@@ -20,6 +20,14 @@ variable                        meaning                              default
 ``BREAKLINE_MAX_QUEUED_JOBS``   waiting jobs; beyond: 429            100
 ``BREAKLINE_SYNC_BUILD_MAX_POINTS``  larger ``POST /v1/surfaces``    200,000
                                 bodies become a build job (202)
+``BREAKLINE_JOB_RETENTION_SECONDS``  finished jobs and their result    604,800 (7 days)
+                                files are deleted this long after
+                                they finished
+``BREAKLINE_JOB_CLEANUP_SECONDS``  how often expired jobs are looked  60
+                                for (also once at startup)
+``BREAKLINE_EVAL_THREADS``      threads evaluating elevations and    number of CPUs
+                                profiles (first come first served)   (at least 2)
+``BREAKLINE_WORKERS``           server processes (``breakline serve``) 1
 ==============================  ===================================  ==============
 """
 
@@ -56,6 +64,18 @@ class Settings(BaseModel):
     sync_build_max_points: int = Field(
         default=200_000, gt=0, description="POST /v1/surfaces with more coordinates returns a build job (202)"
     )
+    eval_threads: int = Field(
+        default_factory=lambda: max(2, os.cpu_count() or 2),
+        gt=0,
+        le=256,
+        description="threads evaluating elevations and profiles",
+    )
+    job_retention_seconds: float = Field(
+        default=7 * 24 * 3600.0, gt=0, allow_inf_nan=False, description="finished jobs are deleted this long after"
+    )
+    job_cleanup_seconds: float = Field(
+        default=60.0, gt=0, allow_inf_nan=False, description="interval of the expired-job cleanup"
+    )
     api_keys: tuple[str, ...] = Field(default=(), description="accepted API keys; empty: no authentication")
     cors_origins: tuple[str, ...] = Field(default=(), description="allowed CORS origins; empty: no CORS")
 
@@ -88,6 +108,9 @@ class Settings(BaseModel):
             "job_workers",
             "max_queued_jobs",
             "sync_build_max_points",
+            "job_retention_seconds",
+            "job_cleanup_seconds",
+            "eval_threads",
         ):
             raw = env.get(_PREFIX + name.upper())
             if raw is not None and raw.strip():

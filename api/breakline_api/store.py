@@ -17,6 +17,13 @@ damaged file) by rebuilding from ``<id>.geojson`` and the stored options
 with the ``builder`` given to the store. Loaded surfaces are kept in an
 in-memory LRU cache bounded by the bytes of their arrays.
 
+Records are cached in memory too (:meth:`SurfaceStore.get` reads SQLite
+only on a miss): a record never changes once written, only disappears.
+Several server processes may share one data dir, so a cache hit (record
+or surface) is trusted only while ``<id>.geojson`` exists (one ``stat``):
+a surface deleted by another process is gone here at once, not at the
+next eviction. (The file outlives its row only while a delete runs.)
+
 All methods are blocking (disk, SQLite, possibly a rebuild): call them from
 a worker thread. They are thread-safe.
 """
@@ -158,6 +165,33 @@ class _LRU:
         return self._bytes
 
 
+class _Records:
+    """Thread-safe LRU of surface records, bounded by count."""
+
+    def __init__(self, max_items: int = 10_000) -> None:
+        self.max_items = max_items
+        self._items: OrderedDict[str, SurfaceRecord] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: str) -> SurfaceRecord | None:
+        with self._lock:
+            rec = self._items.get(key)
+            if rec is not None:
+                self._items.move_to_end(key)
+            return rec
+
+    def put(self, rec: SurfaceRecord) -> None:
+        with self._lock:
+            self._items[rec.id] = rec
+            self._items.move_to_end(rec.id)
+            while len(self._items) > self.max_items:
+                self._items.popitem(last=False)
+
+    def pop(self, key: str) -> None:
+        with self._lock:
+            self._items.pop(key, None)
+
+
 class SurfaceStore:
     """Stored surfaces in ``data_dir`` (see the module doc).
 
@@ -175,6 +209,7 @@ class SurfaceStore:
         self.db_path = self.data_dir / "breakline.sqlite3"
         self._builder = builder
         self._cache = _LRU(cache_bytes)
+        self._records = _Records()
         self._load_locks: dict[str, threading.Lock] = {}
         self._locks_lock = threading.Lock()
         with self._db() as db:
@@ -237,15 +272,32 @@ class SurfaceStore:
         except BaseException:
             self._unlink(surface_id)
             raise
+        self._records.put(rec)
         self._cache.put(surface_id, surface, surface_nbytes(surface))
         return rec
 
+    def _still_stored(self, surface_id: str) -> bool:
+        """False (and the caches dropped) once the surface is deleted, by any process."""
+        if self._paths(surface_id)[0].exists():
+            return True
+        self._records.pop(surface_id)
+        self._cache.pop(surface_id)
+        return False
+
     def get(self, surface_id: str) -> SurfaceRecord | None:
+        """The record (cached; SQLite on a miss); None if there is no surface with that id."""
         if not self.valid_id(surface_id):
             return None
+        rec = self._records.get(surface_id)
+        if rec is not None:
+            return rec if self._still_stored(surface_id) else None
         with self._db() as db:
             row = db.execute(f"SELECT {_COLUMNS} FROM surfaces WHERE id = ?", (surface_id,)).fetchone()
-        return SurfaceRecord._from_row(row) if row else None
+        if not row:
+            return None
+        rec = SurfaceRecord._from_row(row)
+        self._records.put(rec)
+        return rec
 
     def list(self, limit: int = 100, offset: int = 0) -> tuple[list[SurfaceRecord], int]:
         """Records oldest first (``limit``, ``offset``), and the total count."""
@@ -266,6 +318,7 @@ class SurfaceStore:
             return False
         with self._db() as db:
             gone = db.execute("DELETE FROM surfaces WHERE id = ?", (surface_id,)).rowcount > 0
+        self._records.pop(surface_id)
         self._cache.pop(surface_id)
         if gone:
             self._unlink(surface_id)
@@ -282,7 +335,7 @@ class SurfaceStore:
         """The surface (cached, loaded or rebuilt); None if there is none with that id."""
         s = self._cache.get(surface_id)
         if s is not None:
-            return s
+            return s if self._still_stored(surface_id) else None
         with self._locks_lock:
             lock = self._load_locks.setdefault(surface_id, threading.Lock())
         with lock:  # one load per surface at a time; the others wait and hit the cache

@@ -7,9 +7,11 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/optional.h>
+#include <nanobind/stl/string.h>
 
 #include <array>
 #include <optional>
+#include <string>
 #include <span>
 #include <utility>
 #include <vector>
@@ -32,7 +34,16 @@ using blpy::EdgesIn;
 using blpy::PointsIn;
 using blpy::ValuesIn;
 
-nb::dict triangulate(PointsIn points, std::optional<ValuesIn> z, EdgesIn segments) {
+nb::dict triangulate(PointsIn points, std::optional<ValuesIn> z, EdgesIn segments,
+                     const std::string& engine) {
+  blcore::Engine which;
+  if (engine == "incremental") {
+    which = blcore::Engine::kIncremental;
+  } else if (engine == "chew") {
+    which = blcore::Engine::kChew;
+  } else {
+    throw nb::value_error(("unknown engine '" + engine + "' (use 'incremental' or 'chew')").c_str());
+  }
   const std::span<const blcore::Vec2> pts = blpy::points(points);
   const std::span<const double> zs = z ? blpy::values(*z) : std::span<const double>{};
   const std::span<const std::array<Index, 2>> segs = blpy::pairs(segments);
@@ -40,7 +51,7 @@ nb::dict triangulate(PointsIn points, std::optional<ValuesIn> z, EdgesIn segment
   blcore::CdtResult r;
   {
     nb::gil_scoped_release unlocked;
-    r = blcore::triangulate(pts, zs, segs);
+    r = blcore::triangulate(pts, zs, segs, which);
   }
   std::vector<Index> crossing_vertex;
   std::vector<std::array<Index, 2>> crossing_segments;
@@ -70,7 +81,7 @@ nb::dict triangulate(PointsIn points, std::optional<ValuesIn> z, EdgesIn segment
 NB_MODULE(_core, m) {
   m.doc() = "Breakline's C++ constrained Delaunay triangulation core (blcore).";
   m.def("triangulate", &triangulate, nb::arg("points"), nb::arg("z").none(),
-        nb::arg("segments"),
+        nb::arg("segments"), nb::arg("engine") = "incremental",
         "Constrained Delaunay triangulation. points: (n, 2) float64 C-contiguous; "
         "z: (n,) float64 or None; segments: (m, 2) int32. Returns a dict of arrays; "
         "see breakline.triangulate for their meaning. Raises ValueError on bad input.");

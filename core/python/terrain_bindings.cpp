@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "blcore/contour.hpp"
+#include "blcore/contour_bands.hpp"
 #include "blcore/natural_neighbor.hpp"
 #include "blcore/rasterize.hpp"
 #include "blcore/regions.hpp"
@@ -109,6 +110,33 @@ nb::list contours(const TinIndex& tin, ValuesIn z, ValuesIn levels) {
   return out;
 }
 
+nb::object contour_bands(const TinIndex& tin, ValuesIn z, ValuesIn levels, bool with_stats) {
+  std::vector<std::vector<blcore::BandPolygon>> bands;
+  blcore::BandStats stats;
+  {
+    nb::gil_scoped_release unlocked;
+    bands = blcore::contour_bands(tin, values(z), values(levels), &stats);
+  }
+  nb::list out;
+  for (std::vector<blcore::BandPolygon>& band : bands) {
+    nb::list polygons;
+    for (blcore::BandPolygon& polygon : band) {
+      nb::list rings;
+      for (std::vector<Vec2>& ring : polygon.rings) rings.append(blpy::table<double>(std::move(ring), 2));
+      polygons.append(rings);
+    }
+    out.append(polygons);
+  }
+  if (!with_stats) return out;
+  nb::dict counts;
+  counts["pieces"] = stats.pieces;
+  counts["boundary_edges"] = stats.boundary_edges;
+  counts["cancelled_edges"] = stats.cancelled_edges;
+  counts["orphan_holes"] = stats.orphan_holes;
+  counts["extra_shells"] = stats.extra_shells;
+  return nb::make_tuple(out, counts);
+}
+
 nb::object label_regions(const TinIndex& tin, EdgesIn constrained_edges) {
   std::vector<Index> out;
   {
@@ -152,6 +180,14 @@ void bind_terrain(nb::module_& m) {
            "z: (N,) float64; levels: (L,) float64 -> list of L tuples (coords, closed): "
            "coords a list of (k, 2) float64 polylines (rings repeat their first point), "
            "closed a list of bools. Higher ground is on the left of each line.")
+      .def("contour_bands", &contour_bands, nb::arg("z"), nb::arg("levels"),
+           nb::arg("with_stats") = false,
+           "z: (N,) float64; levels: (L,) float64, strictly increasing -> list of L + 1 "
+           "bands, band b = {h[b-1] <= z < h[b]}: each a list of polygons, each a list of "
+           "closed (k, 2) float64 rings, the shell (CCW) first, then its holes (CW). Exact "
+           "on the TIN: boundaries are the contour lines and the TIN boundary. "
+           "with_stats=True also returns a dict of counts (pieces, boundary_edges, "
+           "cancelled_edges, orphan_holes, extra_shells).")
       .def("label_regions", &label_regions, nb::arg("constrained_edges"),
            "(E, 2) int32 vertex pairs -> (T,) int32 region label per triangle: triangles "
            "connected across unconstrained edges share a label (0, 1, ... by lowest id).");

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "chew_cdt.hpp"
 #include "constraint_inserter.hpp"
 #include "hilbert_order.hpp"
 #include "mesh.hpp"
@@ -216,6 +217,30 @@ CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
     out.crossings.push_back(c);
   }
   export_triangles(mesh, constraints, external, out);
+  return out;
+}
+
+CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
+                      std::span<const std::array<Index, 2>> segments, Engine engine) {
+  if (engine == Engine::kIncremental) return triangulate(points, z, segments);
+  validate(points, z, segments);
+  CdtResult out;
+  if (detail::chew::triangulate_clean(points, segments, out)) {
+    out.vertices.assign(points.begin(), points.end());
+    out.z.assign(z.begin(), z.end());
+    return out;
+  }
+  // Not clean (or no triangle at all): resolve crossings, points on
+  // segments and duplicates as the incremental engine does, then build the
+  // CDT of the resolved graph, which is clean, by divide and conquer.
+  out = triangulate(points, z, segments);
+  if (out.triangles.empty()) return out;
+  CdtResult resolved;
+  if (!detail::chew::triangulate_clean(out.vertices, out.constrained_edges, resolved)) {
+    throw std::logic_error("chew: the resolved graph is not clean");
+  }
+  out.triangles = std::move(resolved.triangles);
+  out.neighbors = std::move(resolved.neighbors);
   return out;
 }
 

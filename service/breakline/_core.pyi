@@ -5,7 +5,7 @@ Public Python faces: :func:`breakline.triangulate` (triangulation.py) and
 triangles, neighbour i opposite vertex i, -1 on the boundary).
 """
 
-from typing import Any, overload
+from typing import Any, Literal, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -13,8 +13,12 @@ import numpy.typing as npt
 _F64 = npt.NDArray[np.float64]
 _I32 = npt.NDArray[np.int32]
 
-def triangulate(points: _F64, z: _F64 | None, segments: _I32) -> dict[str, Any]:
+def triangulate(
+    points: _F64, z: _F64 | None, segments: _I32, engine: str = "incremental"
+) -> dict[str, Any]:
     """CDT of (n, 2) points (optional (n,) z) and (m, 2) int32 segments.
+
+    engine: "incremental" or "chew" (Chew's divide and conquer).
 
     Keys: vertices, z, triangles, neighbors, constrained_edges,
     constrained_edge_segment, vertex_map, crossing_vertex, crossing_segments,
@@ -53,4 +57,12 @@ class TinIndex:
         threads: int = 0,
     ) -> npt.NDArray[np.float32]: ...
     def contours(self, z: _F64, levels: _F64) -> list[tuple[list[_F64], list[bool]]]: ...
+    @overload
+    def contour_bands(
+        self, z: _F64, levels: _F64, with_stats: Literal[False] = False
+    ) -> list[list[list[_F64]]]: ...
+    @overload
+    def contour_bands(
+        self, z: _F64, levels: _F64, with_stats: Literal[True]
+    ) -> tuple[list[list[list[_F64]]], dict[str, int]]: ...
     def label_regions(self, constrained_edges: _I32) -> _I32: ...

@@ -132,6 +132,10 @@ def _cmd_contours(args: argparse.Namespace) -> int:
 
     if args.method == "tin" and args.resolution is not None:
         raise ValueError("--resolution applies to --method raster only")
+    if args.filled and args.method != "tin":
+        raise ValueError("--filled works with --method tin only")
+    if args.filled and args.index_every is not None:
+        raise ValueError("--index-every applies to lines, not to --filled bands")
     surface = _surface(args)
     fc = surface.contours(
         args.interval,
@@ -140,10 +144,12 @@ def _cmd_contours(args: argparse.Namespace) -> int:
         method=args.method,
         crs=args.out_crs,
         resolution=args.resolution,
+        filled=args.filled,
     )
     write_geojson(fc, args.output)
     if not args.quiet:
-        print(f"breakline: wrote {args.output} ({len(fc['features'])} lines)", file=sys.stderr)
+        what = "bands" if args.filled else "lines"
+        print(f"breakline: wrote {args.output} ({len(fc['features'])} {what})", file=sys.stderr)
     return 0
 
 
@@ -298,9 +304,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     con = sub.add_parser(
         "contours",
-        help="write contour lines (GeoJSON LineStrings)",
+        help="write contour lines (GeoJSON LineStrings) or filled bands (--filled)",
         description="Trace contour lines and write them as GeoJSON LineString features with "
-        "properties elevation, index and closed.",
+        "properties elevation, index and closed; with --filled, the bands between consecutive "
+        "levels as Polygon/MultiPolygon features with properties elevation_min and elevation_max "
+        "(elevation_min <= z < elevation_max), exact on the TIN.",
     )
     _add_inputs(con)
     con.add_argument("-o", "--output", required=True, metavar="OUT.geojson", help="output GeoJSON")
@@ -317,6 +325,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     con.add_argument("--resolution", type=_positive_float, metavar="R", help="grid pixel size for --method raster")
     con.add_argument("--out-crs", metavar="CRS", help="CRS of the output; default the surface's working CRS")
+    con.add_argument(
+        "--filled", action="store_true", help="write the filled bands between levels (polygons) instead of lines"
+    )
     con.set_defaults(func=_cmd_contours)
 
     smp = sub.add_parser(

@@ -31,7 +31,21 @@ with pyproj, x, y order). Outside WGS84 lon/lat the collection carries the
 GeoJSON 2008 ``crs`` member (as GDAL and :func:`breakline.inputs.read_geojson`
 read it), since RFC 7946 readers would otherwise assume lon/lat.
 
-Filled bands (polygons between levels) are not implemented.
+Filled bands (``filled=True``, :func:`contours` with method ``"tin"``):
+one Feature per non-empty band between consecutive levels, a ``Polygon``
+or, for a band in several pieces, a ``MultiPolygon``, with properties
+
+* ``elevation_min``, ``elevation_max``: the band is the part of the surface
+  with ``elevation_min <= z < elevation_max`` (the lowest band starts at
+  the surface's minimum z, the highest ends at its maximum and includes it);
+
+computed in C++ (:meth:`breakline.tin.Tin.contour_bands`): each triangle
+is clipped into band pieces along the exact level crossings (the same
+doubles as the contour lines) and the pieces of a band are dissolved into
+polygons with holes. Shells run counter-clockwise, holes clockwise (RFC
+7946); a band's polygons and holes meet at most at single points. A flat
+area (a lake) lies whole in the band of its level, at a level in the band
+above it.
 """
 
 from __future__ import annotations
@@ -128,6 +142,41 @@ def _raster_lines(surface: Surface, levels: npt.NDArray[np.float64], **grid: Any
     return out
 
 
+def _tin_bands(surface: Surface, levels: npt.NDArray[np.float64]) -> list[list[list[npt.NDArray[np.float64]]]]:
+    return surface.tin.contour_bands(levels)
+
+
+def _band_features(
+    surface: Surface, lv: npt.NDArray[np.float64], crs: _crs.CrsLike | None
+) -> list[dict[str, Any]]:
+    z = surface.tin.z[surface.triangles]
+    zmin, zmax = float(z.min()), float(z.max())
+    bands = _tin_bands(surface, lv)
+    rings = [r for band in bands for poly in band for r in poly]
+    if crs is not None and rings and not (surface.crs is not None and _crs.as_crs(crs) == surface.crs):
+        if surface.crs is None:
+            raise ValueError("this surface has no CRS, so crs= cannot be used")
+        split = np.cumsum([r.shape[0] for r in rings])[:-1]
+        moved = iter(np.split(_crs.transform_xy(np.concatenate(rings), surface.crs, crs), split))
+        bands = [[[next(moved) for _ in poly] for poly in band] for band in bands]
+    feats = []
+    for b, band in enumerate(bands):
+        if not band:
+            continue
+        polys = [[r.tolist() for r in poly] for poly in band]
+        geometry = (
+            {"type": "Polygon", "coordinates": polys[0]}
+            if len(polys) == 1
+            else {"type": "MultiPolygon", "coordinates": polys}
+        )
+        props = {
+            "elevation_min": float(lv[b - 1]) if b > 0 else zmin,
+            "elevation_max": float(lv[b]) if b < lv.size else zmax,
+        }
+        feats.append({"type": "Feature", "geometry": geometry, "properties": props})
+    return feats
+
+
 def _nondegenerate(line: Line) -> bool:
     xy = line[0]
     return bool(xy.shape[0] >= 2 and (xy != xy[0]).any())
@@ -153,8 +202,11 @@ def contours(
     *,
     resolution: float | None = None,
     shape: tuple[int, int] | None = None,
+    filled: bool = False,
 ) -> dict[str, Any]:
-    """Contour lines of ``surface`` as a GeoJSON FeatureCollection (module docstring).
+    """Contour lines (or filled bands) of ``surface`` as a GeoJSON FeatureCollection.
+
+    See the module docstring for the features' geometry and properties.
 
     Args:
         surface: the surface.
@@ -168,6 +220,8 @@ def contours(
         crs: CRS of the output coordinates; default the surface's.
         resolution, shape: the grid of ``method="raster"`` (see
             :mod:`breakline.rasters`; default about 1000 px on the long side).
+        filled: polygons of the bands between consecutive levels instead
+            of lines (``method="tin"`` only; ``index_every`` does not apply).
 
     Features are ordered by level (ascending), then as traced.
 
@@ -179,6 +233,10 @@ def contours(
         raise ValueError(f"unknown contour method {method!r}; use 'tin' or 'raster'")
     if method == "tin" and (resolution is not None or shape is not None):
         raise ValueError("resolution and shape apply to method='raster' only")
+    if filled and method != "tin":
+        raise ValueError("filled bands are computed on the TIN only; use method='tin'")
+    if filled and index_every is not None:
+        raise ValueError("index_every applies to contour lines, not to filled bands")
     if surface.triangles.shape[0] == 0:
         raise InputError("the surface has no triangles, so it has no contours")
     base = float(base)
@@ -193,6 +251,13 @@ def contours(
         lv = contour_levels(float(z.min()), float(z.max()), step, base)
     else:
         raise ValueError("give an interval or levels")
+    if filled:
+        fc_bands: dict[str, Any] = {"type": "FeatureCollection", "features": _band_features(surface, lv, crs)}
+        out_crs = crs if crs is not None else surface.crs
+        member = _crs_member(out_crs) if out_crs is not None else None
+        if member is not None:
+            fc_bands["crs"] = member
+        return fc_bands
     index = _is_index(lv, step, base, index_every)
     if lv.size == 0:
         traced: list[list[Line]] = []

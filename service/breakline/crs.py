@@ -34,6 +34,7 @@ __all__ = [
     "is_geographic",
     "transform_xy",
     "utm_crs_for",
+    "utm_zone",
     "working_crs_for",
 ]
 
@@ -67,18 +68,43 @@ def is_geographic(crs: pyproj.CRS) -> bool:
     return bool(crs.is_geographic)
 
 
+def utm_zone(lon: float, lat: float) -> int:
+    """The UTM zone number (1..60) of lon, lat, with the grid's two exceptions.
+
+    Plain zones are 6 degrees wide from 180 W. The UTM grid widens two zones
+    (NGA, "The Universal Grids and the Transverse Mercator and Polar
+    Stereographic Map Projections", NGA.SIG.0012, 2014, section 2; the same
+    rule as in DMA TM 8358.2):
+
+    * southwestern Norway, band V (56 N <= lat < 64 N): zone 32 covers
+      3 E <= lon < 12 E (zone 31 keeps only 0..3 E);
+    * Svalbard, band X (72 N <= lat < 84 N): zones 32, 34 and 36 are not
+      used; 31 covers 0..9 E, 33 9..21 E, 35 21..33 E, 37 33..42 E.
+
+    Longitudes are wrapped to [-180, 180); a point on a zone edge belongs to
+    the zone east of it.
+    """
+    lon = ((lon + 180.0) % 360.0) - 180.0
+    zone = min(60, int(math.floor((lon + 180.0) / 6.0)) + 1)
+    if 56.0 <= lat < 64.0 and 3.0 <= lon < 12.0:
+        return 32
+    if 72.0 <= lat < 84.0 and 0.0 <= lon < 42.0:
+        return 31 if lon < 9.0 else 33 if lon < 21.0 else 35 if lon < 33.0 else 37
+    return zone
+
+
 def utm_crs_for(lon: float, lat: float) -> pyproj.CRS:
     """The WGS84 UTM zone CRS (EPSG 326xx north / 327xx south) containing lon, lat.
 
-    Plain 6-degree zones: the Norway and Svalbard exceptions are not applied.
+    The zone is :func:`utm_zone`'s, so the Norway (32V) and Svalbard
+    (31X, 33X, 35X, 37X) exceptions apply. Beyond the UTM latitude limits
+    (84 N, 80 S) the nearest zone is still used (no UPS).
     """
     import pyproj
 
     if not (math.isfinite(lon) and math.isfinite(lat) and -90.0 <= lat <= 90.0):
         raise InputError(f"cannot choose a UTM zone for lon/lat ({lon}, {lat})")
-    lon = ((lon + 180.0) % 360.0) - 180.0
-    zone = min(60, int(math.floor((lon + 180.0) / 6.0)) + 1)
-    return pyproj.CRS.from_epsg((32600 if lat >= 0.0 else 32700) + zone)
+    return pyproj.CRS.from_epsg((32600 if lat >= 0.0 else 32700) + utm_zone(lon, lat))
 
 
 def working_crs_for(crs: pyproj.CRS, xy: npt.ArrayLike) -> pyproj.CRS:

@@ -19,8 +19,17 @@ above) and only the vertices they use, renumbered in their order in
     as "northing easting elevation" (y x z), 1-based ids, ``<F>`` faces
     (CCW in easting/northing) and the constrained edges (breaklines, lake
     shores, boundary) chained into ``<Breakline brkType="standard">``
-    polylines of ``<PntList3D>``. Streamed, so its size is not limited by
-    memory; coordinates are written with the shortest exact decimal.
+    polylines of ``<PntList3D>``. The extent of the TIN is in
+    ``<SourceData><Boundaries>``: one ``<Boundary bndType="outer">`` per
+    connected part of the surface, ``bndType="void"`` for each hole in it
+    (a boundary void, or a gap left by ``max_edge_length``) and
+    ``bndType="island"`` for a part lying inside another part's void; each
+    a closed ``<PntList3D>`` of TIN vertices (outer counter-clockwise, voids
+    clockwise in easting/northing), ``edgeTrim="true"`` and its planar
+    ``area``. The rings are the dissolved triangles (exact, see
+    :meth:`breakline.tin.Tin.contour_bands`), so they match the faces.
+    Streamed, so its size is not limited by memory; coordinates are written
+    with the shortest exact decimal.
 ``geojson``
     A FeatureCollection of one Polygon per triangle (closed ring of 4
     positions with z), property ``triangle`` (the index in
@@ -48,7 +57,7 @@ import numpy.typing as npt
 if TYPE_CHECKING:
     from .surface import Surface
 
-__all__ = ["FORMATS", "PrecisionWarning", "chain_edges", "write_mesh"]
+__all__ = ["FORMATS", "PrecisionWarning", "chain_edges", "surface_boundaries", "write_mesh"]
 
 FORMATS: tuple[str, ...] = ("ply", "vtp", "stl", "obj", "landxml", "geojson")
 _ALIASES = {"xml": "landxml", "json": "geojson"}
@@ -238,6 +247,31 @@ def _rows(template: str, rows: Iterator[tuple[Any, ...]] | list[tuple[Any, ...]]
     return "".join([template.format(*r) for r in rows])
 
 
+def surface_boundaries(surface: Surface) -> list[tuple[str, npt.NDArray[np.float64]]]:
+    """The extent of the TIN as LandXML boundaries: ``[(bndType, (k, 3) closed ring), ...]``.
+
+    The triangles dissolved into polygons (one band, no levels): each
+    polygon's shell is ``"outer"`` (``"island"`` when it lies inside another
+    polygon's hole), its holes ``"void"``. Rings are closed and made of TIN
+    vertices, with their z.
+    """
+    from ._geometry import points_in_rings
+
+    if np.asarray(surface.triangles).shape[0] == 0:
+        return []
+    (polygons,) = surface.tin.contour_bands([])
+    out: list[tuple[str, npt.NDArray[np.float64]]] = []
+    for k, poly in enumerate(polygons):
+        others = [h for j, p in enumerate(polygons) if j != k for h in p[1:]]
+        inside = bool(others) and bool(points_in_rings(poly[0][:1], others)[0])
+        for r, ring in enumerate(poly):
+            kind = "void" if r else ("island" if inside else "outer")
+            # ring vertices are TIN vertices: linear interpolation gives their z exactly
+            z = np.asarray(surface.tin.interpolate_linear(ring), dtype=np.float64)
+            out.append((kind, np.column_stack([ring, z])))
+    return out
+
+
 def write_landxml(
     surface: Surface, f: IO[bytes], name: str = "breakline", timestamp: _dt.datetime | None = None
 ) -> None:
@@ -265,13 +299,31 @@ def write_landxml(
     ce = new_id[ce] if ce.size else ce
     ce = ce[(ce >= 0).all(axis=1)]
     lines = chain_edges(ce)
+    bounds = surface_boundaries(surface)
+    if lines or bounds:
+        w(b"      <SourceData>\n")
+    if bounds:
+        w(b"        <Boundaries>\n")
+        count = {"outer": 0, "void": 0, "island": 0}
+        for kind, ring in bounds:
+            count[kind] += 1
+            xy = ring[:, :2] - ring[0, :2]
+            area = 0.5 * abs(float(np.sum(xy[:-1, 0] * xy[1:, 1] - xy[1:, 0] * xy[:-1, 1])))
+            coords = " ".join(f"{n!r} {e!r} {z!r}" for e, n, z in ring.tolist())
+            w(
+                f'          <Boundary name="{kind} {count[kind]}" bndType="{kind}" edgeTrim="true" '
+                f'area="{area!r}"><PntList3D>{coords}</PntList3D></Boundary>\n'.encode()
+            )
+        w(b"        </Boundaries>\n")
     if lines:
-        w(b"      <SourceData>\n        <Breaklines>\n")
+        w(b"        <Breaklines>\n")
         for ids, _closed in lines:
             p = v[ids]
             coords = " ".join(f"{n!r} {e!r} {z!r}" for e, n, z in p.tolist())
             w(f'          <Breakline brkType="standard"><PntList3D>{coords}</PntList3D></Breakline>\n'.encode())
-        w(b"        </Breaklines>\n      </SourceData>\n")
+        w(b"        </Breaklines>\n")
+    if lines or bounds:
+        w(b"      </SourceData>\n")
     w(f'      <Definition surfType="TIN" elevMin="{zmin!r}" elevMax="{zmax!r}">\n        <Pnts>\n'.encode())
     for s in range(0, v.shape[0], _CHUNK):
         block = v[s : s + _CHUNK].tolist()

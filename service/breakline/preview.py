@@ -6,8 +6,9 @@ bytes on every machine (no X server, OpenGL or fonts involved):
 - elevation sampled on the TIN at pixel centres (``Tin.rasterize``);
 - hillshade from that grid (light from azimuth 315, altitude 45 degrees)
   multiplied into a hypsometric colour ramp (green - tan - brown - white);
-- lakes (regions of flat triangles at one level, bounded by constrained
-  edges, see :func:`lake_triangles`) filled blue;
+- lakes (the surface's lake records, :attr:`Surface.lakes`: the regions
+  between constrained edges inside a lake's shore, see :func:`lake_triangles`)
+  filled blue;
 - contour lines at a "nice" interval (10 to 20 levels, every 5th an index
   contour drawn thicker), traced exactly on the TIN (``Tin.contours``);
 - constrained edges: breaklines red, lake shores dark blue, the surface
@@ -125,31 +126,11 @@ def contour_levels(zmin: float, zmax: float, target: int = 15) -> tuple[FloatArr
 
 
 def lake_triangles(surface: Surface) -> npt.NDArray[np.bool_]:
-    """(T,) True for triangles in lakes.
+    """(T,) True for triangles in lakes: from the surface's lake records
+    (:attr:`Surface.lakes`), see :func:`breakline.lakes.lake_triangles`."""
+    from .lakes import lake_triangles as water
 
-    A lake is a region of triangles bounded by constrained edges (the shore)
-    in which every triangle is flat at one common level, as the surface
-    builder makes them. A surface without constrained edges has no lakes.
-    """
-    tris = np.asarray(surface.triangles)
-    out = np.zeros(tris.shape[0], dtype=bool)
-    if tris.shape[0] == 0 or np.asarray(surface.constrained_edges).shape[0] == 0:
-        return out
-    z = np.asarray(surface.vertices)[:, 2][tris]
-    flat = (z[:, 0] == z[:, 1]) & (z[:, 1] == z[:, 2])
-    if not flat.any():
-        return out
-    region = np.asarray(surface.tin.regions(surface.constrained_edges), dtype=np.int64)
-    nreg = int(region.max()) + 1
-    steep = np.bincount(region, weights=~flat, minlength=nreg)
-    zlo = np.full(nreg, np.inf)
-    zhi = np.full(nreg, -np.inf)
-    np.minimum.at(zlo, region, z[:, 0])
-    np.maximum.at(zhi, region, z[:, 0])
-    lake = (steep == 0) & (zlo == zhi)
-    if lake.all():  # a flat surface is not a lake
-        return out
-    return lake[region]
+    return water(surface)
 
 
 def hillshade(z: FloatArray, cell: float, azimuth: float = 315.0, altitude: float = 45.0) -> FloatArray:

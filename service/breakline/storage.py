@@ -18,7 +18,10 @@ File layout (all integers little-endian)::
 
 The JSON header holds ``crs`` (WKT2 or null), ``warnings``, ``conflicts``
 (every :class:`~breakline.conflicts.Conflict`, so ``Surface.diagnostics()``
-works after loading), ``file_size``, and ``arrays``: for each of
+works after loading), ``lakes`` (since version 2: every
+:class:`~breakline.lakes.Lake` as level, area, geodesic, label, detected and
+rings, coordinates as JSON numbers, which round-trip exactly; null for a
+surface without lake records), ``file_size``, and ``arrays``: for each of
 ``vertices`` ``(N, 3) <f8``, ``triangles`` ``(T, 3) <i4``, ``neighbors``
 ``(T, 3) <i4`` and ``constrained_edges`` ``(E, 2) <i4`` its ``dtype``,
 ``shape``, ``offset`` (from the start of the file), ``nbytes`` and
@@ -26,7 +29,13 @@ works after loading), ``file_size``, and ``arrays``: for each of
 
 Compatibility: a reader refuses a file whose version it does not know
 (newer files need a newer Breakline); a new version bumps
-:data:`FORMAT_VERSION`.
+:data:`FORMAT_VERSION` and keeps reading the older ones:
+
+* version 1 (no ``lakes``): loaded with the lakes recovered from the TIN
+  (:func:`breakline.lakes.detect_lakes`: flat regions bounded by constrained
+  edges, ``Lake.detected`` True, planar areas); saving it again writes
+  version 2. :func:`migrate` rewrites a file in place.
+* version 2: as above.
 """
 
 from __future__ import annotations
@@ -46,14 +55,17 @@ import numpy as np
 from .conflicts import Conflict, ConflictLog
 from .errors import StorageError
 from .inputs import Where
+from .lakes import Lake
 
 if TYPE_CHECKING:
     from .surface import Surface
 
-__all__ = ["FORMAT_VERSION", "MAGIC", "load", "save"]
+__all__ = ["FORMAT_VERSION", "MAGIC", "READABLE_VERSIONS", "load", "migrate", "save"]
 
 MAGIC = b"BRKLN\x00\r\n"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: Versions this reader understands (older ones are migrated on load).
+READABLE_VERSIONS = (1, 2)
 _PREFIX = struct.Struct("<8sIIII")  # magic, version, header length, header crc, reserved
 _ALIGN = 64
 # name -> (dtype, number of columns); every array is (rows, columns)
@@ -103,6 +115,7 @@ def save(surface: Surface, path: str | os.PathLike[str]) -> None:
     old file or the complete new one, never a partial write.
     """
     path = Path(path)
+    lakes = getattr(surface, "lakes", None)
     arrays: dict[str, np.ndarray] = {}
     for name, (dtype, cols) in _ARRAYS.items():
         a = np.asarray(getattr(surface, name))
@@ -119,6 +132,7 @@ def save(surface: Surface, path: str | os.PathLike[str]) -> None:
             "crs": surface.crs.to_wkt() if surface.crs is not None else None,
             "warnings": list(surface.warnings),
             "conflicts": [_conflict_to_json(c) for c in getattr(surface, "_log", ConflictLog()).items],
+            "lakes": [lake.to_json() for lake in lakes] if lakes is not None else None,
             "file_size": file_size,
             "arrays": {
                 name: {
@@ -168,11 +182,11 @@ def _read_header(path: Path) -> dict[str, Any]:
             magic, version, hlen, hcrc, _ = _PREFIX.unpack(prefix)
             if magic != MAGIC:
                 raise StorageError(f"{path}: damaged signature {magic!r} (written or copied in text mode?)")
-            if version != FORMAT_VERSION:
+            if version not in READABLE_VERSIONS:
                 raise StorageError(
                     f"{path}: surface file format version {version} is not supported "
-                    f"(this Breakline reads version {FORMAT_VERSION}); "
-                    + ("upgrade Breakline" if version > FORMAT_VERSION else "re-save it")
+                    f"(this Breakline reads versions {', '.join(map(str, READABLE_VERSIONS))}); "
+                    + ("upgrade Breakline" if version > FORMAT_VERSION else "re-build it from its input")
                 )
             if hlen > _MAX_HEADER:
                 raise StorageError(f"{path}: corrupt header (length {hlen})")
@@ -189,6 +203,8 @@ def _read_header(path: Path) -> dict[str, Any]:
         raise StorageError(f"{path}: corrupt surface file header: {e}") from e
     if not isinstance(head, dict) or head.get("format") != "breakline-surface":
         raise StorageError(f"{path}: not a Breakline surface file (header format {head.get('format')!r})")
+    if head.get("version") != version:
+        raise StorageError(f"{path}: corrupt surface file (header version {head.get('version')!r}, prefix {version})")
     return head
 
 
@@ -265,4 +281,31 @@ def load(cls: type[Surface], path: str | os.PathLike[str], verify: bool = True) 
         log,
     )
     surface.warnings = [str(w) for w in head.get("warnings", [])]
+    if head["version"] == 1:
+        # migration: version 1 kept no lake records; recover them from the TIN
+        from .lakes import detect_lakes
+
+        surface.lakes = detect_lakes(surface)
+    else:
+        try:
+            raw = head.get("lakes")
+            surface.lakes = [Lake.from_json(d) for d in raw] if raw is not None else None
+        except (KeyError, TypeError, ValueError) as e:
+            raise StorageError(f"{path}: corrupt surface file header (lakes: {e})") from e
     return surface
+
+
+def migrate(path: str | os.PathLike[str]) -> int:
+    """Rewrite a surface file in the current format (atomically); returns the version it had.
+
+    A file already at :data:`FORMAT_VERSION` is left untouched.
+    """
+    from .surface import Surface
+
+    path = Path(path)
+    old = int(_read_header(path)["version"])
+    if old != FORMAT_VERSION:
+        surface = load(Surface, path)
+        # the maps must not outlive the rename on platforms that lock mapped files
+        save(surface, path)
+    return old

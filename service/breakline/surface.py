@@ -49,6 +49,7 @@ from ._geometry import (
 )
 from .conflicts import ConflictLog, CrossingPolicy, DuplicatePolicy, crossing_z, resolve_duplicates
 from .errors import InputError
+from .lakes import Lake, lakes_from_input
 from .triangulation import triangulate
 
 if TYPE_CHECKING:
@@ -154,6 +155,9 @@ class Surface:
         constrained_edges: (E, 2) int32 (a < b), the breakline, shore and
             boundary edges of ``triangles``.
         crs: the working CRS (``pyproj.CRS``), None for planar data without one.
+        lakes: the lakes of the input (:class:`breakline.lakes.Lake`: level,
+            rings in the working CRS, area, geodesic for lon/lat input), in
+            input order; None only for a surface made directly from arrays.
         warnings: every conflict resolved while building, one message each
             (at most 20 per kind, then a count); see :meth:`diagnostics`.
         tin: the ``breakline.tin.Tin`` of ``triangles``, used for evaluation.
@@ -175,6 +179,7 @@ class Surface:
         crs: pyproj.CRS | None,
         log: ConflictLog,
         notes: Sequence[str] = (),
+        lakes: Sequence[Lake] | None = None,
     ) -> None:
         self.vertices = vertices
         self.triangles = triangles
@@ -183,6 +188,7 @@ class Surface:
         self.crs = crs
         self._log = log
         self.warnings = list(notes) + log.warnings()
+        self.lakes: list[Lake] | None = list(lakes) if lakes is not None else None
         self._tin: Any = None
 
     # ------------------------------------------------------------------ API
@@ -259,7 +265,9 @@ class Surface:
         work = _working_crs(inputs)
         merged = _in.merge([_in.to_crs(i, work) for i in inputs])
         merged.crs = work
-        return _build(cls, merged, opts)
+        # lakes that came as lon/lat get geodesic areas
+        geodesic = [i.crs is not None and _crs.is_geographic(i.crs) for i in inputs for _ in i.lakes]
+        return _build(cls, merged, opts, geodesic)
 
     @property
     def tin(self) -> Any:
@@ -370,6 +378,7 @@ class Surface:
         index_every: int | None = None,
         method: str = "tin",
         crs: _crs.CrsLike | None = None,
+        filled: bool = False,
         **options: Any,
     ) -> dict[str, Any]:
         """Contour lines as a GeoJSON FeatureCollection of LineStrings.
@@ -377,12 +386,14 @@ class Surface:
         Properties ``elevation``, ``index``, ``closed``; coordinates in the
         surface CRS unless ``crs``. See :func:`breakline.contours.contours`
         (``options``: ``resolution``, ``shape`` for ``method="raster"``).
-        Filled bands between levels are not implemented yet.
+        ``filled=True``: the bands between consecutive levels instead, one
+        Polygon/MultiPolygon Feature per band with ``elevation_min`` and
+        ``elevation_max``, exact on the TIN.
         """
         from . import contours
 
         return contours.contours(
-            self, interval, base, levels, index_every, method, crs, **options
+            self, interval, base, levels, index_every, method, crs, filled=filled, **options
         )
 
     def diagnostics(self, crs: _crs.CrsLike | None = None) -> dict[str, Any]:
@@ -816,7 +827,9 @@ def _trim(
         keep &= ~remove
 
 
-def _build(cls: type[Surface], inp: _in.SurfaceInput, opts: SurfaceOptions) -> Surface:
+def _build(
+    cls: type[Surface], inp: _in.SurfaceInput, opts: SurfaceOptions, lake_geodesic: Sequence[bool] | None = None
+) -> Surface:
     b = _Build(opts)
     pts = _drop_lake_points(b, inp.points, inp.lakes)
     pts = resolve_duplicates(pts, opts.duplicate_z, opts.crossing_tolerance, b.log)
@@ -902,4 +915,5 @@ def _build(cls: type[Surface], inp: _in.SurfaceInput, opts: SurfaceOptions) -> S
         inp.crs,
         b.log,
         notes,
+        lakes_from_input(inp.lakes, lake_geodesic or [False] * len(inp.lakes), inp.crs),
     )

@@ -164,6 +164,22 @@ class Tin:
             for h, (coords, closed) in zip(lv, traced, strict=True)
         ]
 
+    def contour_bands(self, levels: npt.ArrayLike) -> list[list[list[npt.NDArray[np.float64]]]]:
+        """Filled contour bands, exact on the facets: L + 1 bands for L levels.
+
+        ``levels`` must be strictly increasing. Band ``b`` is the part of the
+        TIN with ``levels[b-1] <= z < levels[b]`` (band 0 below the first
+        level, band L at or above the last), as a list of polygons; each
+        polygon is a list of closed (k, 2) rings, the shell first
+        (counter-clockwise), then its holes (clockwise). Band boundaries are
+        exactly the :meth:`contours` lines plus the TIN boundary; pieces that
+        touch only at a point are separate polygons.
+        """
+        lv = np.ascontiguousarray(np.atleast_1d(np.asarray(levels, dtype=np.float64)))
+        if lv.ndim != 1:
+            raise ValueError(f"levels must be a 1-d sequence, got shape {lv.shape}")
+        return self.index.contour_bands(self.z, lv)
+
     def regions(self, constrained_edges: npt.ArrayLike) -> npt.NDArray[np.int32]:
         """(T,) region label per triangle; regions are separated by constrained edges.
 

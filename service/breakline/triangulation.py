@@ -14,6 +14,7 @@ Conventions (shared by every array below):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -99,7 +100,9 @@ def _as_segments(segments: npt.ArrayLike | None, n: int) -> npt.NDArray[np.int32
 
 
 def triangulate(
-    points: npt.ArrayLike, segments: npt.ArrayLike | None = None
+    points: npt.ArrayLike,
+    segments: npt.ArrayLike | None = None,
+    engine: Literal["incremental", "chew"] = "incremental",
 ) -> Triangulation:
     """Constrained Delaunay triangulation of ``points`` with ``segments``.
 
@@ -107,6 +110,11 @@ def triangulate(
         points: (n, 2) or (n, 3) float64 array; a third column is z, carried
             through untouched (and interpolated at constraint crossings).
         segments: optional (m, 2) integer array of indices into ``points``.
+        engine: ``"incremental"`` (default; incremental Delaunay, then
+            constraints by flips: fastest on typical terrain) or ``"chew"``
+            (Chew's divide and conquer: O(n log n) however many Delaunay
+            edges the constraints cross). Both give a CDT of the same graph,
+            the same one when no four vertices are cocircular.
 
     Returns:
         A :class:`Triangulation`. Degenerate input is normal input: fewer
@@ -125,7 +133,7 @@ def triangulate(
     has_z = pts.shape[1] == 3
     xy = pts if not has_z else np.ascontiguousarray(pts[:, :2])
     z = np.ascontiguousarray(pts[:, 2]) if has_z else None
-    r = _core.triangulate(xy, z, segs)
+    r = _core.triangulate(xy, z, segs, engine)
     vertices = r["vertices"]
     if has_z:
         vertices = np.column_stack([vertices, r["z"]])

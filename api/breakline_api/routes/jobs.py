@@ -20,7 +20,7 @@ from .surfaces import COG, MAX_CONTOUR_LEVELS, _check_json_type, _parse_model, _
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
 
 
-def get_jobs(request: Request) -> JobManager:
+async def get_jobs(request: Request) -> JobManager:
     return request.app.state.jobs  # type: ignore[no-any-return]
 
 

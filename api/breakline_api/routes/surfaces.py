@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import math
 import os
 import tempfile
@@ -62,7 +63,11 @@ def _not_found(surface_id: str) -> Problem:
 
 
 def _check_json_type(request: Request) -> None:
-    ctype = request.headers.get("content-type")
+    _check_json_media(request.headers.get("content-type"))
+
+
+def _check_json_media(ctype: str | None) -> None:
+    """415 unless ``ctype`` (a Content-Type header; absent is fine) is JSON."""
     if ctype is None:
         return
     media = ctype.split(";", 1)[0].strip().lower()
@@ -70,7 +75,8 @@ def _check_json_type(request: Request) -> None:
         raise Problem(
             415,
             "unsupported-media-type",
-            f"Content-Type {media!r} is not accepted; send application/json or application/geo+json",
+            f"Content-Type {media!r} is not accepted; send application/json or application/geo+json "
+            "(or multipart/form-data to POST /v1/surfaces)",
         )
 
 
@@ -102,6 +108,104 @@ async def _surface_or_404(store: SurfaceStore, surface_id: str) -> Any:
 
 
 # ---------------------------------------------------------------- create
+
+MULTIPART = "multipart/form-data"
+_FORM_FIELDS = ("points", "geojson", "columns", "delimiter")
+_DELIMITERS = {",": ",", ";": ";", "tab": "\t", "\t": "\t", "whitespace": None, " ": None}
+
+
+def _form_problem(detail: str) -> Problem:
+    return Problem(422, "invalid-input", detail, title="Invalid input")
+
+
+def _multipart_source(
+    points: bytes, points_name: str, geojson: bytes | None, columns: str | None, delimiter: str | None, tmp_dir: Path
+) -> bytes:
+    """One GeoJSON FeatureCollection (the stored source) from an uploaded points file + optional GeoJSON.
+
+    The points file is read by :func:`breakline.inputs.read_points_text`
+    (its errors name the line and the column); its points become one
+    ``survey`` MultiPoint feature appended after the GeoJSON's features (so
+    their indexes in error messages stay those of the uploaded file).
+    """
+    from breakline import inputs
+
+    fc: dict[str, Any] = {"type": "FeatureCollection", "features": []}
+    if geojson is not None:
+        obj = builder.parse_json(geojson, "form.geojson")
+        if not isinstance(obj, dict) or obj.get("type") != "FeatureCollection" or not isinstance(
+            obj.get("features"), list
+        ):
+            raise _form_problem("form.geojson: expected a GeoJSON FeatureCollection with a features array")
+        fc = {**obj, "features": list(obj["features"])}
+    name = Path(points_name or "points.csv").name or "points.csv"
+    fc.setdefault("name", Path(name).stem)
+    Path(tmp_dir).mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=tmp_dir, prefix="upload-") as tmp:
+        path = Path(tmp) / name
+        path.write_bytes(points)
+        try:
+            read = inputs.read_points_text(path, columns=columns or None, delimiter=delimiter)
+        except ValueError as exc:  # InputError: names the line and the column
+            raise _form_problem(f"form.points: {exc}") from None
+    xyz = read.points.xyz
+    if xyz.shape[0]:
+        fc["features"].append(
+            {
+                "type": "Feature",
+                "properties": {"role": "survey", "source": name},
+                "geometry": {"type": "MultiPoint", "coordinates": xyz},
+            }
+        )
+    return orjson.dumps(fc, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+async def _multipart_body(request: Request, tmp_dir: Path) -> bytes:
+    """The stored source of a multipart ``POST /v1/surfaces`` (see :func:`_multipart_source`)."""
+    from starlette.datastructures import UploadFile
+
+    try:
+        form = await request.form(max_files=2, max_fields=8)
+    except Problem:
+        raise
+    except Exception as exc:  # malformed multipart (python-multipart's or starlette's error)
+        detail = getattr(exc, "detail", None) or str(exc) or type(exc).__name__
+        raise Problem(400, "invalid-multipart", f"request body: {detail}", title="Invalid multipart body") from None
+    try:
+        unknown = sorted(set(form.keys()) - set(_FORM_FIELDS))
+        if unknown:
+            raise _form_problem(f"form.{unknown[0]}: unknown part; expected {', '.join(_FORM_FIELDS)}")
+
+        async def data(key: str) -> tuple[bytes, str] | None:
+            values = form.getlist(key)
+            if len(values) > 1:
+                raise _form_problem(f"form.{key}: given {len(values)} times")
+            if not values:
+                return None
+            v = values[0]
+            if isinstance(v, UploadFile):
+                return await v.read(), v.filename or ""
+            return v.encode(), ""
+
+        pts = await data("points")
+        if pts is None:
+            raise _form_problem("form.points: required (a CSV or XYZ text file of survey points)")
+        gj = await data("geojson")
+        texts = {}
+        for key in ("columns", "delimiter"):
+            got = await data(key)
+            texts[key] = got[0].decode("utf-8", "replace").strip() if got is not None else None
+    finally:
+        await form.close()
+    delimiter = texts["delimiter"]
+    if delimiter is not None:
+        if delimiter.lower() not in _DELIMITERS:
+            raise _form_problem(f"form.delimiter: {delimiter!r} is not one of ',', ';', 'tab', 'whitespace'")
+        delimiter = _DELIMITERS[delimiter.lower()]
+    return await run_in_threadpool(
+        _multipart_source, pts[0], pts[1], gj[0] if gj else None, texts["columns"], delimiter, tmp_dir
+    )
+
 
 
 def _create(
@@ -137,7 +241,9 @@ def _create(
         "breaklines (LineString/MultiLineString, `role: breakline`, 3D or 2D = draped), lakes "
         "(Polygon, `role: lake`, `properties.elevation` or constant ring z) and a boundary "
         "(Polygon, `role: boundary`). Coordinates are in the `crs` query parameter, else the "
-        "FeatureCollection's `crs` member, else WGS84 lon/lat (RFC 7946). The surface is built "
+        "FeatureCollection's `crs` member, else WGS84 lon/lat (RFC 7946). Or `multipart/form-data`: "
+        "a `points` file (CSV or XYZ text; `columns` gives the column order, e.g. `PNEZD`) and an optional "
+        "`geojson` FeatureCollection of breaklines, lakes and a boundary, all in the same CRS. The surface is built "
         "in a projected working CRS (the input's, or the UTM zone for lon/lat). "
         "Every conflict resolved while building is listed in `warnings`. "
         "A body with more than `BREAKLINE_SYNC_BUILD_MAX_POINTS` coordinates is built in the background: "
@@ -154,6 +260,38 @@ def _create(
             "content": {
                 "application/geo+json": {"schema": {"type": "object"}, "example": GEOJSON_EXAMPLE},
                 "application/json": {"schema": {"type": "object"}, "example": GEOJSON_EXAMPLE},
+                MULTIPART: {
+                    "schema": {
+                        "type": "object",
+                        "required": ["points"],
+                        "properties": {
+                            "points": {
+                                "type": "string",
+                                "format": "binary",
+                                "description": "CSV or XYZ text of survey points (header x/y/z, easting/northing/"
+                                "elevation, ... or the first three columns)",
+                            },
+                            "geojson": {
+                                "type": "string",
+                                "format": "binary",
+                                "description": "optional GeoJSON FeatureCollection: breaklines, lakes, boundary "
+                                "(and more survey points)",
+                            },
+                            "columns": {
+                                "type": "string",
+                                "description": "column order, one letter per column: P point id, N northing, "
+                                "E easting, X, Y, Z, D description, - skip; e.g. PNEZD",
+                                "example": "PNEZD",
+                            },
+                            "delimiter": {
+                                "type": "string",
+                                "enum": [",", ";", "tab", "whitespace"],
+                                "description": "default: detected",
+                            },
+                        },
+                    },
+                    "encoding": {"points": {"contentType": "text/csv, text/plain"}},
+                },
             },
         }
     },
@@ -184,8 +322,12 @@ async def create_surface(
         float | None, Query(gt=0, allow_inf_nan=False, description="trim outer triangles with longer edges")
     ] = None,
 ) -> SurfacePublic:
-    _check_json_type(request)
-    body = await request.body()
+    media = (request.headers.get("content-type") or "").split(";", 1)[0].strip().lower()
+    if media == MULTIPART:
+        body = await _multipart_body(request, settings.data_dir / "tmp")
+    else:
+        _check_json_type(request)
+        body = await request.body()
     options: dict[str, Any] = {
         "crs": crs,
         "duplicate_z": duplicate_z,
@@ -233,13 +375,68 @@ async def delete_surface(surface_id: str, store: StoreDep) -> Response:
 # ---------------------------------------------------------------- evaluate
 
 
-def _elevations(surface: Any, req: ElevationsRequest, surface_crs: str | None) -> bytes:
-    xy = np.asarray(req.points, dtype=np.float64).reshape(-1, 2)
-    crs = req.crs
-    if crs is not None and surface_crs is not None and crs == surface_crs:
+_ELEVATIONS_KEYS = frozenset({"points", "crs", "method"})
+
+
+def _fast_elevations_body(body: bytes) -> tuple[np.ndarray, str | None, str] | None:
+    """A valid elevations body parsed straight into an (m, 2) array; None: let pydantic judge it.
+
+    Accepts only what :class:`ElevationsRequest` accepts (finite numbers,
+    pairs, no extra members); anything else, and every error, goes to the
+    pydantic model, whose messages name the failing location.
+    """
+    try:
+        obj = orjson.loads(body)
+    except orjson.JSONDecodeError:  # also NaN / Infinity tokens: the model reports them
+        return None
+    if type(obj) is not dict or not obj.keys() <= _ELEVATIONS_KEYS:
+        return None
+    points, crs, method = obj.get("points"), obj.get("crs"), obj.get("method", "linear")
+    if type(points) is not list or (crs is not None and type(crs) is not str) or type(method) is not str:
+        return None
+    if not points:
+        return np.empty((0, 2)), crs, method
+    try:
+        xy = np.array(points)
+    except (ValueError, TypeError):  # ragged
+        return None
+    if xy.ndim != 2 or xy.shape[1] != 2 or xy.dtype.kind not in "fi":
+        return None  # strings, booleans, nulls, integers beyond 64 bits, nesting
+    xy = xy.astype(np.float64, copy=False)
+    if not np.isfinite(xy).all():
+        return None
+    return xy, crs, method
+
+
+def _parse_elevations(body: bytes) -> tuple[np.ndarray, str | None, str]:
+    """(points, crs, method) of an elevations body; 400/422 problems."""
+    fast = _fast_elevations_body(body)
+    if fast is not None:
+        return fast
+    req = _parse_model(ElevationsRequest, body)
+    return np.asarray(req.points, dtype=np.float64).reshape(-1, 2), req.crs, req.method
+
+
+def _elevations(
+    store: SurfaceStore, settings: Any, surface_id: str, content_type: str | None, body: bytes
+) -> bytes:
+    """The whole elevations request in one worker-thread call: look up, parse, check, evaluate, serialise."""
+    rec = store.get(surface_id)
+    if rec is None:
+        raise _not_found(surface_id)
+    _check_json_media(content_type)
+    xy, crs, method = _parse_elevations(body)
+    check_point_limit(
+        xy.shape[0], settings.max_elevation_points, "body.points", "points", "request",
+        "BREAKLINE_MAX_ELEVATION_POINTS",
+    )
+    surface = store.load(surface_id)
+    if surface is None:  # deleted meanwhile
+        raise _not_found(surface_id)
+    if crs is not None and rec.crs is not None and crs == rec.crs:
         crs = None  # already in the surface CRS
     with client_errors():
-        z = surface.elevations(xy, method=req.method, crs=crs)
+        z = surface.elevations(xy, method=method, crs=crs)
     return orjson.dumps({"z": np.asarray(z, dtype=np.float64)}, option=orjson.OPT_SERIALIZE_NUMPY)
 
 
@@ -263,24 +460,35 @@ def _elevations(surface: Any, req: ElevationsRequest, surface_crs: str | None) -
         }
     },
 )
-async def elevations(surface_id: str, request: Request, settings: SettingsDep, store: StoreDep) -> Response:
-    rec = await _record_or_404(store, surface_id)
-    _check_json_type(request)
+async def elevations(surface_id: str, request: Request) -> Response:
+    # the hot path: no dependencies, one hop to the evaluation pool for everything after the body is read
+    state = request.app.state
     body = await request.body()
-    req = await run_in_threadpool(_parse_model, ElevationsRequest, body)
-    check_point_limit(
-        len(req.points), settings.max_elevation_points, "body.points", "points", "request",
-        "BREAKLINE_MAX_ELEVATION_POINTS",
+    content = await asyncio.get_running_loop().run_in_executor(
+        state.eval_pool, _elevations, state.store, state.settings, surface_id, request.headers.get("content-type"), body
     )
-    surface = await _surface_or_404(store, surface_id)
-    content = await run_in_threadpool(_elevations, surface, req, rec.crs)
     return Response(content, media_type="application/json")
 
 
-def _profile(surface: Any, req: ProfileRequest, surface_crs: str | None) -> bytes:
+def _profile(
+    store: SurfaceStore, settings: Any, surface_id: str, content_type: str | None, body: bytes
+) -> bytes:
+    """The whole profile request in one worker-thread call."""
+    rec = store.get(surface_id)
+    if rec is None:
+        raise _not_found(surface_id)
+    _check_json_media(content_type)
+    req = _parse_model(ProfileRequest, body)
+    check_point_limit(
+        len(req.line.coordinates), settings.max_elevation_points, "body.line.coordinates", "positions", "request",
+        "BREAKLINE_MAX_ELEVATION_POINTS",
+    )
+    surface = store.load(surface_id)
+    if surface is None:
+        raise _not_found(surface_id)
     line = np.array([c[:2] for c in req.line.coordinates], dtype=np.float64)
     crs = req.crs
-    if crs is not None and surface_crs is not None and crs == surface_crs:
+    if crs is not None and rec.crs is not None and crs == rec.crs:
         crs = None  # already in the surface CRS
     with client_errors():
         p = surface.profile(line, spacing=req.spacing, crs=crs, method=req.method)
@@ -305,17 +513,12 @@ def _profile(surface: Any, req: ProfileRequest, surface_crs: str | None) -> byte
         }
     },
 )
-async def profile(surface_id: str, request: Request, settings: SettingsDep, store: StoreDep) -> Response:
-    rec = await _record_or_404(store, surface_id)
-    _check_json_type(request)
+async def profile(surface_id: str, request: Request) -> Response:
+    state = request.app.state
     body = await request.body()
-    req = await run_in_threadpool(_parse_model, ProfileRequest, body)
-    check_point_limit(
-        len(req.line.coordinates), settings.max_elevation_points, "body.line.coordinates", "positions", "request",
-        "BREAKLINE_MAX_ELEVATION_POINTS",
+    content = await asyncio.get_running_loop().run_in_executor(
+        state.eval_pool, _profile, state.store, state.settings, surface_id, request.headers.get("content-type"), body
     )
-    surface = await _surface_or_404(store, surface_id)
-    content = await run_in_threadpool(_profile, surface, req, rec.crs)
     return Response(content, media_type="application/json")
 
 
@@ -374,6 +577,10 @@ async def contours(
     index_every: Annotated[int | None, Query(ge=1, description="mark every k-th level as index")] = None,
     method: Annotated[Literal["tin", "raster"], Query(description="tin: exact; raster: on a grid")] = "tin",
     crs: Annotated[str | None, Query(description="CRS of the output coordinates")] = None,
+    filled: Annotated[
+        bool,
+        Query(description="filled bands between levels (Polygon/MultiPolygon, elevation_min/max); tin only"),
+    ] = False,
 ) -> Response:
     rec = await _record_or_404(store, surface_id)
     if rec.z_range is not None:
@@ -388,6 +595,8 @@ async def contours(
             )
     surface = await _surface_or_404(store, surface_id)
     kwargs = {"interval": interval, "base": base, "index_every": index_every, "method": method, "crs": crs}
+    if filled:
+        kwargs["filled"] = True
     content = await run_in_threadpool(_contours, surface, kwargs)
     return Response(content, media_type="application/geo+json")
 

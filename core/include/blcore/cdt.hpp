@@ -69,4 +69,22 @@ struct CdtResult {
 CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
                       std::span<const std::array<Index, 2>> segments);
 
+/// How the CDT is built; both give a CDT of the same graph (the same one
+/// when no four vertices are cocircular).
+enum class Engine {
+  /// Incremental Delaunay insertion, then constraint insertion by flips
+  /// (Sloan). Fastest on typical terrain; O(n^2) when many constraints cross
+  /// many Delaunay edges.
+  kIncremental,
+  /// Chew's divide-and-conquer (1989): O(n log n) whatever the constraints.
+  /// Graphs with crossing segments or points inside segments are first
+  /// resolved exactly as kIncremental resolves them (and cost what that
+  /// costs); the CDT of the resolved graph is then built by divide and
+  /// conquer.
+  kChew,
+};
+
+CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
+                      std::span<const std::array<Index, 2>> segments, Engine engine);
+
 }  // namespace blcore

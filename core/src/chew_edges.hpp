@@ -1,0 +1,126 @@
+// The edge store of the divide-and-conquer engine: Guibas and Stolfi's
+// quad-edge structure (1985) reduced to its primal half, which is all the
+// merge of Lee and Schachter / Chew section 5 needs. Half-edges come in
+// pairs e, e^1; onext(e) is the next half-edge counter-clockwise around
+// org(e), oprev(e) the previous one.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace blcore::detail::chew {
+using std::size_t;
+
+/// What an edge is, which decides whether the merge may delete it.
+enum class EdgeKind : std::uint8_t {
+  kDelaunay,  ///< an ordinary edge: deleted when shown illegal (section 5)
+  kG,         ///< (one side of) a G-edge: never deleted, always a candidate
+  kBoundary,  ///< joins consecutive infinite vertices along a strip side
+};
+
+class Edges {
+ public:
+  static int sym(int e) { return e ^ 1; }
+  int org(int e) const { return org_[static_cast<size_t>(e)]; }
+  int dest(int e) const { return org_[static_cast<size_t>(e ^ 1)]; }
+  int onext(int e) const { return onext_[static_cast<size_t>(e)]; }
+  int oprev(int e) const { return oprev_[static_cast<size_t>(e)]; }
+  /// Next edge counter-clockwise around the face left of e.
+  int lnext(int e) const { return oprev(e ^ 1); }
+  EdgeKind kind(int e) const { return kind_[static_cast<size_t>(e >> 1)]; }
+  void set_kind(int e, EdgeKind k) { kind_[static_cast<size_t>(e >> 1)] = k; }
+  bool alive(int e) const { return org_[static_cast<size_t>(e)] >= 0; }
+  int size() const { return static_cast<int>(org_.size()); }
+
+  /// Some half-edge leaving v, or -1.
+  int out_of(int v) const {
+    return static_cast<size_t>(v) < out_.size() ? out_[static_cast<size_t>(v)] : -1;
+  }
+
+  /// A new isolated edge a->b.
+  int make(int a, int b, EdgeKind k) {
+    int e;
+    if (!free_.empty()) {
+      e = free_.back();
+      free_.pop_back();
+    } else {
+      e = size();
+      for (int i = 0; i < 2; ++i) {
+        org_.push_back(-1);
+        onext_.push_back(e + i);
+        oprev_.push_back(e + i);
+      }
+      kind_.push_back(k);
+    }
+    for (int h : {e, e ^ 1}) {
+      onext_[static_cast<size_t>(h)] = h;
+      oprev_[static_cast<size_t>(h)] = h;
+    }
+    org_[static_cast<size_t>(e)] = a;
+    org_[static_cast<size_t>(e ^ 1)] = b;
+    kind_[static_cast<size_t>(e >> 1)] = k;
+    note_out(a, e);
+    note_out(b, e ^ 1);
+    return e;
+  }
+
+  /// Guibas-Stolfi Splice on the primal rings: exchanges onext(a) and
+  /// onext(b), which joins two rings or splits one.
+  void splice(int a, int b) {
+    const int na = onext(a), nb = onext(b);
+    onext_[static_cast<size_t>(a)] = nb;
+    onext_[static_cast<size_t>(b)] = na;
+    oprev_[static_cast<size_t>(nb)] = a;
+    oprev_[static_cast<size_t>(na)] = b;
+  }
+
+  /// Puts the lone half-edge h into the ring of `after`, just after it.
+  void insert_after(int after, int h) { splice(after, h); }
+
+  /// Takes half-edge h out of its origin's ring (h stays alive, alone).
+  void detach(int h) {
+    const int v = org(h);
+    if (out_of(v) == h) out_[static_cast<size_t>(v)] = onext(h) == h ? -1 : onext(h);
+    if (onext(h) != h) splice(h, oprev(h));
+  }
+
+  /// Moves the origin of h (already detached) to v.
+  void set_org(int h, int v) {
+    org_[static_cast<size_t>(h)] = v;
+    note_out(v, h);
+  }
+
+  void remove(int e) {
+    detach(e);
+    detach(e ^ 1);
+    org_[static_cast<size_t>(e)] = -1;
+    org_[static_cast<size_t>(e ^ 1)] = -1;
+    free_.push_back(e & ~1);
+  }
+
+  /// Guibas-Stolfi Connect: a new edge from dest(a) to org(b) such that
+  /// the left faces of a, the new edge and b are the same face.
+  int connect(int a, int b, EdgeKind k) {
+    const int e = make(dest(a), org(b), k);
+    splice(e, lnext(a));
+    splice(e ^ 1, b);
+    return e;
+  }
+
+ private:
+  void note_out(int v, int h) {
+    if (static_cast<size_t>(v) >= out_.size()) out_.resize(static_cast<size_t>(v) + 1, -1);
+    if (out_[static_cast<size_t>(v)] < 0 || !alive(out_[static_cast<size_t>(v)]) ||
+        org(out_[static_cast<size_t>(v)]) != v) {
+      out_[static_cast<size_t>(v)] = h;
+    }
+  }
+
+  std::vector<int> org_, onext_, oprev_;
+  std::vector<EdgeKind> kind_;
+  std::vector<int> out_;
+  std::vector<int> free_;
+};
+
+}  // namespace blcore::detail::chew

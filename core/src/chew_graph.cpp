@@ -1,0 +1,119 @@
+// Vertical order of G-edges and the sweep that finds the edge above and
+// below every vertex (Chew 1989, section 3; Shamos and Hoey 1976 for the
+// intersection test that shares the sweep).
+#include "chew_graph.hpp"
+
+#include <iterator>
+#include <set>
+
+namespace blcore::detail::chew {
+
+Graph::Graph(std::span<const Vec2> sorted_points, std::vector<GEdge> edges)
+    : sites_(sorted_points), edges_(std::move(edges)) {
+  const int n = sites_.real_count();
+  first_.assign(static_cast<size_t>(n) + 1, 0);
+  for (const GEdge& e : edges_) {
+    ++first_[static_cast<size_t>(e.lo) + 1];
+    ++first_[static_cast<size_t>(e.hi) + 1];
+  }
+  for (size_t v = 0; v < static_cast<size_t>(n); ++v) first_[v + 1] += first_[v];
+  incident_.resize(2 * edges_.size());
+  std::vector<int> fill(first_.begin(), first_.end() - 1);
+  for (size_t g = 0; g < edges_.size(); ++g) {
+    incident_[static_cast<size_t>(fill[static_cast<size_t>(edges_[g].lo)]++)] = static_cast<int>(g);
+    incident_[static_cast<size_t>(fill[static_cast<size_t>(edges_[g].hi)]++)] = static_cast<int>(g);
+  }
+  edges_.push_back({-1, INT_MAX});  // bottom()
+  edges_.push_back({-1, INT_MAX});  // top()
+}
+
+// Both edges cross the vertical line just left of rank max(lo_g, lo_h)'s
+// successor. Compare at the later left endpoint, which lies strictly inside
+// the other edge's x-range (or is shared, then compare the right ends).
+bool Graph::below(int g, int h) const {
+  if (g == h) return false;
+  if (g == bottom() || h == top()) return true;
+  if (h == bottom() || g == top()) return false;
+  const GEdge& a = edge(g);
+  const GEdge& b = edge(h);
+  if (a.lo == b.lo) return sites_.orient(b.lo, b.hi, a.hi) < 0;
+  if (a.lo > b.lo) return sites_.orient(b.lo, b.hi, a.lo) < 0;
+  return sites_.orient(a.lo, a.hi, b.lo) > 0;
+}
+
+bool Graph::conflict(int g, int h) const {
+  const GEdge& a = edge(g);
+  const GEdge& b = edge(h);
+  const auto O = [&](int p, int q, int r) { return sites_.orient(p, q, r); };
+  const auto inside = [](int v, const GEdge& e) { return e.lo < v && v < e.hi; };
+  // Shared endpoint: a conflict only if they overlap, i.e. are collinear and
+  // leave the shared vertex on the same side (ranks are x order).
+  if (a.lo == b.lo) return O(a.lo, a.hi, b.hi) == 0;
+  if (a.hi == b.hi) return O(a.lo, a.hi, b.lo) == 0;
+  if (a.lo == b.hi || a.hi == b.lo) return false;  // collinear would not overlap
+  const int o1 = O(a.lo, a.hi, b.lo), o2 = O(a.lo, a.hi, b.hi);
+  const int o3 = O(b.lo, b.hi, a.lo), o4 = O(b.lo, b.hi, a.hi);
+  if (o1 * o2 < 0 && o3 * o4 < 0) return true;  // proper crossing
+  // A vertex on the other edge's line lies on the edge iff it lies between
+  // its ends in x order.
+  return (o1 == 0 && inside(b.lo, a)) || (o2 == 0 && inside(b.hi, a)) ||
+         (o3 == 0 && inside(a.lo, b)) || (o4 == 0 && inside(a.hi, b));
+}
+
+bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) const {
+  const int n = vertex_count();
+  below_of.assign(static_cast<size_t>(n), bottom());
+  above_of.assign(static_cast<size_t>(n), top());
+  struct Probe {
+    int v;
+  };
+  struct Order {
+    using is_transparent = void;
+    const Graph* graph;
+    bool operator()(int g, int h) const { return graph->below(g, h); }
+    bool operator()(int g, Probe p) const {  // g passes below vertex p
+      const GEdge& e = graph->edge(g);
+      return graph->sites_.orient(e.lo, e.hi, p.v) > 0;
+    }
+    bool operator()(Probe p, int g) const {
+      const GEdge& e = graph->edge(g);
+      return graph->sites_.orient(e.lo, e.hi, p.v) < 0;
+    }
+  };
+  using Status = std::set<int, Order>;
+  Status status(Order{this});
+  std::vector<Status::iterator> where(edges_.size());
+  const auto check_pair = [&](Status::iterator lower) {
+    if (lower == status.end()) return true;
+    const auto upper = std::next(lower);
+    return upper == status.end() || !conflict(*lower, *upper);
+  };
+  for (int v = 0; v < n; ++v) {
+    for (int g : incident(v)) {  // edges ending here leave the status
+      if (edge(g).hi != v) continue;
+      auto it = where[static_cast<size_t>(g)];
+      auto after = status.erase(it);
+      if (after != status.begin() && after != status.end() && !check_pair(std::prev(after))) {
+        return false;
+      }
+    }
+    auto above = status.lower_bound(Probe{v});
+    if (above != status.end()) {
+      const GEdge& e = edge(*above);
+      if (sites_.orient(e.lo, e.hi, v) == 0) return false;  // v inside an edge
+      above_of[static_cast<size_t>(v)] = *above;
+    }
+    if (above != status.begin()) below_of[static_cast<size_t>(v)] = *std::prev(above);
+    for (int g : incident(v)) {  // edges starting here enter it
+      if (edge(g).lo != v) continue;
+      auto [it, inserted] = status.insert(g);
+      if (!inserted) return false;  // overlaps an edge from the same vertex
+      where[static_cast<size_t>(g)] = it;
+      if (it != status.begin() && !check_pair(std::prev(it))) return false;
+      if (!check_pair(it)) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace blcore::detail::chew

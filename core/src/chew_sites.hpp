@@ -1,0 +1,85 @@
+// The vertices of Chew's strip triangulations and the two predicates the
+// merge needs, exact for finite and infinite vertices alike.
+//
+// Chew 1989, section 4: a false vertex is created where a G-edge crosses a
+// strip boundary, but "in all other respects it is treated as if it is
+// located at infinity", at one of (-inf,-inf), (+inf,-inf), (-inf,+inf),
+// (+inf,+inf): x is -inf on the strip's left side, +inf on its right; y is
+// -inf when the vertex is seen from above its G-edge and +inf from below.
+// We keep the paper's alternative form ("each single false vertex ... can be
+// considered two vertices, one with +inf as the y-coordinate and one with
+// -inf"), so every infinite vertex has one fixed corner.
+//
+// Circles through infinite vertices are the limits of circles through
+// (sx*W, sy*W^2) as W -> inf. That is Chew's corner, approached steeply,
+// which decides every orientation test with one infinite vertex without a
+// tie (the approach direction is vertical, the tilt breaks vertical ties),
+// and makes each limit circle a half-plane bounded by a line through the
+// finite vertices. Every answer below reduces to orient2d or a comparison
+// of two coordinates, so all are exact. Two infinite vertices never lie
+// inside a circle (section 4: "two different infinite vertices do not
+// interact").
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "blcore/predicates.hpp"
+
+namespace blcore::detail::chew {
+
+struct Corner {
+  std::int8_t sx;  ///< -1: left side of the strip, +1: right side
+  std::int8_t sy;  ///< -1: seen from above its G-edge, +1: from below
+};
+
+/// An infinite vertex: its corner and the ends (ranks) of its G-edge.
+struct InfiniteVertex {
+  Corner corner;
+  int lo, hi;
+};
+
+/// Vertex ids 0..real_count()-1 are finite points (in x-sorted order);
+/// larger ids are infinite vertices, each at a fixed Corner.
+class Sites {
+ public:
+  explicit Sites(std::span<const Vec2> finite) : finite_(finite) {}
+
+  int real_count() const { return static_cast<int>(finite_.size()); }
+  bool is_infinite(int v) const { return v >= real_count(); }
+  const Vec2& point(int v) const { return finite_[static_cast<size_t>(v)]; }
+  Corner corner(int v) const { return infinite_[static_cast<size_t>(v - real_count())].corner; }
+  /// If infinite vertex f's G-edge has finite vertex x as an end, the other
+  /// end; else -1.
+  int ray_end(int f, int x) const {
+    if (!is_infinite(f) || is_infinite(x)) return -1;
+    const InfiniteVertex& i = infinite_[static_cast<size_t>(f - real_count())];
+    return i.lo == x ? i.hi : i.hi == x ? i.lo : -1;
+  }
+
+  /// A new infinite vertex (ids of released ones are reused).
+  int add_infinite(Corner c, int lo, int hi);
+  void release(int v) { free_.push_back(v); }
+  int capacity() const { return real_count() + static_cast<int>(infinite_.size()); }
+
+  /// Sign (-1, 0, +1) of the orientation of p, q, r in the limit.
+  int orient(int p, int q, int r) const;
+
+  /// True iff d lies strictly inside the (limit) circle through a, b, c.
+  /// REQUIRES: orient(a, b, c) > 0.
+  bool in_circle(int a, int b, int c, int d) const;
+
+ private:
+  int orient_corners(int p, int q, int r) const;
+  int orient_one_infinite(int p, int q, int r) const;   // r infinite
+  int orient_two_infinite(int p, int q, int r) const;   // q, r infinite
+  bool circle_one_infinite(int a, int b, int d) const;  // c infinite
+  bool circle_two_infinite(int a, int b, int c, int d) const;  // b, c infinite
+
+  std::span<const Vec2> finite_;
+  std::vector<InfiniteVertex> infinite_;
+  std::vector<int> free_;
+};
+
+}  // namespace blcore::detail::chew

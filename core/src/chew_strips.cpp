@@ -1,0 +1,359 @@
+// Leaf strips and the merge of two adjacent strips (Chew 1989, sections 3-5).
+#include "chew_strips.hpp"
+
+#include <algorithm>
+#include <iterator>
+#include <stdexcept>
+
+namespace blcore::detail::chew {
+
+namespace {
+
+constexpr int kAbove = 0;  // the side of a G-edge seen from above it (y = -inf)
+constexpr int kBelow = 1;
+
+int& record(Crossing& c, int side) { return side == kAbove ? c.above : c.below; }
+
+}  // namespace
+
+StripBuilder::StripBuilder(Graph& graph, std::vector<int> below_of, std::vector<int> above_of)
+    : graph_(graph), below_of_(std::move(below_of)), above_of_(std::move(above_of)) {
+  left_slot_.assign(static_cast<size_t>(graph_.edge_count()), -1);
+  right_slot_.assign(static_cast<size_t>(graph_.edge_count()), -1);
+}
+
+Strip StripBuilder::build_all() { return build(0, graph_.vertex_count()); }
+
+// Section 2: strips of one vertex each, merged pairwise.
+Strip StripBuilder::build(int lo, int hi) {
+  if (hi - lo == 1) return leaf(lo);
+  const int mid = lo + (hi - lo) / 2;
+  Strip L = build(lo, mid);
+  Strip R = build(mid, hi);
+  return merge(std::move(L), std::move(R));
+}
+
+// Section 3: a strip with one vertex v has one region, bounded by the
+// G-edges immediately below and above v. Its CDT is the fan from v to the
+// infinite vertices around it: where those edges and v's own G-edges cross
+// the strip sides, plus the sides themselves between consecutive crossings.
+Strip StripBuilder::leaf(int v) {
+  Strip s{v, v + 1, {}, {}};
+  std::vector<int> lefts, rights;
+  for (int g : graph_.incident(v)) (graph_.edge(g).hi == v ? lefts : rights).push_back(g);
+  const auto by_height = [&](int g, int h) { return graph_.below(g, h); };
+  std::sort(lefts.begin(), lefts.end(), by_height);
+  std::sort(rights.begin(), rights.end(), by_height);
+  const auto fill_side = [&](std::vector<Crossing>& side, int sx, const std::vector<int>& own) {
+    side.push_back({below_of_[static_cast<size_t>(v)], new_infinite(sx, -1, below_of_[static_cast<size_t>(v)]), -1});
+    for (int g : own) side.push_back({g, new_infinite(sx, -1, g), new_infinite(sx, +1, g)});
+    side.push_back({above_of_[static_cast<size_t>(v)], -1, new_infinite(sx, +1, above_of_[static_cast<size_t>(v)])});
+  };
+  fill_side(s.left, -1, lefts);
+  fill_side(s.right, +1, rights);
+
+  // The infinite vertices counter-clockwise around v, each with the kind of
+  // its edge from v and of the strip-side edge to the next one (none across
+  // the slit between the two sides of one of v's G-edges).
+  struct Spoke {
+    int vertex;
+    EdgeKind spoke;
+    bool joined;
+    EdgeKind join;
+  };
+  std::vector<Spoke> ring;
+  ring.push_back({s.right.front().above, EdgeKind::kDelaunay, true, EdgeKind::kBoundary});
+  for (size_t i = 1; i + 1 < s.right.size(); ++i) {
+    ring.push_back({s.right[i].below, EdgeKind::kG, false, EdgeKind::kBoundary});
+    ring.push_back({s.right[i].above, EdgeKind::kG, true, EdgeKind::kBoundary});
+  }
+  ring.push_back({s.right.back().below, EdgeKind::kDelaunay, true, EdgeKind::kG});
+  ring.push_back({s.left.back().below, EdgeKind::kDelaunay, true, EdgeKind::kBoundary});
+  for (size_t i = s.left.size() - 2; i >= 1; --i) {
+    ring.push_back({s.left[i].above, EdgeKind::kG, false, EdgeKind::kBoundary});
+    ring.push_back({s.left[i].below, EdgeKind::kG, true, EdgeKind::kBoundary});
+  }
+  ring.push_back({s.left.front().above, EdgeKind::kDelaunay, true, EdgeKind::kG});
+
+  const size_t n = ring.size();
+  std::vector<int> spoke(n);
+  for (size_t i = 0; i < n; ++i) {
+    spoke[i] = edges_.make(v, ring[i].vertex, ring[i].spoke);
+    if (i > 0) edges_.insert_after(spoke[i - 1], spoke[i]);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (!ring[i].joined) continue;
+    const size_t j = (i + 1) % n;
+    const int c = edges_.make(ring[i].vertex, ring[j].vertex, ring[i].join);
+    // Triangle (v, ring[i], ring[j]) is counter-clockwise: around ring[i]
+    // the side edge comes just before the spoke, around ring[j] just after.
+    edges_.insert_after(edges_.oprev(Edges::sym(spoke[i])), c);
+    edges_.insert_after(Edges::sym(spoke[j]), Edges::sym(c));
+  }
+  return s;
+}
+
+int StripBuilder::g_edge_at(int vertex) const {
+  const int first = edges_.out_of(vertex);
+  int e = first;
+  do {
+    if (edges_.kind(e) == EdgeKind::kG) return e;
+    e = edges_.onext(e);
+  } while (e != first);
+  throw std::logic_error("chew: infinite vertex without its G-edge");
+}
+
+void StripBuilder::delete_non_g_edges(int vertex) {
+  std::vector<int> doomed;
+  const int first = edges_.out_of(vertex);
+  int e = first;
+  do {
+    if (edges_.kind(e) != EdgeKind::kG) doomed.push_back(e);
+    e = edges_.onext(e);
+  } while (e != first);
+  for (int d : doomed) edges_.remove(d);
+}
+
+// Section 5. Step 1 removes the infinite vertices on the shared boundary and
+// joins the pieces of each G-edge crossing it; step 2 runs the merge loop in
+// each region between consecutive crossing G-edges ("rungs").
+Strip StripBuilder::merge(Strip&& L, Strip&& R) {
+  const int mid = R.lo;
+  Sites& sites = graph_.sites();
+
+  struct Rung {
+    int edge;
+    int li = -1, ri = -1;           // index in L.right / R.left, or -1
+    bool left_real = false, right_real = false;
+    int piece_l[2] = {-1, -1};      // from L's infinite vertex to the left end
+    int piece_r[2] = {-1, -1};      // from R's infinite vertex to the right end
+    int end_l[2] = {-1, -1}, end_r[2] = {-1, -1};
+    int side[2] = {-1, -1};         // the joined edge, left end -> right end
+  };
+  std::vector<Rung> rungs;
+  {
+    size_t i = 0, j = 0;
+    while (i < L.right.size() || j < R.left.size()) {
+      Rung r{};
+      if (j == R.left.size() ||
+          (i < L.right.size() && L.right[i].edge != R.left[j].edge &&
+           graph_.below(L.right[i].edge, R.left[j].edge))) {
+        r.edge = L.right[i].edge;
+        r.li = static_cast<int>(i++);
+      } else if (i == L.right.size() || L.right[i].edge != R.left[j].edge) {
+        r.edge = R.left[j].edge;
+        r.ri = static_cast<int>(j++);
+      } else {
+        r.edge = L.right[i].edge;
+        r.li = static_cast<int>(i++);
+        r.ri = static_cast<int>(j++);
+      }
+      rungs.push_back(r);
+    }
+  }
+
+  // The merged strip's sides: each old outer side plus the rungs that cross
+  // it and that the old strip did not track (they crossed an empty region).
+  const auto merged_side = [&](std::vector<Crossing>& old, std::vector<int>& slot,
+                               bool crosses_left) {
+    for (size_t k = 0; k < old.size(); ++k) slot[static_cast<size_t>(old[k].edge)] = 1;
+    std::vector<Crossing> extra;
+    for (const Rung& r : rungs) {
+      const GEdge& e = graph_.edge(r.edge);
+      const bool crosses = crosses_left ? e.lo < L.lo : e.hi >= R.hi;
+      if (crosses && slot[static_cast<size_t>(r.edge)] < 0) extra.push_back({r.edge});
+    }
+    std::vector<Crossing> out;
+    out.reserve(old.size() + extra.size());
+    std::merge(old.begin(), old.end(), extra.begin(), extra.end(), std::back_inserter(out),
+               [&](const Crossing& a, const Crossing& b) { return graph_.below(a.edge, b.edge); });
+    for (size_t k = 0; k < out.size(); ++k) slot[static_cast<size_t>(out[k].edge)] = static_cast<int>(k);
+    return out;
+  };
+  Strip M{L.lo, R.hi, merged_side(L.left, left_slot_, true),
+          merged_side(R.right, right_slot_, false)};
+
+  for (Rung& r : rungs) {
+    const GEdge& e = graph_.edge(r.edge);
+    r.left_real = e.lo >= L.lo;
+    r.right_real = e.hi < R.hi;
+    for (int s : {kAbove, kBelow}) {
+      if (r.li >= 0) {
+        const int v = record(L.right[static_cast<size_t>(r.li)], s);
+        if (v >= 0) r.piece_l[s] = g_edge_at(v);
+      }
+      if (r.ri >= 0) {
+        const int v = record(R.left[static_cast<size_t>(r.ri)], s);
+        if (v >= 0) r.piece_r[s] = g_edge_at(v);
+      }
+    }
+  }
+  const size_t K = rungs.size();
+  // A region between rungs k and k+1 needs the merge loop if either strip
+  // has a vertex there; a strip has one iff one of the rungs has an end in
+  // it or the strip's triangulation reaches the rung from that region.
+  std::vector<char> need_l(K, 0), need_r(K, 0);
+  for (size_t k = 0; k + 1 < K; ++k) {
+    const Rung& a = rungs[k];
+    const Rung& b = rungs[k + 1];
+    need_l[k] = a.left_real || b.left_real || a.piece_l[kAbove] >= 0 || b.piece_l[kBelow] >= 0;
+    need_r[k] = a.right_real || b.right_real || a.piece_r[kAbove] >= 0 || b.piece_r[kBelow] >= 0;
+  }
+
+  // Step 1.
+  for (std::vector<Crossing>* side : {&L.right, &R.left}) {
+    for (Crossing& c : *side) {
+      for (int v : {c.above, c.below}) {
+        if (v >= 0) delete_non_g_edges(v);
+      }
+    }
+  }
+  const auto left_end = [&](Rung& r, int s) {
+    if (r.left_real) return graph_.edge(r.edge).lo;
+    int& v = record(M.left[static_cast<size_t>(left_slot_[static_cast<size_t>(r.edge)])], s);
+    if (v < 0) v = new_infinite(-1, s == kAbove ? -1 : +1, r.edge);
+    return v;
+  };
+  const auto right_end = [&](Rung& r, int s) {
+    if (r.right_real) return graph_.edge(r.edge).hi;
+    int& v = record(M.right[static_cast<size_t>(right_slot_[static_cast<size_t>(r.edge)])], s);
+    if (v < 0) v = new_infinite(+1, s == kAbove ? -1 : +1, r.edge);
+    return v;
+  };
+  for (size_t k = 0; k < K; ++k) {
+    Rung& r = rungs[k];
+    const bool needed[2] = {k + 1 < K && (need_l[k] || need_r[k]),
+                            k > 0 && (need_l[k - 1] || need_r[k - 1])};
+    const bool single = r.left_real && r.right_real;  // one edge, both sides
+    for (int s : {kAbove, kBelow}) {
+      if (!needed[s] || (single && s == kBelow && needed[kAbove])) {
+        if (r.piece_l[s] >= 0) edges_.remove(r.piece_l[s]);
+        if (r.piece_r[s] >= 0) edges_.remove(r.piece_r[s]);
+        continue;
+      }
+      const int a = r.end_l[s] = left_end(r, s);
+      const int b = r.end_r[s] = right_end(r, s);
+      const int hl = r.piece_l[s], hr = r.piece_r[s];
+      if (hl >= 0) {  // hl runs from L's infinite vertex to a: re-anchor it at b
+        edges_.detach(hl);
+        edges_.set_org(hl, b);
+        if (hr >= 0) {
+          edges_.insert_after(Edges::sym(hr), hl);
+          edges_.remove(hr);
+        }
+        r.side[s] = Edges::sym(hl);
+      } else if (hr >= 0) {
+        edges_.detach(hr);
+        edges_.set_org(hr, a);
+        r.side[s] = hr;
+      } else {
+        r.side[s] = edges_.make(a, b, EdgeKind::kG);
+      }
+    }
+    if (single) {
+      const int s = r.side[kAbove] >= 0 ? kAbove : kBelow;
+      r.side[1 - s] = r.side[s];
+      r.end_l[1 - s] = r.end_l[s];
+      r.end_r[1 - s] = r.end_r[s];
+    }
+  }
+  for (std::vector<Crossing>* side : {&L.right, &R.left}) {
+    for (const Crossing& c : *side) {
+      for (int v : {c.above, c.below}) {
+        if (v < 0) continue;
+        if (edges_.out_of(v) >= 0) throw std::logic_error("chew: boundary vertex kept an edge");
+        sites.release(v);
+      }
+    }
+  }
+
+  // Step 2, region by region, bottom to top. Where one strip has no vertex
+  // in the region, its side of the region is the strip side between the two
+  // rungs' infinite vertices.
+  for (size_t k = 0; k + 1 < K; ++k) {
+    if (!need_l[k] && !need_r[k]) continue;
+    Rung& a = rungs[k];
+    Rung& b = rungs[k + 1];
+    if (!need_l[k]) {
+      const int c = edges_.make(a.end_l[kAbove], b.end_l[kBelow], EdgeKind::kBoundary);
+      edges_.insert_after(a.side[kAbove], c);
+      edges_.insert_after(b.side[kBelow], Edges::sym(c));
+    }
+    if (!need_r[k]) {
+      const int c = edges_.make(a.end_r[kAbove], b.end_r[kBelow], EdgeKind::kBoundary);
+      edges_.insert_after(Edges::sym(a.side[kAbove]), c);
+      edges_.insert_after(Edges::sym(b.side[kBelow]), Edges::sym(c));
+    }
+    zip(Edges::sym(a.side[kAbove]), b.end_l[kBelow], b.end_r[kBelow], mid);
+  }
+
+  for (const Crossing& c : M.left) left_slot_[static_cast<size_t>(c.edge)] = -1;
+  for (const Crossing& c : M.right) right_slot_[static_cast<size_t>(c.edge)] = -1;
+  return M;
+}
+
+// The merge loop of section 5 (Lee and Schachter's, as written by Guibas
+// and Stolfi), from `base` (right end -> left end) up to the edge
+// top_left-top_right, which exists already. G-edges and strip-side edges
+// are never deleted: they are "automatically considered a good candidate".
+void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
+  const Sites& S = graph_.sites();
+  const auto on_left = [&](int v) {
+    return S.is_infinite(v) ? S.corner(v).sx < 0 : v < mid;
+  };
+  const auto deletable = [&](int e) { return edges_.kind(e) == EdgeKind::kDelaunay; };
+  // Section 5: "we test if AC is a good candidate by examining triangle ADC
+  // (if it exists)"; the face between e and its successor f counter-clockwise
+  // around their origin is that triangle only if it is closed by an edge.
+  // Step 1 leaves open faces where infinite vertices were removed.
+  const auto triangle_between = [&](int e, int f) {
+    const int side = edges_.lnext(e);
+    return edges_.dest(side) == edges_.dest(f) && edges_.lnext(side) == Edges::sym(f);
+  };
+  int basel = base;
+  for (long guard = 0;; ++guard) {
+    const int A = edges_.dest(basel);
+    const int B = edges_.org(basel);
+    if (A == top_left && B == top_right) return;
+    const auto valid = [&](int e) { return S.orient(edges_.dest(e), A, B) > 0; };
+
+    int lcand = edges_.onext(Edges::sym(basel));
+    bool lvalid = on_left(edges_.dest(lcand)) && valid(lcand);
+    if (lvalid && deletable(lcand)) {
+      for (;;) {
+        const int next = edges_.onext(lcand);
+        if (!on_left(edges_.dest(next)) || !triangle_between(lcand, next)) break;
+        if (!S.in_circle(A, B, edges_.dest(lcand), edges_.dest(next))) break;
+        edges_.remove(lcand);
+        lcand = next;
+        if (!deletable(lcand)) break;
+      }
+      lvalid = valid(lcand);
+    }
+    int rcand = edges_.oprev(basel);
+    bool rvalid = !on_left(edges_.dest(rcand)) && valid(rcand);
+    if (rvalid && deletable(rcand)) {
+      for (;;) {
+        const int next = edges_.oprev(rcand);
+        if (on_left(edges_.dest(next)) || !triangle_between(next, rcand)) break;
+        if (!S.in_circle(A, B, edges_.dest(rcand), edges_.dest(next))) break;
+        edges_.remove(rcand);
+        rcand = next;
+        if (!deletable(rcand)) break;
+      }
+      rvalid = valid(rcand);
+    }
+    if (!lvalid && !rvalid) throw std::logic_error("chew: merge loop ran out of candidates");
+    const bool right = !lvalid || (rvalid && S.in_circle(edges_.dest(lcand), A, B, edges_.dest(rcand)));
+    if (right) {
+      if (A == top_left && edges_.dest(rcand) == top_right) return;
+      basel = edges_.connect(rcand, Edges::sym(basel), EdgeKind::kDelaunay);
+    } else {
+      if (B == top_right && edges_.dest(lcand) == top_left) return;
+      basel = edges_.connect(Edges::sym(basel), Edges::sym(lcand), EdgeKind::kDelaunay);
+    }
+    if (guard > (1L << 40)) throw std::logic_error("chew: merge loop does not terminate");
+  }
+}
+
+}  // namespace blcore::detail::chew

@@ -1,0 +1,65 @@
+// Strips and their merge: the divide-and-conquer of Chew 1989, sections 2-5.
+//
+// A strip holds the vertices of a range of x ranks and the CDT of its
+// vertex-containing regions, in one Edges store shared by all strips. G-edges
+// that leave a strip end at infinite vertices on its sides (section 4); each
+// side keeps, bottom to top, the G-edges crossing it that the strip tracks:
+// those with an endpoint inside (half-edges) and the cross edges bounding a
+// vertex-containing region (section 3). Invariant: every edge of the CDT of
+// the whole graph between two vertices of a strip is an edge of the strip's
+// triangulation (Lemma 1), and each region's triangulation is a CDT of its
+// vertices and infinite vertices.
+#pragma once
+
+#include <vector>
+
+#include "chew_edges.hpp"
+#include "chew_graph.hpp"
+
+namespace blcore::detail::chew {
+
+/// A G-edge crossing a strip side and its infinite vertices there: `above`
+/// is the vertex seen from the region above the edge (y = -inf), `below` the
+/// one seen from below (y = +inf); -1 until a region on that side needs it.
+struct Crossing {
+  int edge;
+  int above = -1;
+  int below = -1;
+};
+
+struct Strip {
+  int lo, hi;  // ranks lo..hi-1
+  std::vector<Crossing> left, right;  // bottom to top
+};
+
+class StripBuilder {
+ public:
+  /// below_of / above_of: Graph::sweep's output.
+  StripBuilder(Graph& graph, std::vector<int> below_of, std::vector<int> above_of);
+
+  /// The CDT of the graph: the strip of all vertices.
+  Strip build_all();
+
+  const Edges& edges() const { return edges_; }
+
+ private:
+  Strip build(int lo, int hi);
+  Strip leaf(int v);
+  Strip merge(Strip&& L, Strip&& R);
+
+  int new_infinite(int sx, int sy, int edge) {
+    const GEdge& e = graph_.edge(edge);
+    return graph_.sites().add_infinite(
+        {static_cast<std::int8_t>(sx), static_cast<std::int8_t>(sy)}, e.lo, e.hi);
+  }
+  int g_edge_at(int record) const;  // the G-edge side ending at an infinite vertex
+  void delete_non_g_edges(int record);
+  void zip(int base, int top_left, int top_right, int mid);
+
+  Graph& graph_;
+  Edges edges_;
+  std::vector<int> below_of_, above_of_;
+  std::vector<int> left_slot_, right_slot_;  // per G-edge: index in a side list, or -1
+};
+
+}  // namespace blcore::detail::chew
