@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "blcore/cdt.hpp"
+#include "blcore/spatial_order.hpp"
 #include "ndarray_out.hpp"
 
 namespace nb = nanobind;
@@ -76,6 +77,16 @@ nb::dict triangulate(PointsIn points, std::optional<ValuesIn> z, EdgesIn segment
   return out;
 }
 
+nb::object spatial_order(PointsIn points) {
+  const std::span<const blcore::Vec2> pts = blpy::points(points);
+  std::vector<Index> order;
+  {
+    nb::gil_scoped_release unlocked;
+    order = blcore::spatial_order(pts);
+  }
+  return column<Index>(std::move(order));
+}
+
 }  // namespace
 
 NB_MODULE(_core, m) {
@@ -85,5 +96,7 @@ NB_MODULE(_core, m) {
         "Constrained Delaunay triangulation. points: (n, 2) float64 C-contiguous; "
         "z: (n,) float64 or None; segments: (m, 2) int32. Returns a dict of arrays; "
         "see breakline.triangulate for their meaning. Raises ValueError on bad input.");
+  m.def("spatial_order", &spatial_order, nb::arg("points"),
+        "Indices of (n, 2) float64 points in Hilbert-curve order (ties by index), int32.");
   bind_terrain(m);
 }

@@ -33,16 +33,16 @@ int Sites::orient_one_infinite(int p, int q, int r) const {
   return -compare(Q.y, P.y) * c.sx;
 }
 
-// q = (ux W, uy W^2), r = (wx W, wy W^2): the W^3 term is u x w; for
-// opposite corners the next terms are 2 uy px W^2 - 2 ux py W.
-int Sites::orient_two_infinite(int p, int q, int r) const {
+// q = (ux W, uy W^eu), r = (wx W, wy W^ew) with e = 2 below, 3 above:
+// (q - p) x (r - p) = ux wy W^(1+ew) - uy wx W^(1+eu) + lower terms, and
+// the lower terms only matter for one corner taken twice.
+int Sites::orient_two_infinite(int /*p*/, int q, int r) const {
   const Corner u = corner(q);
   const Corner w = corner(r);
-  if (const int cross = u.sx * w.sy - u.sy * w.sx; cross != 0) return sign(cross);
-  if (u.sx == w.sx) return 0;  // the same corner: no orientation
-  const Vec2& P = point(p);
-  if (P.x != 0) return u.sy * sign(P.x);
-  return -u.sx * sign(P.y);
+  const int eu = rate(u), ew = rate(w);
+  if (ew > eu) return u.sx * w.sy;
+  if (eu > ew) return -u.sy * w.sx;
+  return sign(u.sx * w.sy - u.sy * w.sx);  // 0 for the same corner
 }
 
 int Sites::orient(int p, int q, int r) const {
@@ -71,15 +71,25 @@ int Sites::orient_corners(int p, int q, int r) const {
     if (!iq) return orient_two_infinite(q, r, p);
     return orient_two_infinite(r, p, q);
   }
-  // All at infinity: W^3 times the orientation of the corners themselves.
+  // All at infinity: (q - p) x (r - p) collected by powers of W.
   const Corner a = corner(p), b = corner(q), c = corner(r);
-  return sign((b.sx - a.sx) * (c.sy - a.sy) - (b.sy - a.sy) * (c.sx - a.sx));
+  int coef[5] = {0, 0, 0, 0, 0};
+  coef[1 + rate(c)] += (b.sx - a.sx) * c.sy;
+  coef[1 + rate(a)] += a.sy * (c.sx - b.sx);
+  coef[1 + rate(b)] -= b.sy * (c.sx - a.sx);
+  return coef[4] != 0 ? sign(coef[4]) : sign(coef[3]);
 }
 
 // The circle through finite a, b and an infinite c is the open half-plane
-// left of a->b (c lies there since a, b, c are counter-clockwise).
+// left of a->b (c lies there since a, b, c are counter-clockwise), plus the
+// open chord between a and b: a chord's inner points are inside every
+// circle through its ends.
 bool Sites::circle_one_infinite(int a, int b, int d) const {
-  return orient2d(point(a), point(b), point(d)) > 0;
+  const Vec2 &A = point(a), &B = point(b), &D = point(d);
+  const double o = orient2d(A, B, D);
+  if (o != 0) return o > 0;
+  const auto before = [](const Vec2& p, const Vec2& q) { return p.x != q.x ? p.x < q.x : p.y < q.y; };
+  return before(A, B) ? before(A, D) && before(D, B) : before(B, D) && before(D, A);
 }
 
 // The circle through finite a and infinite b, c: a half-plane bounded by a
@@ -103,9 +113,13 @@ bool Sites::circle_two_infinite(int a, int b, int c, int d) const {
   if (u.sy == w.sy && u.sx != w.sx) return compare(D.y, A.y) == u.sy;
   if (u.sx == w.sx && u.sy != w.sy) return compare(D.x, A.x) == u.sx;
   if (u.sx == w.sx) return false;  // the same corner
-  if (A.x != 0) return compare(D.x, A.x) == -sign(A.x);
-  if (A.y != 0) return compare(D.x, A.x) == u.sx * u.sy * sign(A.y);
-  return false;
+  // Opposite corners: the chord between them runs almost vertically, far
+  // out on the side of the lower (less distant) corner, so the circle near
+  // a is bounded by the near-vertical line through a (tilted as the chord)
+  // and holds that side; points straight above a are inside.
+  const int lower_sx = u.sy < 0 ? u.sx : w.sx;
+  if (const int dx = compare(D.x, A.x); dx != 0) return dx == lower_sx;
+  return D.y > A.y;
 }
 
 bool Sites::in_circle(int a, int b, int c, int d) const {

@@ -11,11 +11,13 @@
 // -inf"), so every infinite vertex has one fixed corner.
 //
 // Circles through infinite vertices are the limits of circles through
-// (sx*W, sy*W^2) as W -> inf. That is Chew's corner, approached steeply,
-// which decides every orientation test with one infinite vertex without a
-// tie (the approach direction is vertical, the tilt breaks vertical ties),
-// and makes each limit circle a half-plane bounded by a line through the
-// finite vertices. Every answer below reduces to orient2d or a comparison
+// (sx*W, sy*W^2) (seen from above) and (sx*W, sy*W^3) (seen from below) as
+// W -> inf: Chew's corners, approached steeply, so that an orientation test
+// with one infinite vertex never ties (the approach is vertical, the tilt
+// breaks vertical ties), and at different rates below and above, so that
+// opposite corners ((+inf,-inf) and (-inf,+inf)) are never collinear with a
+// finite vertex. Each limit circle is a half-plane bounded by a line
+// through the finite vertices (or holds every finite point). Every answer below reduces to orient2d or a comparison
 // of two coordinates, so all are exact. Two infinite vertices never lie
 // inside a circle (section 4: "two different infinite vertices do not
 // interact").
@@ -72,6 +74,7 @@ class Sites {
 
  private:
   int orient_corners(int p, int q, int r) const;
+  static int rate(Corner c) { return c.sy < 0 ? 2 : 3; }  // y = sy W^rate
   int orient_one_infinite(int p, int q, int r) const;   // r infinite
   int orient_two_infinite(int p, int q, int r) const;   // q, r infinite
   bool circle_one_infinite(int a, int b, int d) const;  // c infinite

@@ -25,6 +25,9 @@ def triangulate(
     crossing_z. Raises ValueError on bad input. Releases the GIL.
     """
 
+def spatial_order(points: _F64) -> _I32:
+    """Indices of (n, 2) points in Hilbert-curve order (ties by index)."""
+
 class TinIndex:
     """A TIN prepared for queries (copies the mesh); every call releases the GIL."""
 

@@ -907,11 +907,14 @@ def _build(
             "the surface has no triangles "
             "(fewer than 3 distinct points, or all collinear, or all outside the boundary)"
         )
+    from .tin import spatially_ordered
+
+    V, kt, kn, ce = spatially_ordered(V, kt, kn, np.asarray(ce, dtype=np.int32))
     return cls(
-        np.ascontiguousarray(V),
-        np.ascontiguousarray(kt),
-        np.ascontiguousarray(kn),
-        np.ascontiguousarray(ce, dtype=np.int32),
+        V,
+        kt,
+        kn,
+        ce,
         inp.crs,
         b.log,
         notes,

@@ -188,3 +188,41 @@ class Tin:
         triangles.
         """
         return self.index.label_regions(_table(constrained_edges, 2, "constrained_edges"))
+
+
+def spatially_ordered(
+    vertices: npt.NDArray[np.float64],
+    triangles: npt.NDArray[np.int32],
+    neighbors: npt.NDArray[np.int32],
+    edges: npt.NDArray[np.int32],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int32], npt.NDArray[np.int32], npt.NDArray[np.int32]]:
+    """The same mesh renumbered along a Hilbert curve: vertices by position,
+    triangles by centroid (neighbour ids and the (k, 2) vertex pairs
+    ``edges`` follow, each pair with its lower id first).
+
+    Survey points usually arrive in no spatial order; in that order a
+    triangle's three vertices lie far apart in memory and every kernel
+    (location, rasters, contours) waits on cache misses. Renumbering halves
+    the DEM time of a shuffled 1e6-point survey (BENCHMARKS.md).
+    ``vertices`` may have any number of columns (x, y first).
+    """
+    if triangles.shape[0] == 0:
+        return vertices, triangles, neighbors, edges
+    xy = np.ascontiguousarray(vertices[:, :2], dtype=np.float64)
+    order = np.asarray(_core.spatial_order(xy), dtype=np.int64)
+    new_vertex = np.empty_like(order)
+    new_vertex[order] = np.arange(order.size)
+    tris = new_vertex[triangles]
+    centroid = np.ascontiguousarray(xy[order][tris].mean(axis=1))
+    t_order = np.asarray(_core.spatial_order(centroid), dtype=np.int64)
+    new_tri = np.empty_like(t_order)
+    new_tri[t_order] = np.arange(t_order.size)
+    nb = neighbors[t_order]
+    nb = np.where(nb >= 0, new_tri[np.maximum(nb, 0)], -1)
+    e = np.sort(new_vertex[edges], axis=1) if edges.shape[0] else edges
+    return (
+        np.ascontiguousarray(vertices[order]),
+        np.ascontiguousarray(tris[t_order], dtype=np.int32),
+        np.ascontiguousarray(nb, dtype=np.int32),
+        np.ascontiguousarray(e, dtype=np.int32),
+    )
