@@ -150,9 +150,12 @@ def levels(z: np.ndarray) -> np.ndarray:
 
 
 def make_tin(data: dict[str, np.ndarray]):
-    from breakline.tin import Tin
+    """The TIN as a Surface stores it: renumbered in Hilbert order."""
+    from breakline.tin import Tin, spatially_ordered
 
-    tin = Tin(data["vertices"], data["z"], data["triangles"], data["neighbors"])
+    xyz = np.column_stack([data["vertices"], data["z"]])
+    v, t, n, _ = spatially_ordered(xyz, data["triangles"], data["neighbors"], np.empty((0, 2), np.int32))
+    tin = Tin(v[:, :2], v[:, 2], t, n)
     _ = tin.index  # build outside timing
     return tin
 

@@ -1,9 +1,10 @@
-"""``engine="chew"``: the divide-and-conquer engine (Chew 1989, sections 2-5).
+"""``engine="chew"``: Chew's divide-and-conquer CDT (1989, sections 2-5).
 
-For now it takes point sets only. Every result passes the exact checker, and
-in general position it is the same triangulation as the default engine (the
-Delaunay triangulation is unique there). Degenerate point sets (duplicates,
-collinear runs, cocircular lattices, huge coordinates) are normal input.
+Same contract as the default engine: every result passes the exact checker;
+in general position both engines give the same CDT (it is unique there); on
+graphs with crossings or points on segments both see the same resolved graph
+(the chew engine resolves them with the default engine's preprocessing), so
+the checker must say the same about both.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from hypothesis import strategies as st
 import breakline
 import cdt_checker as C
 import strategies as S
+from test_triangulate_cases import case_files, read_case
 
 FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
@@ -26,48 +28,107 @@ def edge_set(res) -> set[tuple[int, int]]:
     return set(map(tuple, np.unique(e, axis=0).tolist()))
 
 
-def chew(points):
-    res = breakline.triangulate(points, engine="chew")
-    C.check_cdt(points, np.empty((0, 2), dtype=np.int64), res)
-    return res
+def chew(points, segments=None):
+    return breakline.triangulate(points, segments, engine="chew")
 
 
 @FAST
-@given(S.general_position(max_segments=0))
-def test_same_triangulation_as_incremental_in_general_position(case):
-    pts, _ = case
-    assert edge_set(chew(pts)) == edge_set(breakline.triangulate(pts))
+@given(S.non_crossing_general())
+def test_same_cdt_as_incremental_in_general_position(case):
+    pts, segs = case
+    a = breakline.triangulate(pts, segs if len(segs) else None)
+    b = chew(pts, segs if len(segs) else None)
+    C.check_cdt(pts, segs, b)
+    assert edge_set(a) == edge_set(b)
+    assert sorted(map(tuple, a.constrained_edges.tolist())) == sorted(map(tuple, b.constrained_edges.tolist()))
 
 
 @FAST
-@given(st.one_of(S.lattices(), S.utm_like(), S.tiny_inputs(), S.collinear_runs(), S.with_duplicates(S.lattices())))
-def test_degenerate_point_sets(case):
-    pts, _ = case
-    chew(pts)
-
-
-def test_shuffled_lattice_and_huge_coordinates():
-    rng = np.random.default_rng(3)
-    g = np.stack(np.meshgrid(np.arange(60.0), np.arange(45.0)), axis=-1).reshape(-1, 2)
-    rng.shuffle(g)
-    res = chew(g)
-    assert res.triangles.shape[0] == 2 * (60 - 1) * (45 - 1)  # every cell split once
-    utm = np.array([500_000.0, 5_000_000.0]) + rng.random((3000, 2)) * 1e-3
-    assert edge_set(chew(utm)) == edge_set(breakline.triangulate(utm))
-
-
-def test_vertex_map_and_z_like_incremental():
-    pts = np.array([[0, 0, 1], [2, 0, 2], [0, 1, 3], [2, 0, 9], [1.5, 1.25, 4]], dtype=float)
-    a = breakline.triangulate(pts)
-    b = breakline.triangulate(pts, engine="chew")
-    assert b.vertex_map.tolist() == a.vertex_map.tolist() == [0, 1, 2, 1, 4]
+@given(
+    st.one_of(
+        S.pslgs(),
+        S.collinear_runs(),
+        S.points_on_segments(),
+        S.overlapping_segments(),
+        S.concurrent_segments(),
+        S.tiny_inputs(),
+        S.lattices(),
+        S.utm_like(),
+        S.with_duplicates(S.pslgs()),
+    )
+)
+def test_every_degenerate_kind_gives_what_the_default_engine_gives(case):
+    pts, segs = case
+    seg_arg = segs if len(segs) else None
+    a = breakline.triangulate(pts, seg_arg)
+    b = chew(pts, seg_arg)
+    # the same resolved graph: vertices, constraint pieces, duplicates, crossings
     np.testing.assert_array_equal(a.vertices, b.vertices)
+    assert a.vertex_map.tolist() == b.vertex_map.tolist()
+    assert sorted(map(tuple, a.constrained_edges.tolist())) == sorted(map(tuple, b.constrained_edges.tolist()))
+    assert a.triangles.shape == b.triangles.shape
+    assert C.cdt_violations(pts, segs, b) == C.cdt_violations(pts, segs, a) == []
+
+
+@FAST
+@given(S.with_z(S.pslgs()))
+def test_z_is_carried(case):
+    pts, segs = case
+    a = breakline.triangulate(pts, segs if len(segs) else None)
+    b = chew(pts, segs if len(segs) else None)
+    np.testing.assert_array_equal(a.vertices, b.vertices)
+
+
+@pytest.mark.parametrize("path", case_files() or [None], ids=lambda p: p.stem if p else "absent")
+def test_public_case(path):
+    if path is None:
+        pytest.skip("public cases not found (../shared/cases)")
+    xy, segs = read_case(path)
+    segs = segs[segs[:, 0] != segs[:, 1]] if len(segs) else segs
+    res = chew(xy, segs if len(segs) else None)
+    C.check_cdt(xy, segs, res)
+
+
+def test_lattice_with_diagonal_and_row_constraints():
+    k = 120
+    g = np.stack(np.meshgrid(np.arange(k, dtype=float), np.arange(k, dtype=float)), axis=-1).reshape(-1, 2)
+    order = np.random.default_rng(4).permutation(len(g))
+    pts = g[order]
+    where = np.empty(len(g), dtype=np.int64)
+    where[order] = np.arange(len(g))
+    segs = [(where[i * k + 3], where[i * k + k - 4]) for i in range(5, k - 5, 7)]  # whole rows
+    segs += [(where[0], where[(k - 1) * k + (k - 1)])]  # the main diagonal (through k - 2 vertices)
+    segs = np.array(segs)
+    res = chew(pts, segs)
+    C.check_cdt(pts, segs, res)
+
+
+def test_nested_constraints_that_every_delaunay_edge_crosses():
+    # issue 3's adversarial generator, small
+    m = 300
+    j = np.arange(m, dtype=float)
+    ends = np.empty((2 * m, 2))
+    ends[0::2] = np.column_stack([-1.0 - j * 0.01, j * 1e-5])
+    ends[1::2] = np.column_stack([1001.0 + j * 0.01, j * 1e-5])
+    rng = np.random.default_rng(3)
+    rows = [np.column_stack([np.sort(rng.uniform(0, 1000, m)), np.full(m, y)]) for y in (1.0, -1.0)]
+    pts = np.concatenate([ends, *rows])
+    segs = np.column_stack([2 * np.arange(m), 2 * np.arange(m) + 1])
+    a = breakline.triangulate(pts, segs)
+    b = chew(pts, segs)
+    C.check_cdt(pts, segs, b)
     assert edge_set(a) == edge_set(b)
 
 
-def test_segments_are_refused_with_a_clear_error():
-    pts = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=float)
-    with pytest.raises(ValueError, match="engine 'chew' does not take segments"):
-        breakline.triangulate(pts, [[0, 3]], engine="chew")
+def test_huge_and_tiny_coordinates():
+    rng = np.random.default_rng(9)
+    for scale, offset in [(1e-3, 5e5), (1e-200, 0.0), (1e200, -1e200)]:
+        pts = rng.random((2000, 2)) * scale + offset
+        segs = np.array([[i, i + 1000] for i in range(0, 40, 3)])
+        res = chew(pts, segs)
+        C.check_cdt(pts, segs, res)
+
+
+def test_unknown_engine_is_refused():
     with pytest.raises(ValueError, match="unknown engine"):
-        breakline.triangulate(pts, engine="sweep")
+        breakline.triangulate(np.array([[0, 0], [1, 0], [0, 1]], dtype=float), engine="sweep")

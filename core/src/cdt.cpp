@@ -224,13 +224,6 @@ CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
                       std::span<const std::array<Index, 2>> segments, Engine engine) {
   if (engine == Engine::kIncremental) return triangulate(points, z, segments);
   validate(points, z, segments);
-  if (!segments.empty()) {
-    // The strip structure, sweep and region merge for segments are in
-    // chew_strips.cpp, but the merge is not yet correct with segments (see
-    // the Engine::kChew note in cdt.hpp), so it is not offered.
-    throw std::invalid_argument(
-        "engine 'chew' does not take segments yet; use the incremental engine");
-  }
   CdtResult out;
   if (detail::chew::triangulate_clean(points, segments, out)) {
     out.vertices.assign(points.begin(), points.end());

@@ -2,7 +2,11 @@
 // chew_sites.hpp for the limit that defines them.
 #include "chew_sites.hpp"
 
+#include <algorithm>
 #include <utility>
+#include <vector>
+
+#include "blcore/expansion.hpp"
 
 namespace blcore::detail::chew {
 
@@ -10,6 +14,154 @@ namespace {
 
 int sign(double v) { return (v > 0) - (v < 0); }
 int compare(double a, double b) { return (a > b) - (a < b); }
+
+// Exact polynomials in W with expansion coefficients, for the in-circle
+// tests whose limit needs more than the leading term of one factor. The
+// components live in a per-thread bump arena reset by every test, so the
+// many small temporaries cost no allocation.
+namespace ex = blcore::expansion;
+
+class Arena {
+ public:
+  double* take(size_t n) {
+    if (used_ + n > blocks_[current_].size()) {
+      if (++current_ == blocks_.size()) blocks_.emplace_back(std::max<size_t>(n, 1 << 14));
+      if (blocks_[current_].size() < n) blocks_[current_].resize(n);
+      used_ = 0;
+    }
+    double* p = blocks_[current_].data() + used_;
+    used_ += n;
+    return p;
+  }
+  void reset() {
+    current_ = 0;
+    used_ = 0;
+  }
+
+ private:
+  std::vector<std::vector<double>> blocks_{std::vector<double>(1 << 14)};
+  size_t current_ = 0, used_ = 0;
+};
+
+thread_local Arena arena;
+
+struct Exact {  // a nonoverlapping expansion; n == 0 is zero
+  const double* p = nullptr;
+  int n = 0;
+};
+
+Exact constant(double v) {
+  if (v == 0) return {};
+  double* h = arena.take(1);
+  h[0] = v;
+  return {h, 1};
+}
+
+Exact exact_add(Exact a, Exact b) {
+  if (a.n == 0) return b;
+  if (b.n == 0) return a;
+  double* h = arena.take(static_cast<size_t>(a.n + b.n));
+  int n = ex::sum(a.n, a.p, b.n, b.p, h);
+  if (n == 1 && h[0] == 0.0) n = 0;
+  return {h, n};
+}
+
+Exact exact_neg(Exact a) {
+  double* h = arena.take(static_cast<size_t>(a.n));
+  for (int i = 0; i < a.n; ++i) h[i] = -a.p[i];
+  return {h, a.n};
+}
+
+Exact exact_mul(Exact a, Exact b) {
+  Exact acc;
+  if (a.n == 0 || b.n == 0) return acc;
+  for (int k = 0; k < b.n; ++k) {
+    double* t = arena.take(2 * static_cast<size_t>(a.n));
+    acc = exact_add(acc, {t, ex::scale(a.n, a.p, b.p[k], t)});
+  }
+  return acc;
+}
+
+constexpr int kTerms = 11;  // degree <= 10: dx (1) + dy (3) + lift (6)
+
+struct Poly {  // coefficient k multiplies W^k
+  Exact c[kTerms];
+};
+
+Poly poly_add(const Poly& a, const Poly& b, bool subtract = false) {
+  Poly r;
+  for (int k = 0; k < kTerms; ++k) r.c[k] = exact_add(a.c[k], subtract ? exact_neg(b.c[k]) : b.c[k]);
+  return r;
+}
+
+Poly poly_mul(const Poly& a, const Poly& b) {
+  Poly r;
+  for (int i = 0; i < kTerms; ++i) {
+    if (a.c[i].n == 0) continue;
+    for (int j = 0; i + j < kTerms; ++j) {
+      if (b.c[j].n != 0) r.c[i + j] = exact_add(r.c[i + j], exact_mul(a.c[i], b.c[j]));
+    }
+  }
+  return r;
+}
+
+int poly_sign(const Poly& p) {  // sign for W -> inf: the top nonzero term
+  for (int k = kTerms; k-- > 0;) {
+    if (p.c[k].n != 0) {
+      if (const int s = ex::sign(p.c[k].n, p.c[k].p); s != 0) return s;
+    }
+  }
+  return 0;
+}
+
+// A floating-point evaluation of the same polynomial with a running
+// magnitude (the sum of the absolute values of everything that went into
+// each coefficient): a static filter in the manner of Shewchuk's. A
+// coefficient whose magnitude is exactly 0 is exactly 0; one larger than
+// kFilterErr times its magnitude has the computed sign. The bound is loose
+// on purpose (the evaluation has fewer than 16 rounding levels).
+constexpr double kFilterErr = 0x1p-44;
+
+struct FPoly {
+  double v[kTerms] = {};
+  double m[kTerms] = {};
+  bool finite[kTerms] = {};  // a finite coordinate went in (else v is an exact integer)
+};
+
+FPoly fpoly_add(const FPoly& a, const FPoly& b, bool subtract = false) {
+  FPoly r;
+  for (int k = 0; k < kTerms; ++k) {
+    r.v[k] = subtract ? a.v[k] - b.v[k] : a.v[k] + b.v[k];
+    r.m[k] = a.m[k] + b.m[k];
+    r.finite[k] = a.finite[k] || b.finite[k];
+  }
+  return r;
+}
+
+FPoly fpoly_mul(const FPoly& a, const FPoly& b) {
+  FPoly r;
+  for (int i = 0; i < kTerms; ++i) {
+    if (a.m[i] == 0) continue;
+    for (int j = 0; i + j < kTerms; ++j) {
+      if (b.m[j] == 0) continue;
+      r.v[i + j] += a.v[i] * b.v[j];
+      r.m[i + j] += a.m[i] * b.m[j];
+      r.finite[i + j] = r.finite[i + j] || a.finite[i] || b.finite[j];
+    }
+  }
+  return r;
+}
+
+// +1 / -1, or 0 when the filter cannot tell.
+int fpoly_sign(const FPoly& p) {
+  for (int k = kTerms; k-- > 0;) {
+    if (p.m[k] == 0 || (!p.finite[k] && p.v[k] == 0)) continue;  // exactly zero
+    if (p.v[k] > kFilterErr * p.m[k]) return 1;
+    if (p.v[k] < -kFilterErr * p.m[k]) return -1;
+    return 0;
+  }
+  return 0;
+}
 
 }  // namespace
 
@@ -46,14 +198,7 @@ int Sites::orient_two_infinite(int /*p*/, int q, int r) const {
 }
 
 int Sites::orient(int p, int q, int r) const {
-  // An infinite vertex on a ray from a finite one in the test: use the
-  // ray's far end (orient(X, Y, X + t(E - X)) = t orient(X, Y, E)).
   int v[3] = {p, q, r};
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3 && is_infinite(v[i]); ++j) {
-      if (const int e = ray_end(v[i], v[j]); e >= 0) v[i] = e;
-    }
-  }
   return orient_corners(v[0], v[1], v[2]);
 }
 
@@ -92,54 +237,157 @@ bool Sites::circle_one_infinite(int a, int b, int d) const {
   return before(A, B) ? before(A, D) && before(D, B) : before(B, D) && before(D, A);
 }
 
-// The circle through finite a and infinite b, c: a half-plane bounded by a
-// line through a. Two bottom (or two top) corners: a horizontal line, the
-// inside towards the corners' side. Two left (or right) corners: a vertical
-// line, likewise. Opposite corners: the line through them is vertical
-// through the origin, so the circle is bounded by the vertical line through
-// a and holds the origin's side.
-bool Sites::circle_two_infinite(int a, int b, int c, int d) const {
-  // Through a and a point far out on a ray from a: the half-plane bounded
-  // by the ray's line, on the side of the other (farther) infinite vertex.
-  for (auto [ray, other] : {std::pair{b, c}, std::pair{c, b}}) {
-    if (const int e = ray_end(ray, a); e >= 0 && ray_end(other, a) < 0) {
-      const int side = orient(a, e, other);
-      return side != 0 && sign(orient2d(point(a), point(e), point(d))) == side;
+// The in-circle determinant of Shewchuk's form (translated to d) as a
+// polynomial in W, each infinite vertex at (sx W, sy W^rate).
+bool Sites::in_circle_limit(int a, int b, int c, int d) const {
+  // Filter first (exact whenever the coordinates stay far from under- and
+  // overflow: products of up to four of them must be exact-or-normal).
+  bool safe = true;
+  for (int v : {a, b, c, d}) {
+    if (is_infinite(v)) continue;
+    for (double t : {point(v).x, point(v).y}) {
+      const double m = t < 0 ? -t : t;
+      safe = safe && (m == 0 || (m > 0x1p-240 && m < 0x1p240));
     }
   }
-  const Corner u = corner(b), w = corner(c);
-  const Vec2& A = point(a);
-  const Vec2& D = point(d);
-  if (u.sy == w.sy && u.sx != w.sx) return compare(D.y, A.y) == u.sy;
-  if (u.sx == w.sx && u.sy != w.sy) return compare(D.x, A.x) == u.sx;
-  if (u.sx == w.sx) return false;  // the same corner
-  // Opposite corners: the chord between them runs almost vertically, far
-  // out on the side of the lower (less distant) corner, so the circle near
-  // a is bounded by the near-vertical line through a (tilted as the chord)
-  // and holds that side; points straight above a are inside.
-  const int lower_sx = u.sy < 0 ? u.sx : w.sx;
-  if (const int dx = compare(D.x, A.x); dx != 0) return dx == lower_sx;
-  return D.y > A.y;
+  if (safe) {
+    const auto coords = [&](int v, FPoly& x, FPoly& y) {
+      x = FPoly{};
+      y = FPoly{};
+      if (!is_infinite(v)) {
+        x.v[0] = point(v).x;
+        x.m[0] = point(v).x < 0 ? -point(v).x : point(v).x;
+        y.v[0] = point(v).y;
+        y.m[0] = point(v).y < 0 ? -point(v).y : point(v).y;
+        x.finite[0] = y.finite[0] = true;
+        return;
+      }
+      const Corner k = corner(v);
+      x.v[1] = k.sx;
+      x.m[1] = 1;
+      y.v[rate(k)] = k.sy;
+      y.m[rate(k)] = 1;
+    };
+    FPoly xd, yd;
+    coords(d, xd, yd);
+    FPoly dx[3], dy[3], lift[3];
+    const int w[3] = {a, b, c};
+    for (int i = 0; i < 3; ++i) {
+      FPoly x, y;
+      coords(w[i], x, y);
+      dx[i] = fpoly_add(x, xd, true);
+      dy[i] = fpoly_add(y, yd, true);
+      lift[i] = fpoly_add(fpoly_mul(dx[i], dx[i]), fpoly_mul(dy[i], dy[i]));
+    }
+    const auto minor = [&](const FPoly* p, const FPoly* q, int i, int j) {
+      return fpoly_add(fpoly_mul(p[i], q[j]), fpoly_mul(p[j], q[i]), true);
+    };
+    FPoly det = fpoly_mul(dx[0], minor(dy, lift, 1, 2));
+    det = fpoly_add(det, fpoly_mul(dy[0], minor(dx, lift, 1, 2)), true);
+    det = fpoly_add(det, fpoly_mul(lift[0], minor(dx, dy, 1, 2)));
+    if (const int sgn = fpoly_sign(det); sgn != 0) return sgn > 0;
+    bool all_zero = true;
+    for (int k = 0; k < kTerms; ++k) all_zero = all_zero && (det.m[k] == 0 || (!det.finite[k] && det.v[k] == 0));
+    if (all_zero) return false;
+  }
+  arena.reset();
+  const auto coords = [&](int v, Poly& x, Poly& y) {
+    x = Poly{};
+    y = Poly{};
+    if (!is_infinite(v)) {
+      x.c[0] = constant(point(v).x);
+      y.c[0] = constant(point(v).y);
+      return;
+    }
+    const Corner k = corner(v);
+    x.c[1] = constant(k.sx);
+    y.c[rate(k)] = constant(k.sy);
+  };
+  Poly xd, yd;
+  coords(d, xd, yd);
+  Poly dx[3], dy[3], lift[3];
+  const int v[3] = {a, b, c};
+  for (int i = 0; i < 3; ++i) {
+    Poly x, y;
+    coords(v[i], x, y);
+    dx[i] = poly_add(x, xd, true);
+    dy[i] = poly_add(y, yd, true);
+    lift[i] = poly_add(poly_mul(dx[i], dx[i]), poly_mul(dy[i], dy[i]));
+  }
+  const auto minor = [&](const Poly* p, const Poly* q, int i, int j) {
+    return poly_add(poly_mul(p[i], q[j]), poly_mul(p[j], q[i]), true);
+  };
+  Poly det = poly_mul(dx[0], minor(dy, lift, 1, 2));
+  det = poly_add(det, poly_mul(dy[0], minor(dx, lift, 1, 2)), true);
+  det = poly_add(det, poly_mul(lift[0], minor(dx, dy, 1, 2)));
+  return poly_sign(det) > 0;
 }
 
+// Closed forms of the limit for the common cases (each checked against
+// in_circle_limit by the C++ tests); anything else, and every tie, goes to
+// the exact polynomial.
 bool Sites::in_circle(int a, int b, int c, int d) const {
-  if (is_infinite(d)) return false;  // no finite circle holds a point at infinity
   const bool ia = is_infinite(a), ib = is_infinite(b), ic = is_infinite(c);
   const int count = ia + ib + ic;
-  if (count == 0) return incircle(point(a), point(b), point(c), point(d)) > 0;
-  if (count == 1) {  // rotate so that the infinite vertex is c
-    if (ia) return circle_one_infinite(b, c, d);
-    if (ib) return circle_one_infinite(c, a, d);
-    return circle_one_infinite(a, b, d);
+  if (count == 0) {
+    // A finite circle holds no point at infinity.
+    return is_infinite(d) ? false : incircle(point(a), point(b), point(c), point(d)) > 0;
   }
-  if (count == 2) {  // rotate so that the finite vertex is a
-    if (!ia) return circle_two_infinite(a, b, c, d);
-    if (!ib) return circle_two_infinite(b, c, a, d);
-    return circle_two_infinite(c, a, b, d);
+  // Rotate (a, b, c) cyclically, which keeps the circle: count 1 puts the
+  // infinite vertex last, count 2 puts the finite vertex first.
+  int v[3] = {a, b, c};
+  const bool inf[3] = {ia, ib, ic};
+  int shift = 0;
+  for (int k = 0; k < 3; ++k) {
+    if ((count == 1 && inf[(k + 2) % 3]) || (count == 2 && !inf[k])) shift = k;
   }
-  // Three distinct corners: the limit circle is centred at the origin with
-  // radius ~W^2 and holds every finite point.
-  return orient(a, b, c) > 0;
+  const int p = v[shift], q = v[(shift + 1) % 3], r = v[(shift + 2) % 3];
+  if (count == 1) {
+    if (!is_infinite(d)) return circle_one_infinite(p, q, d);
+    // Both far: d is inside iff it lies on the circle's side of line pq and
+    // is nearer than the circle's far point r, i.e. approaches more slowly.
+    const Corner cr = corner(r), cd = corner(d);
+    if (rate(cd) > rate(cr)) return false;
+    if (rate(cd) < rate(cr)) return orient(p, q, d) > 0;
+    if (cd.sx == cr.sx) return false;  // the same corner: on the circle
+    // Same rate, other side: the centre lies ~W^rate out along the normal
+    // of pq, and d is inside iff that normal leans towards d in x.
+    if (const int up = compare(point(q).y, point(p).y); up != 0) return up == cr.sx;
+    // pq horizontal: the centre is above its midpoint, so d is inside iff
+    // that midpoint lies on d's side of x = 0 (on the circle if at 0).
+    return compare(point(p).x, -point(q).x) == -cr.sx;
+  }
+  if (count == 2) {
+    const Corner u = corner(q), w = corner(r);
+    if (u.sx == w.sx && u.sy == w.sy) return false;  // one corner twice: no circle
+    const int lower_sx = u.sy < 0 ? u.sx : w.sx;
+    if (is_infinite(d)) {
+      // Through a and two corners on one side (both below, above, left or
+      // right): a circle of their scale that no other corner reaches. Through
+      // opposite corners: a circle bulging far to the lower corner's side,
+      // which holds the corners on that side.
+      const Corner e = corner(d);
+      const bool repeats = (e.sx == u.sx && e.sy == u.sy) || (e.sx == w.sx && e.sy == w.sy);
+      return u.sx != w.sx && u.sy != w.sy && !repeats && e.sx == lower_sx;
+    }
+    const Vec2 &A = point(p), &D = point(d);
+    const int dx = compare(D.x, A.x), dy = compare(D.y, A.y);
+    if (u.sy == w.sy) {  // both below or both above: the circle is centred on x = 0
+      if (dy != 0) return dy == u.sy;
+      return (D.x < 0 ? -D.x : D.x) < (A.x < 0 ? -A.x : A.x);
+    }
+    if (u.sx == w.sx && dx != 0) return dx == u.sx;  // both left or both right
+    if (u.sx != w.sx && dx != 0) return dx == lower_sx;  // opposite corners
+    return dy > 0;  // vertical ties: the centre is ~W^3 up
+  }
+  if (count == 3 && !is_infinite(d)) {
+    // Three distinct corners: a circle of radius ~W^3 about a point ~W^3
+    // away that holds every finite point (when a, b, c are ccw).
+    const Corner x = corner(a), y = corner(b), z = corner(c);
+    const auto same = [](Corner s, Corner t) { return s.sx == t.sx && s.sy == t.sy; };
+    if (!same(x, y) && !same(y, z) && !same(x, z)) return orient(a, b, c) > 0;
+  }
+  return in_circle_limit(a, b, c, d);
 }
 
 }  // namespace blcore::detail::chew

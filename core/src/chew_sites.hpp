@@ -72,13 +72,16 @@ class Sites {
   /// REQUIRES: orient(a, b, c) > 0.
   bool in_circle(int a, int b, int c, int d) const;
 
+  /// The same limit by brute force: the in-circle determinant expanded as a
+  /// polynomial in W with exact coefficients. Slow; the reference for tests.
+  bool in_circle_limit(int a, int b, int c, int d) const;
+
  private:
   int orient_corners(int p, int q, int r) const;
   static int rate(Corner c) { return c.sy < 0 ? 2 : 3; }  // y = sy W^rate
   int orient_one_infinite(int p, int q, int r) const;   // r infinite
   int orient_two_infinite(int p, int q, int r) const;   // q, r infinite
   bool circle_one_infinite(int a, int b, int d) const;  // c infinite
-  bool circle_two_infinite(int a, int b, int c, int d) const;  // b, c infinite
 
   std::span<const Vec2> finite_;
   std::vector<InfiniteVertex> infinite_;

@@ -104,7 +104,8 @@ int StripBuilder::g_edge_at(int vertex) const {
 }
 
 void StripBuilder::delete_non_g_edges(int vertex) {
-  std::vector<int> doomed;
+  std::vector<int>& doomed = scratch_;
+  doomed.clear();
   const int first = edges_.out_of(vertex);
   int e = first;
   do {
@@ -292,6 +293,47 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   return M;
 }
 
+// Walks the open face from `start` (whose origin is the stuck base end) and
+// closes every ear (p, q, g) whose far corner g is an infinite vertex of the
+// same strip, from g backwards, so that the base end gains an edge to g.
+// Returns true if any ear was closed. The walk stops at the other strip.
+bool StripBuilder::clip_pocket(int start, bool right_side, int mid) {
+  const Sites& S = graph_.sites();
+  const auto mine = [&](int v) {
+    const bool left = S.is_infinite(v) ? S.corner(v).sx < 0 : v < mid;
+    return left != right_side;
+  };
+  // The face walked is left of the right side's candidate edge (ccw), or
+  // right of the left side's (cw): follow lnext, or the reverse of it.
+  const auto step = [&](int e) {
+    return right_side ? edges_.lnext(e) : Edges::sym(edges_.onext(e));
+  };
+  std::vector<int> chain{start};  // edges: chain[i] runs from vertex i to i+1
+  bool clipped = false;
+  for (int guard = 0; guard < (1 << 20); ++guard) {
+    const int e = step(chain.back());
+    const int v = right_side ? edges_.dest(e) : edges_.org(e);
+    if (!mine(v) || e == start) break;
+    chain.push_back(e);
+    if (!S.is_infinite(v)) continue;
+    // v closes the pocket: cut ears (a, b, v) backwards while convex.
+    while (chain.size() >= 2) {
+      const int e1 = chain[chain.size() - 2];  // a -> b (right side) or b -> a
+      const int e2 = chain.back();
+      const int a = right_side ? edges_.org(e1) : edges_.dest(e1);
+      const int b = right_side ? edges_.dest(e1) : edges_.org(e1);
+      if ((right_side ? S.orient(a, b, v) : S.orient(v, b, a)) <= 0) break;
+      const int cut = Edges::sym(right_side ? edges_.connect(e2, e1, EdgeKind::kDelaunay)
+                                            : edges_.connect(e1, e2, EdgeKind::kDelaunay));
+      chain.pop_back();
+      chain.back() = cut;
+      clipped = true;
+    }
+    break;
+  }
+  return clipped;
+}
+
 // The merge loop of section 5 (Lee and Schachter's, as written by Guibas
 // and Stolfi), from `base` (right end -> left end) up to the edge
 // top_left-top_right, which exists already. G-edges and strip-side edges
@@ -319,6 +361,22 @@ void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
 
     int lcand = edges_.onext(Edges::sym(basel));
     bool lvalid = on_left(edges_.dest(lcand)) && valid(lcand);
+    // Lemma 1 keeps finite edges only: an edge from an infinite vertex may be
+    // missing where step 1 opened the strip. If the vertex before C along the
+    // open face is inside circle ABC (or C is below AB and it is above), it
+    // takes C's place: the ear (Y, C, A) of the open face is closed.
+    while (on_left(edges_.dest(lcand))) {
+      const int into_c = Edges::sym(edges_.onext(Edges::sym(lcand)));  // Y -> C
+      const int Y = edges_.org(into_c);
+      const int C = edges_.dest(lcand);
+      if (!on_left(Y) || Y == A || !(S.is_infinite(A) || S.is_infinite(Y)) ||
+          S.orient(Y, C, A) <= 0) {
+        break;
+      }
+      if (lvalid ? !S.in_circle(A, B, C, Y) : S.orient(Y, A, B) <= 0) break;
+      lcand = edges_.connect(Edges::sym(lcand), into_c, EdgeKind::kDelaunay);
+      lvalid = valid(lcand);
+    }
     if (lvalid && deletable(lcand)) {
       for (;;) {
         const int next = edges_.onext(lcand);
@@ -332,6 +390,18 @@ void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
     }
     int rcand = edges_.oprev(basel);
     bool rvalid = !on_left(edges_.dest(rcand)) && valid(rcand);
+    while (!on_left(edges_.dest(rcand))) {  // the mirror image
+      const int out_of_d = edges_.lnext(rcand);  // D -> X
+      const int X = edges_.dest(out_of_d);
+      const int D = edges_.dest(rcand);
+      if (on_left(X) || X == B || !(S.is_infinite(B) || S.is_infinite(X)) ||
+          S.orient(B, D, X) <= 0) {
+        break;
+      }
+      if (rvalid ? !S.in_circle(A, B, D, X) : S.orient(X, A, B) <= 0) break;
+      rcand = Edges::sym(edges_.connect(out_of_d, rcand, EdgeKind::kDelaunay));
+      rvalid = valid(rcand);
+    }
     if (rvalid && deletable(rcand)) {
       for (;;) {
         const int next = edges_.oprev(rcand);
@@ -343,7 +413,19 @@ void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
       }
       rvalid = valid(rcand);
     }
-    if (!lvalid && !rvalid) throw std::logic_error("chew: merge loop ran out of candidates");
+    if (!lvalid && !rvalid) {
+      // Neither side offers a vertex above the base: the open face beyond
+      // the candidates is a pocket left by step 1 whose floor is reflex. Clip
+      // it from the infinite vertex that closes it, then look again.
+      if (clip_pocket(rcand, /*right_side=*/true, mid)) {
+        rcand = edges_.oprev(basel);
+        rvalid = !on_left(edges_.dest(rcand)) && valid(rcand);
+      } else if (clip_pocket(Edges::sym(lcand), /*right_side=*/false, mid)) {
+        lcand = edges_.onext(Edges::sym(basel));
+        lvalid = on_left(edges_.dest(lcand)) && valid(lcand);
+      }
+      if (!lvalid && !rvalid) throw std::logic_error("chew: merge loop ran out of candidates");
+    }
     const bool right = !lvalid || (rvalid && S.in_circle(edges_.dest(lcand), A, B, edges_.dest(rcand)));
     if (right) {
       if (A == top_left && edges_.dest(rcand) == top_right) return;

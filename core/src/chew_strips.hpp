@@ -55,11 +55,13 @@ class StripBuilder {
   int g_edge_at(int record) const;  // the G-edge side ending at an infinite vertex
   void delete_non_g_edges(int record);
   void zip(int base, int top_left, int top_right, int mid);
+  bool clip_pocket(int start, bool right_side, int mid);
 
   Graph& graph_;
   Edges edges_;
   std::vector<int> below_of_, above_of_;
-  std::vector<int> left_slot_, right_slot_;  // per G-edge: index in a side list, or -1
+  std::vector<int> left_slot_, right_slot_;
+  std::vector<int> scratch_;  // reused by delete_non_g_edges  // per G-edge: index in a side list, or -1
 };
 
 }  // namespace blcore::detail::chew

@@ -255,6 +255,9 @@ bool incircle_small_integers(const double* d, double& result) {
 namespace detail {
 
 double orient2d_exact(const Vec2& a, const Vec2& b, const Vec2& c) {
+  // Three points on one horizontal or vertical line (rows and columns of
+  // gridded surveys) are collinear; no expansion needed to see it.
+  if ((a.y == b.y && b.y == c.y) || (a.x == b.x && b.x == c.x)) return 0.0;
   double v[6] = {a.x, a.y, b.x, b.y, c.x, c.y};
   if (!normalize(v, 6)) return 0.0;
   double h[16];

@@ -111,10 +111,13 @@ def triangulate(
             through untouched (and interpolated at constraint crossings).
         segments: optional (m, 2) integer array of indices into ``points``.
         engine: ``"incremental"`` (default; incremental Delaunay, then
-            constraints by flips) or ``"chew"`` (divide and conquer over
-            vertical strips, Chew 1989). ``"chew"`` takes point sets only for
-            now (ValueError with segments); on those it gives the same
-            Delaunay triangulation when no four points are cocircular.
+            constraints by flips: fastest on typical terrain) or ``"chew"``
+            (Chew's divide and conquer over vertical strips, 1989: O(n log n)
+            however many Delaunay edges the segments cross, e.g. many long
+            parallel breaklines over dense points). Both give a CDT of the
+            same graph, the same one when no four vertices are cocircular.
+            With crossing segments or points on segments, ``"chew"`` first
+            resolves them as the default engine does.
 
     Returns:
         A :class:`Triangulation`. Degenerate input is normal input: fewer
@@ -126,8 +129,7 @@ def triangulate(
     Raises:
         ValueError: wrong shape or dtype, NaN or infinite coordinates (names
             the point), segment indices out of range or a segment from a point
-            to itself (names the segment), an unknown engine, or segments with
-            ``engine="chew"``.
+            to itself (names the segment), or an unknown engine.
     """
     pts = _as_points(points)
     segs = _as_segments(segments, pts.shape[0])

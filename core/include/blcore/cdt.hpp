@@ -76,14 +76,14 @@ enum class Engine {
   /// (Sloan). Fastest on typical terrain; O(n^2) when many constraints cross
   /// many Delaunay edges.
   kIncremental,
-  /// Chew's divide-and-conquer (1989): vertical strips merged pairwise with
-  /// infinite vertices at the strip sides (sections 2-5). For now point sets
-  /// only: with segments it throws std::invalid_argument, because the
-  /// section 5 merge loop can miss a candidate when the base edge ends at an
-  /// infinite vertex (Lemma 1 covers finite edges only, and an infinite
-  /// vertex's fan inside a strip need not survive the merge); see the
-  /// project notes. Without segments it is the Lee-Schachter /
-  /// Guibas-Stolfi divide and conquer with Chew's corner vertices.
+  /// Chew's divide-and-conquer (1989): vertical strips of one vertex merged
+  /// pairwise, G-edges that leave a strip ending at infinite vertices on its
+  /// sides, regions between crossing G-edges merged bottom to top
+  /// (sections 2-5). O(n log n) for graphs without crossings, however many
+  /// Delaunay edges the segments would cross. Graphs with crossing segments
+  /// or points inside segments are first resolved exactly as kIncremental
+  /// resolves them (and pay what that costs); the CDT of the resolved graph
+  /// is then built by divide and conquer.
   kChew,
 };
 

@@ -1,0 +1,145 @@
+// Chew's divide-and-conquer engine: the limit predicates on infinite
+// vertices, and the triangulation against the incremental engine.
+#include <algorithm>
+#include <array>
+#include <random>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "blcore/cdt.hpp"
+#include "check.hpp"
+#include "chew_sites.hpp"
+
+using blcore::Index;
+using blcore::Vec2;
+using blcore::detail::chew::Corner;
+using blcore::detail::chew::Sites;
+
+namespace {
+
+// Finite points on a small grid (so that ties, which the closed forms hand
+// to the polynomial, occur often) and all four corners, twice each.
+struct Fixture {
+  std::vector<Vec2> pts;
+  Sites sites;
+  std::vector<int> infinite;
+  explicit Fixture(std::mt19937& rng) : pts(make(rng)), sites(pts) {
+    for (int k = 0; k < 2; ++k) {
+      for (std::int8_t sx : {-1, 1}) {
+        for (std::int8_t sy : {-1, 1}) infinite.push_back(sites.add_infinite({sx, sy}, -1, -1));
+      }
+    }
+  }
+  static std::vector<Vec2> make(std::mt19937& rng) {
+    std::uniform_int_distribution<int> c(-3, 3);
+    std::vector<Vec2> p;
+    for (int i = 0; i < 12; ++i) p.push_back({static_cast<double>(c(rng)), static_cast<double>(c(rng))});
+    return p;
+  }
+};
+
+std::set<std::pair<Index, Index>> edges_of(const blcore::CdtResult& r) {
+  std::set<std::pair<Index, Index>> e;
+  for (const auto& t : r.triangles) {
+    for (int i = 0; i < 3; ++i) {
+      const Index a = t[static_cast<size_t>(i)], b = t[static_cast<size_t>((i + 1) % 3)];
+      e.insert({std::min(a, b), std::max(a, b)});
+    }
+  }
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE(closed_form_in_circle_tests_match_the_exact_limit) {
+  std::mt19937 rng(7);
+  long compared = 0;
+  for (int round = 0; round < 40; ++round) {
+    Fixture f(rng);
+    std::vector<int> all(f.infinite);
+    for (int i = 0; i < 12; ++i) all.push_back(i);
+    std::uniform_int_distribution<size_t> pick(0, all.size() - 1);
+    for (int k = 0; k < 4000; ++k) {
+      const int a = all[pick(rng)], b = all[pick(rng)], c = all[pick(rng)], d = all[pick(rng)];
+      if (a == b || b == c || a == c || d == a || d == b || d == c) continue;
+      if (f.sites.orient(a, b, c) <= 0) continue;  // in_circle's precondition
+      CHECK_MSG(f.sites.in_circle(a, b, c, d) == f.sites.in_circle_limit(a, b, c, d),
+                "a=" << a << " b=" << b << " c=" << c << " d=" << d);
+      ++compared;
+    }
+  }
+  CHECK(compared > 50000);
+}
+
+TEST_CASE(infinite_vertices_follow_the_limit_geometry) {
+  const std::vector<Vec2> pts{{0, 0}, {1, 0}, {0, 1}, {5, 5}};
+  Sites s(pts);
+  const int bottom_left = s.add_infinite({-1, -1}, -1, -1);
+  const int bottom_right = s.add_infinite({1, -1}, -1, -1);
+  const int top_left = s.add_infinite({-1, 1}, -1, -1);
+  // (0,0) -> (1,0): a corner below is to the right, one above to the left.
+  CHECK(s.orient(0, 1, bottom_left) < 0);
+  CHECK(s.orient(0, 1, top_left) > 0);
+  // Opposite corners are never collinear with a finite vertex.
+  CHECK(s.orient(0, bottom_right, top_left) != 0);
+  // Circle through two bottom corners and (0,1): everything lower is inside.
+  CHECK(s.in_circle(bottom_left, bottom_right, 2, 0));
+  CHECK(!s.in_circle(bottom_left, bottom_right, 2, 3));
+  // A finite circle never holds an infinite vertex; a chord's inside is in.
+  CHECK(!s.in_circle(0, 1, 2, top_left));
+  const std::vector<Vec2> line{{0, 0}, {2, 0}, {1, 0}};
+  Sites t(line);
+  const int up = t.add_infinite({1, 1}, -1, -1);
+  CHECK(t.in_circle(0, 1, up, 2));
+}
+
+TEST_CASE(same_cdt_as_incremental_on_random_graphs_without_crossings) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int compared = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 4 + static_cast<int>(rng() % 60);
+    std::vector<Vec2> pts(static_cast<size_t>(n));
+    for (Vec2& p : pts) p = {u(rng), u(rng)};
+    std::vector<std::array<Index, 2>> segs;
+    for (int k = 0; k < static_cast<int>(rng() % 12); ++k) {
+      const auto a = static_cast<Index>(rng() % static_cast<unsigned>(n));
+      const auto b = static_cast<Index>(rng() % static_cast<unsigned>(n));
+      if (a != b) segs.push_back({a, b});
+    }
+    const auto inc = blcore::triangulate(pts, {}, segs, blcore::Engine::kIncremental);
+    const auto dc = blcore::triangulate(pts, {}, segs, blcore::Engine::kChew);
+    CHECK_EQ(inc.vertices.size(), dc.vertices.size());
+    if (inc.vertices.size() != static_cast<size_t>(n)) continue;  // crossings: rounded vertices
+    CHECK_MSG(edges_of(inc) == edges_of(dc), "trial " << trial);
+    CHECK(inc.constrained_edges.size() == dc.constrained_edges.size());
+    ++compared;
+  }
+  CHECK(compared > 100);
+}
+
+TEST_CASE(nested_constraints_every_delaunay_edge_would_cross) {
+  // Issue 3's adversarial input at m = 200: segment j from (-1 - j d, j e)
+  // to (L + 1 + j d, j e), m points above and m below.
+  const int m = 200;
+  std::vector<Vec2> pts;
+  std::vector<std::array<Index, 2>> segs;
+  for (int j = 0; j < m; ++j) {
+    pts.push_back({-1.0 - j * 0.01, j * 1e-5});
+    pts.push_back({1001.0 + j * 0.01, j * 1e-5});
+    segs.push_back({2 * j, 2 * j + 1});
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> x(0.0, 1000.0);
+  for (double y : {1.0, -1.0}) {
+    std::vector<double> xs(m);
+    for (double& v : xs) v = x(rng);
+    std::sort(xs.begin(), xs.end());
+    for (double v : xs) pts.push_back({v, y});
+  }
+  const auto inc = blcore::triangulate(pts, {}, segs, blcore::Engine::kIncremental);
+  const auto dc = blcore::triangulate(pts, {}, segs, blcore::Engine::kChew);
+  CHECK_EQ(dc.triangles.size(), inc.triangles.size());
+  CHECK(edges_of(inc) == edges_of(dc));
+}
