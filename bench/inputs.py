@@ -222,12 +222,24 @@ INPUTS: dict[str, tuple[Generator, str]] = {
         "500 non-crossing meandering breaklines of 80-120 vertices (~50,000 segments)",
     ),
     "adversarial_1000": (
-        lambda: adversarial_nested(1000),
+        lambda m=1000: adversarial_nested(m),
         "adversarial: 1000 nested near-horizontal segments with staggered endpoints + 2 x 1000 points above/below",
     ),
+    "adversarial_2000": (
+        lambda m=2000: adversarial_nested(m),
+        "adversarial: 2000 nested near-horizontal segments with staggered endpoints + 2 x 2000 points above/below",
+    ),
     "adversarial_4000": (
-        lambda: adversarial_nested(4000),
+        lambda m=4000: adversarial_nested(m),
         "adversarial: 4000 nested near-horizontal segments with staggered endpoints + 2 x 4000 points above/below",
+    ),
+    "adversarial_8000": (
+        lambda m=8000: adversarial_nested(m),
+        "adversarial: 8000 nested near-horizontal segments with staggered endpoints + 2 x 8000 points above/below",
+    ),
+    "adversarial_16000": (
+        lambda m=16000: adversarial_nested(m),
+        "adversarial: 16000 nested near-horizontal segments with staggered endpoints + 2 x 16000 points above/below",
     ),
 }
 

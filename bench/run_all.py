@@ -30,6 +30,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 TOOL_LABELS = {
     "breakline": "breakline",
+    "breakline-chew": "breakline `engine=\"chew\"`",
     "triangle": "Triangle (`pcQ`)",
     "cgal": "CGAL CDT_2",
 }
@@ -268,16 +269,45 @@ def render(results: dict, info: dict, tools: list[str], names: list[str], reps: 
             )
         out.append("")
     growth = [g for t in tools if (g := _growth(results, t, "uniform_1e5", "uniform_1e6", 10.0))]
-    adv = [g for t in tools if (g := _growth(results, t, "adversarial_1000", "adversarial_4000", 4.0))]
-    if growth or adv:
-        out.append("## Scaling\n")
     if growth:
+        out.append("## Scaling\n")
         out.append("Time from `uniform_1e5` to `uniform_1e6` (10× the points): " + "; ".join(growth) + ".\n")
-    if adv:
-        out.append(
-            "Time from `adversarial_1000` to `adversarial_4000` (4× the segments): " + "; ".join(adv) + ".\n"
-        )
+    out.extend(_adversarial_series(results, tools))
     return "\n".join(out).rstrip() + "\n"
+
+
+def _adversarial_series(results: dict, tools: list[str]) -> list[str]:
+    """Issue 3's table: time per doubling of m on the nested-constraint input."""
+    ms = [m for m in (1000, 2000, 4000, 8000, 16000) if f"adversarial_{m}" in results]
+    if len(ms) < 2:
+        return []
+    out = [
+        "## Adversarial series: time per doubling\n",
+        "m nested segments, 2m points (`bench/inputs.py: adversarial_nested`); every Delaunay edge between "
+        "the two rows crosses the whole stack. Seconds (median), and in brackets the ratio to the previous m.\n",
+        "| tool | " + " | ".join(f"m = {m:,}" for m in ms) + " |",
+        "| --- |" + " ---: |" * len(ms),
+    ]
+    for tool in tools:
+        cells, prev = [], None
+        for m in ms:
+            r = results[f"adversarial_{m}"].get(tool, {})
+            t = r.get("seconds_median")
+            if t is None:
+                cells.append("n/a")
+                prev = None
+                continue
+            cells.append(_fmt_s(t) + (f" (×{t / prev:.2f})" if prev else ""))
+            prev = t
+        out.append(f"| {TOOL_LABELS.get(tool, tool)} | " + " | ".join(cells) + " |")
+    last = f"adversarial_{ms[-1]}"
+    chew = results[last].get("breakline-chew", {}).get("seconds_median")
+    peers = {t: results[last].get(t, {}).get("seconds_median") for t in ("breakline", "triangle", "cgal")}
+    said = [f"{TOOL_LABELS[t]} {v / chew:.0f}×" for t, v in peers.items() if chew and v]
+    if said:
+        out.append("")
+        out.append(f"At m = {ms[-1]:,}, `engine=\"chew\"` is faster than: " + "; ".join(said) + ".\n")
+    return out
 
 
 def _write_keeping_terrain(out_path: Path, md: str) -> None:

@@ -2,7 +2,7 @@
 
     python -m bench.run_one TOOL INPUT
 
-TOOL is one of ``breakline``, ``triangle``, ``cgal``; INPUT a name from
+TOOL is one of ``breakline``, ``breakline-chew``, ``triangle``, ``cgal``; INPUT a name from
 ``bench.inputs.INPUTS``. Prints one JSON object on stdout:
 
 * ``seconds``            wall time of the timed region (perf_counter)
@@ -24,7 +24,8 @@ exits with status 2 (not importable) or 1 (failed).
 
 What is timed, per tool:
 
-* breakline: ``breakline.triangulate(points, segments)`` on the numpy arrays.
+* breakline: ``breakline.triangulate(points, segments)`` on the numpy arrays;
+  breakline-chew: the same with ``engine="chew"``.
 * triangle:  ``triangle.triangulate({...}, "pcQ")`` (CDT of the convex hull).
   Duplicate points are merged and segments remapped *before* timing.
 * cgal:      ``Constrained_Delaunay_triangulation_2.insert(list_of_Point_2)``
@@ -50,7 +51,7 @@ import numpy as np
 
 from bench import inputs as bench_inputs
 
-TOOLS = ("breakline", "triangle", "cgal")
+TOOLS = ("breakline", "breakline-chew", "triangle", "cgal")
 
 
 class ToolUnavailable(Exception):
@@ -90,7 +91,9 @@ def _dedupe(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.nd
 # dict with output sizes.
 
 
-def prepare_breakline(points: np.ndarray, segments: np.ndarray) -> tuple[Callable[[], dict], dict]:
+def prepare_breakline(
+    points: np.ndarray, segments: np.ndarray, engine: str = "incremental"
+) -> tuple[Callable[[], dict], dict]:
     try:
         import breakline
     except Exception as exc:  # ImportError, or a broken extension module
@@ -100,7 +103,7 @@ def prepare_breakline(points: np.ndarray, segments: np.ndarray) -> tuple[Callabl
     version = getattr(breakline, "__version__", None)
 
     def run() -> dict:
-        res = breakline.triangulate(points, segments)
+        res = breakline.triangulate(points, segments, engine=engine)
         return _output_sizes(res)
 
     return run, {"tool_version": version}
@@ -195,7 +198,12 @@ def _dist_version(dist: str) -> str | None:
         return None
 
 
-PREPARE = {"breakline": prepare_breakline, "triangle": prepare_triangle, "cgal": prepare_cgal}
+PREPARE = {
+    "breakline": prepare_breakline,
+    "breakline-chew": lambda points, segments: prepare_breakline(points, segments, engine="chew"),
+    "triangle": prepare_triangle,
+    "cgal": prepare_cgal,
+}
 
 
 def measure(tool: str, input_name: str) -> dict:

@@ -21,6 +21,15 @@ enum class EdgeKind : std::uint8_t {
 
 class Edges {
  public:
+  /// Room for `half_edges` half-edges and `vertices` vertices (avoids
+  /// regrowth; page faults on growth were a tenth of the run time).
+  void reserve(size_t half_edges, size_t vertices) {
+    org_.reserve(half_edges);
+    onext_.reserve(half_edges);
+    oprev_.reserve(half_edges);
+    kind_.reserve(half_edges / 2);
+    out_.reserve(vertices);
+  }
   static int sym(int e) { return e ^ 1; }
   int org(int e) const { return org_[static_cast<size_t>(e)]; }
   int dest(int e) const { return org_[static_cast<size_t>(e ^ 1)]; }

@@ -165,14 +165,14 @@ int fpoly_sign(const FPoly& p) {
 
 }  // namespace
 
-int Sites::add_infinite(Corner c, int lo, int hi) {
+int Sites::add_infinite(Corner c) {
   if (!free_.empty()) {
     const int v = free_.back();
     free_.pop_back();
-    infinite_[static_cast<size_t>(v - real_count())] = {c, lo, hi};
+    corners_[static_cast<size_t>(v - real_count())] = c;
     return v;
   }
-  infinite_.push_back({c, lo, hi});
+  corners_.push_back(c);
   return capacity() - 1;
 }
 
@@ -195,11 +195,6 @@ int Sites::orient_two_infinite(int /*p*/, int q, int r) const {
   if (ew > eu) return u.sx * w.sy;
   if (eu > ew) return -u.sy * w.sx;
   return sign(u.sx * w.sy - u.sy * w.sx);  // 0 for the same corner
-}
-
-int Sites::orient(int p, int q, int r) const {
-  int v[3] = {p, q, r};
-  return orient_corners(v[0], v[1], v[2]);
 }
 
 int Sites::orient_corners(int p, int q, int r) const {

@@ -10,17 +10,22 @@
 // considered two vertices, one with +inf as the y-coordinate and one with
 // -inf"), so every infinite vertex has one fixed corner.
 //
-// Circles through infinite vertices are the limits of circles through
-// (sx*W, sy*W^2) (seen from above) and (sx*W, sy*W^3) (seen from below) as
-// W -> inf: Chew's corners, approached steeply, so that an orientation test
-// with one infinite vertex never ties (the approach is vertical, the tilt
-// breaks vertical ties), and at different rates below and above, so that
-// opposite corners ((+inf,-inf) and (-inf,+inf)) are never collinear with a
-// finite vertex. Each limit circle is a half-plane bounded by a line
-// through the finite vertices (or holds every finite point). Every answer below reduces to orient2d or a comparison
-// of two coordinates, so all are exact. Two infinite vertices never lie
-// inside a circle (section 4: "two different infinite vertices do not
-// interact").
+// Orientations and circles involving infinite vertices are the limits, as
+// W -> inf, of the same tests on the points (sx W, sy W^2) (seen from above)
+// and (sx W, sy W^3) (seen from below): Chew's corners, approached steeply,
+// so that an orientation test with one infinite vertex never ties (the
+// approach is vertical, the tilt breaks vertical ties), and at different
+// rates below and above, so that opposite corners ((+inf,-inf) and
+// (-inf,+inf)) are never collinear with a finite vertex. Being limits of
+// one fixed configuration, the answers are consistent with each other, which
+// is what the merge loop's correctness rests on. A circle through finite
+// vertices only never holds an infinite vertex (section 4: "infinite
+// vertices ... cannot be within any finite circle"); circles through
+// infinite vertices are half-planes or hold every finite point, and may hold
+// other infinite vertices. Common cases have closed forms that reduce to
+// orient2d and coordinate comparisons; the rest, and all ties, are decided by
+// expanding the in-circle determinant as a polynomial in W with exact
+// coefficients (in_circle_limit), so every answer is exact.
 #pragma once
 
 #include <cstdint>
@@ -36,11 +41,6 @@ struct Corner {
   std::int8_t sy;  ///< -1: seen from above its G-edge, +1: from below
 };
 
-/// An infinite vertex: its corner and the ends (ranks) of its G-edge.
-struct InfiniteVertex {
-  Corner corner;
-  int lo, hi;
-};
 
 /// Vertex ids 0..real_count()-1 are finite points (in x-sorted order);
 /// larger ids are infinite vertices, each at a fixed Corner.
@@ -51,22 +51,21 @@ class Sites {
   int real_count() const { return static_cast<int>(finite_.size()); }
   bool is_infinite(int v) const { return v >= real_count(); }
   const Vec2& point(int v) const { return finite_[static_cast<size_t>(v)]; }
-  Corner corner(int v) const { return infinite_[static_cast<size_t>(v - real_count())].corner; }
-  /// If infinite vertex f's G-edge has finite vertex x as an end, the other
-  /// end; else -1.
-  int ray_end(int f, int x) const {
-    if (!is_infinite(f) || is_infinite(x)) return -1;
-    const InfiniteVertex& i = infinite_[static_cast<size_t>(f - real_count())];
-    return i.lo == x ? i.hi : i.hi == x ? i.lo : -1;
-  }
+  Corner corner(int v) const { return corners_[static_cast<size_t>(v - real_count())]; }
 
   /// A new infinite vertex (ids of released ones are reused).
-  int add_infinite(Corner c, int lo, int hi);
+  int add_infinite(Corner c);
   void release(int v) { free_.push_back(v); }
-  int capacity() const { return real_count() + static_cast<int>(infinite_.size()); }
+  int capacity() const { return real_count() + static_cast<int>(corners_.size()); }
 
   /// Sign (-1, 0, +1) of the orientation of p, q, r in the limit.
-  int orient(int p, int q, int r) const;
+  int orient(int p, int q, int r) const {
+    if (!is_infinite(p) && !is_infinite(q) && !is_infinite(r)) {
+      const double o = orient2d(point(p), point(q), point(r));
+      return (o > 0) - (o < 0);
+    }
+    return orient_corners(p, q, r);
+  }
 
   /// True iff d lies strictly inside the (limit) circle through a, b, c.
   /// REQUIRES: orient(a, b, c) > 0.
@@ -77,14 +76,14 @@ class Sites {
   bool in_circle_limit(int a, int b, int c, int d) const;
 
  private:
-  int orient_corners(int p, int q, int r) const;
   static int rate(Corner c) { return c.sy < 0 ? 2 : 3; }  // y = sy W^rate
+  int orient_corners(int p, int q, int r) const;        // some infinite
   int orient_one_infinite(int p, int q, int r) const;   // r infinite
   int orient_two_infinite(int p, int q, int r) const;   // q, r infinite
   bool circle_one_infinite(int a, int b, int d) const;  // c infinite
 
   std::span<const Vec2> finite_;
-  std::vector<InfiniteVertex> infinite_;
+  std::vector<Corner> corners_;
   std::vector<int> free_;
 };
 

@@ -18,6 +18,9 @@ int& record(Crossing& c, int side) { return side == kAbove ? c.above : c.below; 
 
 StripBuilder::StripBuilder(Graph& graph, std::vector<int> below_of, std::vector<int> above_of)
     : graph_(graph), below_of_(std::move(below_of)), above_of_(std::move(above_of)) {
+  const auto n = static_cast<size_t>(graph_.vertex_count());
+  const auto m = static_cast<size_t>(graph_.edge_count());
+  edges_.reserve(10 * n + 8 * m, 3 * n + 4 * m);
   left_slot_.assign(static_cast<size_t>(graph_.edge_count()), -1);
   right_slot_.assign(static_cast<size_t>(graph_.edge_count()), -1);
 }
@@ -39,15 +42,18 @@ Strip StripBuilder::build(int lo, int hi) {
 // the strip sides, plus the sides themselves between consecutive crossings.
 Strip StripBuilder::leaf(int v) {
   Strip s{v, v + 1, {}, {}};
-  std::vector<int> lefts, rights;
+  // Scratch reused across calls (leaf and merge never nest in themselves).
+  static thread_local std::vector<int> lefts, rights;
+  lefts.clear();
+  rights.clear();
   for (int g : graph_.incident(v)) (graph_.edge(g).hi == v ? lefts : rights).push_back(g);
   const auto by_height = [&](int g, int h) { return graph_.below(g, h); };
   std::sort(lefts.begin(), lefts.end(), by_height);
   std::sort(rights.begin(), rights.end(), by_height);
   const auto fill_side = [&](std::vector<Crossing>& side, int sx, const std::vector<int>& own) {
-    side.push_back({below_of_[static_cast<size_t>(v)], new_infinite(sx, -1, below_of_[static_cast<size_t>(v)]), -1});
-    for (int g : own) side.push_back({g, new_infinite(sx, -1, g), new_infinite(sx, +1, g)});
-    side.push_back({above_of_[static_cast<size_t>(v)], -1, new_infinite(sx, +1, above_of_[static_cast<size_t>(v)])});
+    side.push_back({below_of_[static_cast<size_t>(v)], new_infinite(sx, -1), -1});
+    for (int g : own) side.push_back({g, new_infinite(sx, -1), new_infinite(sx, +1)});
+    side.push_back({above_of_[static_cast<size_t>(v)], -1, new_infinite(sx, +1)});
   };
   fill_side(s.left, -1, lefts);
   fill_side(s.right, +1, rights);
@@ -61,7 +67,8 @@ Strip StripBuilder::leaf(int v) {
     bool joined;
     EdgeKind join;
   };
-  std::vector<Spoke> ring;
+  static thread_local std::vector<Spoke> ring;
+  ring.clear();
   ring.push_back({s.right.front().above, EdgeKind::kDelaunay, true, EdgeKind::kBoundary});
   for (size_t i = 1; i + 1 < s.right.size(); ++i) {
     ring.push_back({s.right[i].below, EdgeKind::kG, false, EdgeKind::kBoundary});
@@ -76,7 +83,8 @@ Strip StripBuilder::leaf(int v) {
   ring.push_back({s.left.front().above, EdgeKind::kDelaunay, true, EdgeKind::kG});
 
   const size_t n = ring.size();
-  std::vector<int> spoke(n);
+  static thread_local std::vector<int> spoke;
+  spoke.assign(n, -1);
   for (size_t i = 0; i < n; ++i) {
     spoke[i] = edges_.make(v, ring[i].vertex, ring[i].spoke);
     if (i > 0) edges_.insert_after(spoke[i - 1], spoke[i]);
@@ -131,7 +139,8 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     int end_l[2] = {-1, -1}, end_r[2] = {-1, -1};
     int side[2] = {-1, -1};         // the joined edge, left end -> right end
   };
-  std::vector<Rung> rungs;
+  static thread_local std::vector<Rung> rungs;
+  rungs.clear();
   {
     size_t i = 0, j = 0;
     while (i < L.right.size() || j < R.left.size()) {
@@ -158,7 +167,8 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   const auto merged_side = [&](std::vector<Crossing>& old, std::vector<int>& slot,
                                bool crosses_left) {
     for (size_t k = 0; k < old.size(); ++k) slot[static_cast<size_t>(old[k].edge)] = 1;
-    std::vector<Crossing> extra;
+    static thread_local std::vector<Crossing> extra;
+    extra.clear();
     for (const Rung& r : rungs) {
       const GEdge& e = graph_.edge(r.edge);
       const bool crosses = crosses_left ? e.lo < L.lo : e.hi >= R.hi;
@@ -193,7 +203,9 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // A region between rungs k and k+1 needs the merge loop if either strip
   // has a vertex there; a strip has one iff one of the rungs has an end in
   // it or the strip's triangulation reaches the rung from that region.
-  std::vector<char> need_l(K, 0), need_r(K, 0);
+  static thread_local std::vector<char> need_l, need_r;
+  need_l.assign(K, 0);
+  need_r.assign(K, 0);
   for (size_t k = 0; k + 1 < K; ++k) {
     const Rung& a = rungs[k];
     const Rung& b = rungs[k + 1];
@@ -212,13 +224,13 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   const auto left_end = [&](Rung& r, int s) {
     if (r.left_real) return graph_.edge(r.edge).lo;
     int& v = record(M.left[static_cast<size_t>(left_slot_[static_cast<size_t>(r.edge)])], s);
-    if (v < 0) v = new_infinite(-1, s == kAbove ? -1 : +1, r.edge);
+    if (v < 0) v = new_infinite(-1, s == kAbove ? -1 : +1);
     return v;
   };
   const auto right_end = [&](Rung& r, int s) {
     if (r.right_real) return graph_.edge(r.edge).hi;
     int& v = record(M.right[static_cast<size_t>(right_slot_[static_cast<size_t>(r.edge)])], s);
-    if (v < 0) v = new_infinite(+1, s == kAbove ? -1 : +1, r.edge);
+    if (v < 0) v = new_infinite(+1, s == kAbove ? -1 : +1);
     return v;
   };
   for (size_t k = 0; k < K; ++k) {

@@ -9,6 +9,16 @@
 // the whole graph between two vertices of a strip is an edge of the strip's
 // triangulation (Lemma 1), and each region's triangulation is a CDT of its
 // vertices and infinite vertices.
+//
+// Where the paper is silent. Lemma 1 covers finite edges only: an edge from
+// an infinite vertex of the merged strip to a vertex of one half need not be
+// in that half's CDT (there the vertex may have hung on an infinite vertex of
+// the shared boundary, which step 1 removes). The merge loop therefore also
+// closes such ears of the open face (an edge from the base's end along the
+// open face when a vertex there beats the candidate, and clip_pocket when no
+// candidate is left): each closes one triangle, so the O(v + h) bound of a
+// merge holds. The section 5 deletion test is only made when triangle ADC
+// exists ("if it exists"), since step 1 leaves open faces.
 #pragma once
 
 #include <vector>
@@ -47,10 +57,8 @@ class StripBuilder {
   Strip leaf(int v);
   Strip merge(Strip&& L, Strip&& R);
 
-  int new_infinite(int sx, int sy, int edge) {
-    const GEdge& e = graph_.edge(edge);
-    return graph_.sites().add_infinite(
-        {static_cast<std::int8_t>(sx), static_cast<std::int8_t>(sy)}, e.lo, e.hi);
+  int new_infinite(int sx, int sy) {
+    return graph_.sites().add_infinite({static_cast<std::int8_t>(sx), static_cast<std::int8_t>(sy)});
   }
   int g_edge_at(int record) const;  // the G-edge side ending at an infinite vertex
   void delete_non_g_edges(int record);

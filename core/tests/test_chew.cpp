@@ -27,7 +27,7 @@ struct Fixture {
   explicit Fixture(std::mt19937& rng) : pts(make(rng)), sites(pts) {
     for (int k = 0; k < 2; ++k) {
       for (std::int8_t sx : {-1, 1}) {
-        for (std::int8_t sy : {-1, 1}) infinite.push_back(sites.add_infinite({sx, sy}, -1, -1));
+        for (std::int8_t sy : {-1, 1}) infinite.push_back(sites.add_infinite({sx, sy}));
       }
     }
   }
@@ -75,9 +75,9 @@ TEST_CASE(closed_form_in_circle_tests_match_the_exact_limit) {
 TEST_CASE(infinite_vertices_follow_the_limit_geometry) {
   const std::vector<Vec2> pts{{0, 0}, {1, 0}, {0, 1}, {5, 5}};
   Sites s(pts);
-  const int bottom_left = s.add_infinite({-1, -1}, -1, -1);
-  const int bottom_right = s.add_infinite({1, -1}, -1, -1);
-  const int top_left = s.add_infinite({-1, 1}, -1, -1);
+  const int bottom_left = s.add_infinite({-1, -1});
+  const int bottom_right = s.add_infinite({1, -1});
+  const int top_left = s.add_infinite({-1, 1});
   // (0,0) -> (1,0): a corner below is to the right, one above to the left.
   CHECK(s.orient(0, 1, bottom_left) < 0);
   CHECK(s.orient(0, 1, top_left) > 0);
@@ -90,7 +90,7 @@ TEST_CASE(infinite_vertices_follow_the_limit_geometry) {
   CHECK(!s.in_circle(0, 1, 2, top_left));
   const std::vector<Vec2> line{{0, 0}, {2, 0}, {1, 0}};
   Sites t(line);
-  const int up = t.add_infinite({1, 1}, -1, -1);
+  const int up = t.add_infinite({1, 1});
   CHECK(t.in_circle(0, 1, up, 2));
 }
 
