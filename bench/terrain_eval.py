@@ -74,7 +74,7 @@ CACHE = bench_inputs.CACHE_DIR / f"terrain_eval_tin-v{bench_inputs.GEN_VERSION}.
 
 TASKS = {
     "dem": ("breakline", "startinpy", "scipy", "matplotlib", "gdal"),
-    "contours": ("breakline", "matplotlib", "scikit-image"),
+    "contours": ("breakline", "matplotlib", "scikit-image", "gdal_contour"),
 }
 LABELS = {
     "breakline": "breakline",
@@ -83,6 +83,7 @@ LABELS = {
     "matplotlib": "matplotlib",
     "gdal": "GDAL `gdal_grid -a linear`",
     "scikit-image": "scikit-image `find_contours` (raster)",
+    "gdal_contour": "GDAL `gdal_contour` (raster)",
 }
 BEGIN = "<!-- terrain-eval:begin -->"
 END = "<!-- terrain-eval:end -->"
@@ -268,6 +269,23 @@ def prepare(task: str, tool: str, data: dict[str, np.ndarray]):
                 raise Unavailable(f"import scikit-image failed: {exc!r}") from exc
             dem = breakline_dem(data).astype(np.float64)
             return (lambda: [find_contours(dem, float(h)) for h in lv]), _version("scikit-image")
+        if tool == "gdal_contour":
+            exe = shutil.which("gdal_contour")
+            if exe is None:
+                raise Unavailable("no gdal_contour executable on PATH (pip provides none)")
+            import rasterio
+            from rasterio.transform import from_origin
+
+            tmp = Path(tempfile.mkdtemp())
+            src = tmp / "dem.tif"
+            dem = breakline_dem(data)
+            with rasterio.open(src, "w", driver="GTiff", width=SIZE, height=SIZE, count=1, dtype="float32",
+                               transform=from_origin(x0, y_top, CELL, CELL), nodata=float("nan")) as ds:
+                ds.write(dem, 1)
+            out = tmp / "contours.gpkg"
+            cmd = [exe, "-q", "-a", "elevation", "-i", str(CONTOUR_STEP), "-f", "GPKG", str(src), str(out)]
+            # the same DEM as scikit-image's, written before timing; the CLI's start-up is timed
+            return (lambda: subprocess.run(cmd, check=True)), "gdal_contour (on the DEM, GPKG output)"
     raise KeyError(f"unknown task/tool {task}/{tool}")
 
 
@@ -324,7 +342,10 @@ def render(results: dict, info: dict, reps: int) -> str:
         "triangulation / interpolator / index is built before the timed region (startinpy and scipy "
         "build their own Delaunay triangulation of the same points; matplotlib uses breakline's triangles). "
         f"Median of {reps} runs, each a fresh process; peak RSS is the process's VmHWM (median over runs), "
-        "Δ RSS is peak minus the RSS just before the timed region. See the module docstring of "
+        "Δ RSS is peak minus the RSS just before the timed region. The GDAL rows run the command-line tools "
+        "(Debian's gdal-bin, installed by hand for this run; pip ships no GDAL executables) in a child "
+        "process: their time includes the tool's start-up (and, for `gdal_grid`, its own triangulation), "
+        "and their RSS columns are the Python driver's, not GDAL's. See the module docstring of "
         "`bench/terrain_eval.py` for the exact calls.\n"
     )
     out.append(f"Machine: {info['cpu']}, {info['nproc']} CPUs, {info['memory']}; load average at start "
