@@ -253,3 +253,21 @@ def test_write_geojson(valley, tmp_path) -> None:
     assert back["features"][5]["geometry"] == fc["features"][5]["geometry"]
     assert breakline.crs.as_crs(back["crs"]["properties"]["name"]) == valley.crs
     assert [p.name for p in tmp_path.iterdir()] == ["c.geojson"]
+
+
+def test_lengths_planar_in_metres_and_geodesic_for_lonlat(valley) -> None:
+    from geographiclib.geodesic import Geodesic
+
+    native = valley.contours(5.0)
+    ll = valley.contours(5.0, crs="EPSG:4326")
+    for f, g in zip(native["features"], ll["features"], strict=True):
+        xy = np.asarray(f["geometry"]["coordinates"])
+        assert f["properties"]["length"] == pytest.approx(np.hypot(*np.diff(xy, axis=0).T).sum(), rel=1e-12)
+        lonlat = np.asarray(g["geometry"]["coordinates"])
+        steps = [
+            Geodesic.WGS84.Inverse(lonlat[k, 1], lonlat[k, 0], lonlat[k + 1, 1], lonlat[k + 1, 0])["s12"]
+            for k in range(len(lonlat) - 1)
+        ]
+        assert g["properties"]["length"] == pytest.approx(sum(steps), rel=1e-12)
+        # the UTM length differs from the ellipsoidal one by the zone's scale factor (< 0.1 %)
+        assert g["properties"]["length"] == pytest.approx(f["properties"]["length"], rel=1e-3)

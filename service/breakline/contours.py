@@ -9,7 +9,10 @@ each carries its own ``closed`` flag). Properties:
 * ``index``: True on index contours, every ``index_every``-th level
   counted from ``base`` (level ``base + k * interval`` with ``k``
   divisible by ``index_every``); False when ``index_every`` is None;
-* ``closed``: the line is a ring (first point repeated at the end).
+* ``closed``: the line is a ring (first point repeated at the end);
+* ``length``: the line's length: geodesic metres on the WGS84 ellipsoid
+  (GeographicLib) when the output CRS is geographic (lon/lat), else planar
+  in the output CRS's units (metres for the projected working CRS).
 
 Orientation: higher ground on the left of every line, so closed rings
 run counter-clockwise around hills and clockwise around hollows.
@@ -177,6 +180,19 @@ def _band_features(
     return feats
 
 
+def _geodesic_length(lonlat: npt.NDArray[np.float64]) -> float:
+    """Length in metres of a lon/lat polyline on the WGS84 ellipsoid."""
+    from geographiclib.geodesic import Geodesic
+
+    g = Geodesic.WGS84
+    return float(
+        sum(
+            g.Inverse(lonlat[k, 1], lonlat[k, 0], lonlat[k + 1, 1], lonlat[k + 1, 0], Geodesic.DISTANCE)["s12"]
+            for k in range(lonlat.shape[0] - 1)
+        )
+    )
+
+
 def _nondegenerate(line: Line) -> bool:
     xy = line[0]
     return bool(xy.shape[0] >= 2 and (xy != xy[0]).any())
@@ -274,16 +290,22 @@ def contours(
         # one transformation for all lines, split back afterwards
         split = np.cumsum([c.shape[0] for c in coords])[:-1]
         coords = np.split(_crs.transform_xy(np.concatenate(coords), surface.crs, crs), split)
+    out_crs = crs if crs is not None else surface.crs
+    geographic = out_crs is not None and _crs.is_geographic(_crs.as_crs(out_crs))
     feats = [
         {
             "type": "Feature",
             "geometry": {"type": "LineString", "coordinates": xy.tolist()},
-            "properties": {"elevation": float(lv[i]), "index": index[i], "closed": closed},
+            "properties": {
+                "elevation": float(lv[i]),
+                "index": index[i],
+                "closed": closed,
+                "length": _geodesic_length(xy) if geographic else float(np.hypot(*np.diff(xy, axis=0).T).sum()),
+            },
         }
         for (i, (_, closed)), xy in zip(kept, coords, strict=True)
     ]
     fc: dict[str, Any] = {"type": "FeatureCollection", "features": feats}
-    out_crs = crs if crs is not None else surface.crs
     member = _crs_member(out_crs) if out_crs is not None else None
     if member is not None:
         fc["crs"] = member
