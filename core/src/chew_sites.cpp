@@ -234,7 +234,33 @@ bool Sites::circle_one_infinite(int a, int b, int d) const {
 
 // The in-circle determinant of Shewchuk's form (translated to d) as a
 // polynomial in W, each infinite vertex at (sx W, sy W^rate).
+namespace {
+
+// Shewchuk's in-circle determinant (translated to d) over a polynomial type:
+// coords(v, x, y) gives a vertex's coordinate polynomials, add(p, q, minus)
+// and mul(p, q) the arithmetic. One formula for the filter and the exact path.
+template <class P, class Coords, class Add, class Mul>
+P incircle_polynomial(const int (&abc)[3], int d, Coords coords, Add add, Mul mul) {
+  P xd, yd;
+  coords(d, xd, yd);
+  P dx[3], dy[3], lift[3];
+  for (int i = 0; i < 3; ++i) {
+    P x, y;
+    coords(abc[i], x, y);
+    dx[i] = add(x, xd, true);
+    dy[i] = add(y, yd, true);
+    lift[i] = add(mul(dx[i], dx[i]), mul(dy[i], dy[i]), false);
+  }
+  const auto minor = [&](const P* p, const P* q) { return add(mul(p[1], q[2]), mul(p[2], q[1]), true); };
+  P det = mul(dx[0], minor(dy, lift));
+  det = add(det, mul(dy[0], minor(dx, lift)), true);
+  return add(det, mul(lift[0], minor(dx, dy)), false);
+}
+
+}  // namespace
+
 bool Sites::in_circle_limit(int a, int b, int c, int d) const {
+  const int abc[3] = {a, b, c};
   // Filter first (exact whenever the coordinates stay far from under- and
   // overflow: products of up to four of them must be exact-or-normal).
   bool safe = true;
@@ -263,23 +289,7 @@ bool Sites::in_circle_limit(int a, int b, int c, int d) const {
       y.v[rate(k)] = k.sy;
       y.m[rate(k)] = 1;
     };
-    FPoly xd, yd;
-    coords(d, xd, yd);
-    FPoly dx[3], dy[3], lift[3];
-    const int w[3] = {a, b, c};
-    for (int i = 0; i < 3; ++i) {
-      FPoly x, y;
-      coords(w[i], x, y);
-      dx[i] = fpoly_add(x, xd, true);
-      dy[i] = fpoly_add(y, yd, true);
-      lift[i] = fpoly_add(fpoly_mul(dx[i], dx[i]), fpoly_mul(dy[i], dy[i]));
-    }
-    const auto minor = [&](const FPoly* p, const FPoly* q, int i, int j) {
-      return fpoly_add(fpoly_mul(p[i], q[j]), fpoly_mul(p[j], q[i]), true);
-    };
-    FPoly det = fpoly_mul(dx[0], minor(dy, lift, 1, 2));
-    det = fpoly_add(det, fpoly_mul(dy[0], minor(dx, lift, 1, 2)), true);
-    det = fpoly_add(det, fpoly_mul(lift[0], minor(dx, dy, 1, 2)));
+    const FPoly det = incircle_polynomial<FPoly>(abc, d, coords, fpoly_add, fpoly_mul);
     if (const int sgn = fpoly_sign(det); sgn != 0) return sgn > 0;
     bool all_zero = true;
     for (int k = 0; k < kTerms; ++k) all_zero = all_zero && (det.m[k] == 0 || (!det.finite[k] && det.v[k] == 0));
@@ -298,24 +308,7 @@ bool Sites::in_circle_limit(int a, int b, int c, int d) const {
     x.c[1] = constant(k.sx);
     y.c[rate(k)] = constant(k.sy);
   };
-  Poly xd, yd;
-  coords(d, xd, yd);
-  Poly dx[3], dy[3], lift[3];
-  const int v[3] = {a, b, c};
-  for (int i = 0; i < 3; ++i) {
-    Poly x, y;
-    coords(v[i], x, y);
-    dx[i] = poly_add(x, xd, true);
-    dy[i] = poly_add(y, yd, true);
-    lift[i] = poly_add(poly_mul(dx[i], dx[i]), poly_mul(dy[i], dy[i]));
-  }
-  const auto minor = [&](const Poly* p, const Poly* q, int i, int j) {
-    return poly_add(poly_mul(p[i], q[j]), poly_mul(p[j], q[i]), true);
-  };
-  Poly det = poly_mul(dx[0], minor(dy, lift, 1, 2));
-  det = poly_add(det, poly_mul(dy[0], minor(dx, lift, 1, 2)), true);
-  det = poly_add(det, poly_mul(lift[0], minor(dx, dy, 1, 2)));
-  return poly_sign(det) > 0;
+  return poly_sign(incircle_polynomial<Poly>(abc, d, coords, poly_add, poly_mul)) > 0;
 }
 
 // Closed forms of the limit for the common cases (each checked against

@@ -1,6 +1,8 @@
 // Contour tracing on a TIN (see contour.hpp for the rules).
 #include "blcore/contour.hpp"
 
+#include "contour_inputs.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -104,20 +106,7 @@ std::vector<Polyline> trace_level(const LevelTracer& level, std::span<const Inde
 
 std::vector<std::vector<Polyline>> contours(const TinIndex& tin, std::span<const double> z,
                                             std::span<const double> levels) {
-  if (z.size() != tin.vertices().size()) {
-    throw std::invalid_argument("z has " + std::to_string(z.size()) + " values for " +
-                                std::to_string(tin.vertices().size()) + " vertices");
-  }
-  for (size_t v = 0; v < z.size(); ++v) {
-    if (!std::isfinite(z[v])) {
-      throw std::invalid_argument("z of vertex " + std::to_string(v) + " is not finite");
-    }
-  }
-  for (size_t k = 0; k < levels.size(); ++k) {
-    if (!std::isfinite(levels[k])) {
-      throw std::invalid_argument("level " + std::to_string(k) + " is not finite");
-    }
-  }
+  detail::check_contour_inputs(tin.vertices().size(), z, levels);
   std::vector<double> sorted(levels.begin(), levels.end());
   std::sort(sorted.begin(), sorted.end());
   sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());

@@ -1,6 +1,8 @@
 // Filled contour bands on a TIN (see contour_bands.hpp for the rules).
 #include "blcore/contour_bands.hpp"
 
+#include "contour_inputs.hpp"
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -293,20 +295,9 @@ std::vector<std::vector<BandPolygon>> contour_bands(const TinIndex& tin, std::sp
   const auto P = tin.vertices();
   const auto Ts = tin.triangles();
   const auto Ns = tin.neighbors();
-  if (z.size() != P.size()) {
-    throw std::invalid_argument("z has " + std::to_string(z.size()) + " values for " +
-                                std::to_string(P.size()) + " vertices");
-  }
-  for (size_t v = 0; v < z.size(); ++v) {
-    if (!std::isfinite(z[v])) {
-      throw std::invalid_argument("z of vertex " + std::to_string(v) + " is not finite");
-    }
-  }
-  for (size_t k = 0; k < levels.size(); ++k) {
-    if (!std::isfinite(levels[k])) {
-      throw std::invalid_argument("level " + std::to_string(k) + " is not finite");
-    }
-    if (k > 0 && !(levels[k - 1] < levels[k])) {
+  detail::check_contour_inputs(P.size(), z, levels);
+  for (size_t k = 1; k < levels.size(); ++k) {
+    if (!(levels[k - 1] < levels[k])) {
       throw std::invalid_argument("levels must be strictly increasing (level " + std::to_string(k) +
                                   " is not above level " + std::to_string(k - 1) + ")");
     }
