@@ -150,3 +150,16 @@ def test_bad_option_exits_2() -> None:
     r = run("contours", VALLEY, "-o", "c.geojson", "--interval", "-5")
     assert r.returncode == 2
     assert "breakline contours: error: argument --interval" in r.stderr
+
+
+def test_engine_option_gives_the_same_dem(tmp_path) -> None:
+    rasterio = pytest.importorskip("rasterio")
+    outs = []
+    for engine in ("incremental", "chew"):
+        out = tmp_path / f"{engine}.tif"
+        r = run("dem", VALLEY, "-o", str(out), "--resolution", "5", "--engine", engine, "-q")
+        assert r.returncode == 0, r.stderr
+        with rasterio.open(out) as ds:
+            outs.append(ds.read(1))
+    assert outs[0].tobytes() == outs[1].tobytes()
+    assert run("dem", VALLEY, "-o", str(tmp_path / "x.tif"), "--resolution", "5", "--engine", "sweep").returncode == 2

@@ -469,3 +469,18 @@ def test_demo_jacksboro_csv(tmp_path):
 def test_public_names():
     assert breakline.Surface is Surface
     assert breakline.InputError is InputError
+
+
+def test_chew_engine_builds_the_same_surface(valley):
+    """``engine="chew"`` (divide and conquer) gives the same TIN as the default."""
+    a = valley
+    b = Surface.from_geojson(Path(__file__).resolve().parents[1] / "data" / "demo" / "valley.geojson", engine="chew")
+
+    def triangles(s):
+        corners = np.round(s.vertices[s.triangles], 9)
+        return {tuple(sorted(map(tuple, c.tolist()))) for c in corners}
+
+    assert triangles(a) == triangles(b)
+    np.testing.assert_array_equal(np.sort(a.vertices, axis=0), np.sort(b.vertices, axis=0))
+    with pytest.raises(ValueError, match="engine must be"):
+        Surface.from_points(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0.0]]), engine="sweep")

@@ -84,6 +84,8 @@ def _surface(args: argparse.Namespace) -> Any:
     options: dict[str, Any] = {}
     if args.max_edge_length is not None:
         options["max_edge_length"] = args.max_edge_length
+    if args.engine != "incremental":
+        options["engine"] = args.engine
     surface = Surface.from_files(args.inputs, crs=args.crs, **options)
     if not args.quiet:
         # the full list is in Surface.diagnostics(); a terminal gets a taste
@@ -258,6 +260,13 @@ def _add_inputs(p: argparse.ArgumentParser) -> None:
         type=_positive_float,
         metavar="L",
         help="trim hull triangles whose outer edge is longer than L (x, y units)",
+    )
+    p.add_argument(
+        "--engine",
+        choices=("incremental", "chew"),
+        default="incremental",
+        help="CDT engine: incremental (default) or chew (divide and conquer; much faster with many long "
+        "breaklines across dense points)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, warnings or summary")
 

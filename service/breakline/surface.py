@@ -97,6 +97,10 @@ class SurfaceOptions:
         max_edge_length: trim triangles off the outside of the surface
             whose outer, unconstrained edge is longer than this (x, y
             units), repeatedly. None: keep the convex hull (or boundary).
+        engine: the CDT engine (see :func:`breakline.triangulate`):
+            ``"incremental"`` (default) or ``"chew"``, much faster when many
+            long breaklines run across dense points (contour-digitised
+            lines, terraces). Both give the same surface.
     """
 
     duplicate_z: DuplicatePolicy = "mean"
@@ -104,8 +108,11 @@ class SurfaceOptions:
     crossing_tolerance: float = 1e-3
     shore_distance: float | None = None
     max_edge_length: float | None = None
+    engine: str = "incremental"
 
     def __post_init__(self) -> None:
+        if self.engine not in ("incremental", "chew"):
+            raise ValueError(f"engine must be 'incremental' or 'chew', got {self.engine!r}")
         if self.duplicate_z not in ("mean", "first", "min", "max"):
             raise ValueError(f"duplicate_z must be 'mean', 'first', 'min' or 'max', got {self.duplicate_z!r}")
         if self.crossing_z not in ("first", "mean", "error"):
@@ -863,7 +870,7 @@ def _build(
     segs = np.concatenate(segs_l) if segs_l else np.empty((0, 2), dtype=np.int64)
     seg_chain = np.concatenate(seg_chain_l) if seg_chain_l else np.empty(0, dtype=np.int64)
     seg_start = np.concatenate(seg_start_l) if seg_start_l else np.empty(0, dtype=np.int64)
-    tri = triangulate(all_pts, segs)
+    tri = triangulate(all_pts, segs, engine=opts.engine)
 
     z, lake_of = _settle_z(b, tri, m, seg_chain, seg_start, all_pts, segs, chains, pts)
     V = np.column_stack([tri.vertices[:, :2], z])

@@ -286,3 +286,17 @@ def test_profile(client: Any, synthetic: dict[str, Any], problem: Any) -> None:
     )
     problem(bad, 422)
     assert "spacing" in bad.json()["detail"]
+
+
+def test_engine_query_parameter(client: Any, demo: dict[str, Any], problem: Any) -> None:
+    body = json.dumps(demo)
+    headers = {"Content-Type": "application/geo+json"}
+    a = client.post("/v1/surfaces", content=body, headers=headers)
+    b = client.post("/v1/surfaces?engine=chew", content=body, headers=headers)
+    assert a.status_code == b.status_code == 201, b.text
+    assert a.json()["counts"] == b.json()["counts"]
+    q = [[x, y] for x, y in np.random.default_rng(2).uniform(*np.array(a.json()["bbox"]).reshape(2, 2).T, (200, 2))]
+    za = client.post(f"/v1/surfaces/{a.json()['id']}/elevations", json={"points": q}).json()["z"]
+    zb = client.post(f"/v1/surfaces/{b.json()['id']}/elevations", json={"points": q}).json()["z"]
+    assert za == zb
+    problem(client.post("/v1/surfaces?engine=sweep", content=body, headers=headers), 422, "engine")

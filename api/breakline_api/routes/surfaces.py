@@ -321,6 +321,10 @@ async def create_surface(
     max_edge_length: Annotated[
         float | None, Query(gt=0, allow_inf_nan=False, description="trim outer triangles with longer edges")
     ] = None,
+    engine: Annotated[
+        Literal["incremental", "chew"],
+        Query(description="CDT engine; chew (divide and conquer) is much faster with many long breaklines"),
+    ] = "incremental",
 ) -> SurfacePublic:
     media = (request.headers.get("content-type") or "").split(";", 1)[0].strip().lower()
     if media == MULTIPART:
@@ -335,6 +339,7 @@ async def create_surface(
         "crossing_tolerance": crossing_tolerance,
         "shore_distance": shore_distance,
         "max_edge_length": max_edge_length,
+        "engine": engine,
     }
     rec = await run_in_threadpool(_create, body, options, settings, store, metrics, request.app.state.jobs)
     if not isinstance(rec, SurfaceRecord):  # a build job (over BREAKLINE_SYNC_BUILD_MAX_POINTS)
