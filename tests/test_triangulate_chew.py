@@ -132,3 +132,12 @@ def test_huge_and_tiny_coordinates():
 def test_unknown_engine_is_refused():
     with pytest.raises(ValueError, match="unknown engine"):
         breakline.triangulate(np.array([[0, 0], [1, 0], [0, 1]], dtype=float), engine="sweep")
+
+
+@pytest.mark.slow
+def test_lattice_1000x1000():
+    """1e6 cocircular points, shuffled: every triangle half a unit square, locally Delaunay."""
+    from test_triangulate_cases import _lattice, _lattice_vectorised_checks
+
+    g = _lattice(1000, seed=1)
+    _lattice_vectorised_checks(g, chew(g))
