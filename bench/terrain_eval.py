@@ -181,6 +181,14 @@ def _version(dist: str) -> str | None:
         return None
 
 
+def _gdal_tool(name: str) -> tuple[str, Path]:
+    """A GDAL command-line tool's path and a scratch directory for its files."""
+    exe = shutil.which(name)
+    if exe is None:
+        raise Unavailable(f"no {name} executable on PATH (pip provides none)")
+    return exe, Path(tempfile.mkdtemp())
+
+
 def prepare(task: str, tool: str, data: dict[str, np.ndarray]):
     x0, y_top = grid_geometry(data["vertices"])
     if task == "dem":
@@ -227,10 +235,7 @@ def prepare(task: str, tool: str, data: dict[str, np.ndarray]):
             gx, gy = centres(x0, y_top)
             return (lambda: interp(gx, gy)), _version("matplotlib")
         if tool == "gdal":
-            exe = shutil.which("gdal_grid")
-            if exe is None:
-                raise Unavailable("no gdal_grid executable on PATH (pip provides none)")
-            tmp = Path(tempfile.mkdtemp())
+            exe, tmp = _gdal_tool("gdal_grid")
             csv = tmp / "pts.csv"
             np.savetxt(csv, np.column_stack([data["points"], data["z_points"]]), delimiter=",",
                        header="x,y,z", comments="", fmt="%.6f")
@@ -270,13 +275,10 @@ def prepare(task: str, tool: str, data: dict[str, np.ndarray]):
             dem = breakline_dem(data).astype(np.float64)
             return (lambda: [find_contours(dem, float(h)) for h in lv]), _version("scikit-image")
         if tool == "gdal_contour":
-            exe = shutil.which("gdal_contour")
-            if exe is None:
-                raise Unavailable("no gdal_contour executable on PATH (pip provides none)")
+            exe, tmp = _gdal_tool("gdal_contour")
             import rasterio
             from rasterio.transform import from_origin
 
-            tmp = Path(tempfile.mkdtemp())
             src = tmp / "dem.tif"
             dem = breakline_dem(data)
             with rasterio.open(src, "w", driver="GTiff", width=SIZE, height=SIZE, count=1, dtype="float32",

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <stdexcept>
 #include <string>
 
@@ -57,14 +56,8 @@ bool same(const Vec2& a, const Vec2& b) { return a.x == b.x && a.y == b.y; }
 // order of collinear points is their order along the line).
 void degenerate_result(CdtResult& out, std::span<const std::array<Index, 2>> segments) {
   const auto n = out.vertices.size();
-  std::vector<Index> order(n);
-  std::iota(order.begin(), order.end(), 0);
   const auto& v = out.vertices;
-  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
-    const Vec2& p = v[static_cast<size_t>(a)];
-    const Vec2& q = v[static_cast<size_t>(b)];
-    return p.x != q.x ? p.x < q.x : p.y != q.y ? p.y < q.y : a < b;
-  });
+  const std::vector<Index> order = detail::lexicographic_order(v);
   std::vector<Index> rank_of(n), canonical;  // rank among distinct points
   for (size_t k = 0; k < n; ++k) {
     const Index i = order[k];

@@ -2,10 +2,10 @@
 #include "chew_cdt.hpp"
 
 #include <algorithm>
-#include <numeric>
 #include <stdexcept>
 
 #include "chew_graph.hpp"
+#include "hilbert_order.hpp"
 #include "chew_strips.hpp"
 
 namespace blcore::detail::chew {
@@ -13,13 +13,8 @@ namespace blcore::detail::chew {
 bool triangulate_clean(std::span<const Vec2> points,
                        std::span<const std::array<Index, 2>> segments, CdtResult& out) {
   const size_t n = points.size();
-  std::vector<Index> order(n);
-  std::iota(order.begin(), order.end(), 0);
+  const std::vector<Index> order = lexicographic_order(points);
   const auto P = [&](Index i) -> const Vec2& { return points[static_cast<size_t>(i)]; };
-  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
-    const Vec2 &p = P(a), &q = P(b);
-    return p.x != q.x ? p.x < q.x : p.y != q.y ? p.y < q.y : a < b;
-  });
   std::vector<Vec2> sorted;  // distinct points by rank
   std::vector<Index> external, rank_of(n), vertex_map(n);
   sorted.reserve(n);

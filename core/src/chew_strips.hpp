@@ -16,9 +16,11 @@
 // the shared boundary, which step 1 removes). The merge loop therefore also
 // closes such ears of the open face (an edge from the base's end along the
 // open face when a vertex there beats the candidate, and clip_pocket when no
-// candidate is left): each closes one triangle, so the O(v + h) bound of a
-// merge holds. The section 5 deletion test is only made when triangle ADC
-// exists ("if it exists"), since step 1 leaves open faces.
+// candidate is left). Each ear closed is one triangle of the result; the
+// walk clip_pocket makes to find the infinite vertex that closes a pocket is
+// not bounded that way (it is rare: never on the adversarial benchmark). The
+// section 5 deletion test is only made when triangle ADC exists ("if it
+// exists"), since step 1 leaves open faces.
 #pragma once
 
 #include <vector>

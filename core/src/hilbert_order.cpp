@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <numeric>
 
 namespace blcore::detail {
 
@@ -70,6 +71,17 @@ std::vector<Index> hilbert_order(std::span<const Vec2> points) {
     keyed.swap(buffer);
   }
   for (size_t i = 0; i < keyed.size(); ++i) order[i] = keyed[i].second;
+  return order;
+}
+
+std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
+  std::vector<Index> order(points.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+    const Vec2& p = points[static_cast<size_t>(a)];
+    const Vec2& q = points[static_cast<size_t>(b)];
+    return p.x != q.x ? p.x < q.x : p.y != q.y ? p.y < q.y : a < b;
+  });
   return order;
 }
 

@@ -1,4 +1,5 @@
-// Insertion order for incremental Delaunay construction.
+// Orders of a point set: along a Hilbert curve (insertion order for the
+// incremental engine) and lexicographic (x, then y: strips for Chew's).
 #pragma once
 
 #include <span>
@@ -14,5 +15,9 @@ namespace blcore::detail {
 /// walk that locates each new point from the previous one is short
 /// (Amenta, Choi, Rote 2003 use the same idea with BRIO rounds).
 std::vector<Index> hilbert_order(std::span<const Vec2> points);
+
+/// Indices of `points` by x, then y, then index: exact duplicates are
+/// adjacent with the lowest index first.
+std::vector<Index> lexicographic_order(std::span<const Vec2> points);
 
 }  // namespace blcore::detail

@@ -50,6 +50,7 @@ from ._geometry import (
 from .conflicts import ConflictLog, CrossingPolicy, DuplicatePolicy, crossing_z, resolve_duplicates
 from .errors import InputError
 from .lakes import Lake, lakes_from_input
+from .tin import spatially_ordered
 from .triangulation import triangulate
 
 if TYPE_CHECKING:
@@ -914,8 +915,6 @@ def _build(
             "the surface has no triangles "
             "(fewer than 3 distinct points, or all collinear, or all outside the boundary)"
         )
-    from .tin import spatially_ordered
-
     V, kt, kn, ce = spatially_ordered(V, kt, kn, np.asarray(ce, dtype=np.int32))
     return cls(
         V,

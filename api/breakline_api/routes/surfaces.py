@@ -93,18 +93,33 @@ def _parse_model(model: type[BaseModel], body: bytes) -> Any:
         raise RequestValidationError([{**e, "loc": ("body", *e["loc"])} for e in errors]) from None
 
 
-async def _record_or_404(store: SurfaceStore, surface_id: str) -> SurfaceRecord:
-    rec = await run_in_threadpool(store.get, surface_id)
+def _record(store: SurfaceStore, surface_id: str) -> SurfaceRecord:
+    """The surface's record, or the 404 problem (blocking: call off the event loop)."""
+    rec = store.get(surface_id)
     if rec is None:
         raise _not_found(surface_id)
     return rec
 
 
-async def _surface_or_404(store: SurfaceStore, surface_id: str) -> Any:
-    surface = await run_in_threadpool(store.load, surface_id)
-    if surface is None:
+def _loaded(store: SurfaceStore, surface_id: str) -> Any:
+    """The loaded surface, or the 404 problem (blocking: call off the event loop)."""
+    surface = store.load(surface_id)
+    if surface is None:  # also: deleted since its record was read
         raise _not_found(surface_id)
     return surface
+
+
+def _request_crs(crs: str | None, rec: SurfaceRecord) -> str | None:
+    """``crs`` of a request, None when it is the surface's own (no transformation)."""
+    return None if crs is not None and rec.crs is not None and crs == rec.crs else crs
+
+
+async def _record_or_404(store: SurfaceStore, surface_id: str) -> SurfaceRecord:
+    return await run_in_threadpool(_record, store, surface_id)
+
+
+async def _surface_or_404(store: SurfaceStore, surface_id: str) -> Any:
+    return await run_in_threadpool(_loaded, store, surface_id)
 
 
 # ---------------------------------------------------------------- create
@@ -426,22 +441,16 @@ def _elevations(
     store: SurfaceStore, settings: Any, surface_id: str, content_type: str | None, body: bytes
 ) -> bytes:
     """The whole elevations request in one worker-thread call: look up, parse, check, evaluate, serialise."""
-    rec = store.get(surface_id)
-    if rec is None:
-        raise _not_found(surface_id)
+    rec = _record(store, surface_id)
     _check_json_media(content_type)
     xy, crs, method = _parse_elevations(body)
     check_point_limit(
         xy.shape[0], settings.max_elevation_points, "body.points", "points", "request",
         "BREAKLINE_MAX_ELEVATION_POINTS",
     )
-    surface = store.load(surface_id)
-    if surface is None:  # deleted meanwhile
-        raise _not_found(surface_id)
-    if crs is not None and rec.crs is not None and crs == rec.crs:
-        crs = None  # already in the surface CRS
+    surface = _loaded(store, surface_id)
     with client_errors():
-        z = surface.elevations(xy, method=method, crs=crs)
+        z = surface.elevations(xy, method=method, crs=_request_crs(crs, rec))
     return orjson.dumps({"z": np.asarray(z, dtype=np.float64)}, option=orjson.OPT_SERIALIZE_NUMPY)
 
 
@@ -479,24 +488,17 @@ def _profile(
     store: SurfaceStore, settings: Any, surface_id: str, content_type: str | None, body: bytes
 ) -> bytes:
     """The whole profile request in one worker-thread call."""
-    rec = store.get(surface_id)
-    if rec is None:
-        raise _not_found(surface_id)
+    rec = _record(store, surface_id)
     _check_json_media(content_type)
     req = _parse_model(ProfileRequest, body)
     check_point_limit(
         len(req.line.coordinates), settings.max_elevation_points, "body.line.coordinates", "positions", "request",
         "BREAKLINE_MAX_ELEVATION_POINTS",
     )
-    surface = store.load(surface_id)
-    if surface is None:
-        raise _not_found(surface_id)
+    surface = _loaded(store, surface_id)
     line = np.array([c[:2] for c in req.line.coordinates], dtype=np.float64)
-    crs = req.crs
-    if crs is not None and rec.crs is not None and crs == rec.crs:
-        crs = None  # already in the surface CRS
     with client_errors():
-        p = surface.profile(line, spacing=req.spacing, crs=crs, method=req.method)
+        p = surface.profile(line, spacing=req.spacing, crs=_request_crs(req.crs, rec), method=req.method)
     return orjson.dumps(p, option=orjson.OPT_SERIALIZE_NUMPY)
 
 
