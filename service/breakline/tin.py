@@ -197,8 +197,8 @@ def spatially_ordered(
     edges: npt.NDArray[np.int32],
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int32], npt.NDArray[np.int32], npt.NDArray[np.int32]]:
     """The same mesh renumbered along a Hilbert curve: vertices by position,
-    triangles by centroid (neighbour ids and the (k, 2) vertex pairs
-    ``edges`` follow, each pair with its lower id first).
+    triangles by centroid (neighbour ids and the (k, 2)
+    vertex pairs ``edges`` follow, each pair with its lower id first).
 
     Survey points usually arrive in no spatial order; in that order a
     triangle's three vertices lie far apart in memory and every kernel
@@ -208,21 +208,22 @@ def spatially_ordered(
     """
     if triangles.shape[0] == 0:
         return vertices, triangles, neighbors, edges
-    xy = np.ascontiguousarray(vertices[:, :2], dtype=np.float64)
-    order = np.asarray(_core.spatial_order(xy), dtype=np.int64)
-    new_vertex = np.empty_like(order)
-    new_vertex[order] = np.arange(order.size)
+    order = np.asarray(_core.spatial_order(np.ascontiguousarray(vertices[:, :2], dtype=np.float64)))
+    new_vertex = np.empty(order.size, dtype=np.int32)
+    new_vertex[order] = np.arange(order.size, dtype=np.int32)
     tris = new_vertex[triangles]
-    centroid = np.ascontiguousarray(xy[order][tris].mean(axis=1))
-    t_order = np.asarray(_core.spatial_order(centroid), dtype=np.int64)
-    new_tri = np.empty_like(t_order)
-    new_tri[t_order] = np.arange(t_order.size)
-    nb = neighbors[t_order]
-    nb = np.where(nb >= 0, new_tri[np.maximum(nb, 0)], -1)
+    # Triangles by centroid along the curve (three times the centroid: the
+    # curve is fitted to the bounding box, so the scale does not matter).
+    xs, ys = vertices[:, 0], vertices[:, 1]
+    centroid3 = np.column_stack([xs[triangles].sum(axis=1), ys[triangles].sum(axis=1)])
+    t_order = np.asarray(_core.spatial_order(centroid3))
+    new_tri = np.empty(t_order.size + 1, dtype=np.int32)
+    new_tri[t_order] = np.arange(t_order.size, dtype=np.int32)
+    new_tri[-1] = -1  # neighbour -1 (none) stays -1
     e = np.sort(new_vertex[edges], axis=1) if edges.shape[0] else edges
     return (
         np.ascontiguousarray(vertices[order]),
-        np.ascontiguousarray(tris[t_order], dtype=np.int32),
-        np.ascontiguousarray(nb, dtype=np.int32),
+        np.ascontiguousarray(tris[t_order]),
+        np.ascontiguousarray(new_tri[neighbors[t_order]]),
         np.ascontiguousarray(e, dtype=np.int32),
     )
