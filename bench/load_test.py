@@ -22,6 +22,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import asyncio
 import json
 import os
 import platform
@@ -46,6 +47,13 @@ BEGIN, END = "<!-- load-test:begin -->", "<!-- load-test:end -->"
 CRS = "EPSG:32633"
 X0, Y0, SIDE = 500_000.0, 5_000_000.0, 10_000.0
 TARGET_P99_MS = 50.0
+CLIENT_TEXT = {
+    "raw": "the clients are keep-alive connections driven by one asyncio loop in a separate process "
+    "(`--client raw`: pre-encoded requests, responses read by Content-Length, each response parsed and "
+    "its length checked), each with one request in flight.",
+    "httpx": "the clients are threads in one separate process, one `httpx.Client` (keep-alive) each "
+    "(`--client httpx`).",
+}
 
 
 def smooth_z(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -202,7 +210,11 @@ def run_level(
         t.join(timeout=warmup + duration + 60)
     # a request in flight at t_stop still counts (its latency is real); wall = until the last finished
     wall = max(time.perf_counter() - t_measure[0], 1e-9)
-    wall = min(wall, duration + 30)
+    return summarize(clients, min(wall, duration + 30), latencies, errors, n_points)
+
+
+def summarize(clients: int, wall: float, latencies: list[float], errors: list[str], n_points: int) -> dict[str, Any]:
+    """Latency percentiles (ms) and throughput of one level's measured window."""
     lat = np.array(latencies) * 1000.0
     n_ok = int(lat.size)
     res: dict[str, Any] = {
@@ -228,6 +240,76 @@ def run_level(
     return res
 
 
+async def _raw_level(
+    url: str, sid: str, clients: int, duration: float, warmup: float, max_requests: int, bodies: list[bytes], n_points: int
+) -> dict[str, Any]:
+    """``clients`` keep-alive connections from one asyncio loop, each with one request in flight.
+
+    The requests are pre-encoded bytes and responses are read by their
+    Content-Length, so the load generator (sharing the server's 2 CPUs) costs
+    ~0.1 ms per request instead of httpx's ~1 ms: a closer stand-in for a
+    client on another machine (what wrk does). Each response is still parsed
+    and its length checked.
+    """
+    host, port = url.removeprefix("http://").split(":")
+    path = f"/v1/surfaces/{sid}/elevations"
+    requests = [
+        f"POST {path} HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\n"
+        f"Content-Length: {len(b)}\r\n\r\n".encode() + b
+        for b in bodies
+    ]
+    latencies: list[float] = []
+    errors: list[str] = []
+    t_measure = time.perf_counter() + warmup
+    t_stop = t_measure + duration
+    started = [0]
+
+    async def one(k: int) -> None:
+        reader, writer = await asyncio.open_connection(host, int(port))
+        i = k
+        try:
+            while True:
+                now = time.perf_counter()
+                if now >= t_stop:
+                    return
+                measured = now >= t_measure
+                if measured:
+                    if started[0] >= max_requests:
+                        return
+                    started[0] += 1
+                t0 = time.perf_counter()
+                try:
+                    writer.write(requests[i % len(requests)])
+                    head = await reader.readuntil(b"\r\n\r\n")
+                    status = int(head.split(b" ", 2)[1])
+                    length = next(
+                        int(line.split(b":", 1)[1])
+                        for line in head.split(b"\r\n")
+                        if line.lower().startswith(b"content-length:")
+                    )
+                    payload = await reader.readexactly(length)
+                    ok = status == 200 and len(orjson.loads(payload)["z"]) == n_points
+                    err = None if ok else f"HTTP {status}"
+                except Exception as e:  # noqa: BLE001 - counted, reported
+                    err = type(e).__name__
+                dt = time.perf_counter() - t0
+                i += clients
+                if measured:
+                    (latencies.append(dt) if err is None else errors.append(err))
+                if err is not None and not err.startswith("HTTP"):
+                    return  # the connection is broken
+        finally:
+            writer.close()
+
+    await asyncio.gather(*(one(k) for k in range(clients)))
+    wall = max(time.perf_counter() - t_measure, 1e-9)
+    return summarize(clients, min(wall, duration + 30), latencies, errors, n_points)
+
+
+def run_level_raw(*args: Any) -> dict[str, Any]:
+    return asyncio.run(_raw_level(*args))
+
+
 def render(results: dict[str, Any]) -> str:
     m = results["machine"]
     s = results["surface"]
@@ -235,8 +317,8 @@ def render(results: dict[str, Any]) -> str:
         BEGIN,
         "## HTTP service load test\n",
         f"`python -m bench.load_test` — real server (`breakline_api.cli serve`, one uvicorn worker) on "
-        f"127.0.0.1, loopback only; clients are threads in one separate process, one `httpx.Client` "
-        f"(keep-alive) each. Machine: {m['cpus']} CPUs, {m['platform']}, Python {m['python']}.\n",
+        f"127.0.0.1, loopback only; {CLIENT_TEXT[results.get('client', 'httpx')]} "
+        f"Machine: {m['cpus']} CPUs, {m['platform']}, Python {m['python']}.\n",
         f"Surface: `uniform_1e6` scaled to a 10 km square in {CRS}, smooth z, created by "
         f"`POST /v1/surfaces` ({s['body_mib']:.1f} MiB GeoJSON body) in {s['create_s']:.1f} s; "
         f"{s['vertices']:,} vertices, {s['triangles']:,} triangles.\n",
@@ -300,6 +382,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--warmup", type=float, default=2.0, help="unmeasured seconds per level first")
     ap.add_argument("--max-requests", type=int, default=100_000, help="measured requests per level at most")
     ap.add_argument("--points", type=int, default=1000, help="points per elevations request")
+    ap.add_argument(
+        "--client",
+        choices=["raw", "httpx"],
+        default="raw",
+        help="load generator: raw = asyncio connections with pre-encoded requests; httpx = one thread + httpx.Client per client",
+    )
     ap.add_argument("--input", default="uniform_1e6", choices=list(bench_inputs.INPUTS))
     ap.add_argument("--out", default=str(REPO / "BENCHMARKS.md"))
     ap.add_argument("--json", default=str(REPO / "bench" / "load_results.json"))
@@ -317,7 +405,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"surface {sid}: {n_in:,} input points, created in {create_s:.1f} s: {counts}", flush=True)
             levels = []
             for k in args.levels:
-                r = run_level(url, sid, k, args.duration, args.warmup, args.max_requests, bodies, args.points)
+                run = run_level_raw if args.client == "raw" else run_level
+                r = run(url, sid, k, args.duration, args.warmup, args.max_requests, bodies, args.points)
                 levels.append(r)
                 print(json.dumps(r), flush=True)
             rss_kib = None
@@ -354,6 +443,7 @@ def main(argv: list[str] | None = None) -> int:
         },
         "server_peak_rss_mib": round(rss_kib / 1024, 1) if rss_kib else None,
         "points_per_request": args.points,
+        "client": args.client,
         "warmup_s": args.warmup,
         "duration_s": args.duration,
         "max_requests": args.max_requests,

@@ -192,20 +192,19 @@ std::vector<size_t> TinIndex::cache_friendly_order(std::span<const Vec2> queries
     return order;
   }
   const size_t n_cells = grid_.first.size() - 1;
+  if (queries.size() * 16 < n_cells) {
+    // Few queries on a big TIN (an HTTP request of 1000 points on a 1e6
+    // vertex surface): a counting sort's pass over every cell would cost
+    // more than the queries themselves, and the queries hardly share cells,
+    // so keep their order; locate_many() overlaps their cache misses.
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    return order;
+  }
   std::vector<std::uint32_t> cell(queries.size());
   for (size_t i = 0; i < queries.size(); ++i) {
     const Vec2 q = queries[i];
     const bool finite = std::isfinite(q.x) && std::isfinite(q.y);
     cell[i] = finite ? static_cast<std::uint32_t>(cell_y(q.y) * grid_.nx + cell_x(q.x)) : 0;
-  }
-  if (queries.size() * 16 < n_cells) {
-    // Few queries on a big TIN (an HTTP request of 1000 points on a 1e6
-    // vertex surface): a counting sort's pass over every cell would cost
-    // more than the queries themselves, so sort the queries instead.
-    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(),
-                     [&](size_t a, size_t b) { return cell[a] < cell[b]; });
-    return order;
   }
   std::vector<size_t> first(n_cells + 1, 0);
   for (size_t i = 0; i < queries.size(); ++i) ++first[cell[i] + 1];
@@ -214,9 +213,58 @@ std::vector<size_t> TinIndex::cache_friendly_order(std::span<const Vec2> queries
   return order;
 }
 
+void TinIndex::locate_many(std::span<const Vec2> queries, std::span<const size_t> order,
+                           std::span<double> z_out, std::span<const double> z,
+                           std::span<Index> t_out) const {
+  // A lone query waits for ~6 dependent cache misses in a row (cell offset,
+  // cell list, triangle, its vertices, their z), ~1 us on a 1e6-vertex TIN
+  // when the queries are scattered (an HTTP request of random points). So
+  // queries go through in groups, stage by stage: each stage prefetches what
+  // the next one reads for every query of the group, and the misses of a
+  // group overlap instead of queueing (memory-level parallelism). The exact
+  // test is locate() itself; the stages only warm the cache, so the result
+  // cannot differ from a plain loop.
+  constexpr size_t kGroup = 16;
+  const bool want_z = !z_out.empty();
+  for (size_t g0 = 0; g0 < order.size(); g0 += kGroup) {
+    const size_t g = std::min(kGroup, order.size() - g0);
+    int cell[kGroup];
+    for (size_t j = 0; j < g; ++j) {
+      const Vec2 q = queries[order[g0 + j]];
+      const bool inside = q.x >= lo_.x && q.x <= hi_.x && q.y >= lo_.y && q.y <= hi_.y;
+      cell[j] = inside ? cell_y(q.y) * grid_.nx + cell_x(q.x) : -1;
+      if (cell[j] >= 0) __builtin_prefetch(&grid_.first[cell[j]]);
+    }
+    for (size_t j = 0; j < g; ++j) {
+      if (cell[j] >= 0) __builtin_prefetch(&grid_.items[grid_.first[cell[j]]]);
+    }
+    for (size_t j = 0; j < g; ++j) {
+      if (cell[j] < 0) continue;
+      const Index k0 = grid_.first[cell[j]], k1 = grid_.first[cell[j] + 1];
+      for (Index k = k0; k < k1 && k < k0 + 4; ++k) {
+        __builtin_prefetch(&triangles_[grid_.items[k]]);
+        __builtin_prefetch(&neighbors_[grid_.items[k]]);
+      }
+    }
+    for (size_t j = 0; j < g; ++j) {
+      if (cell[j] < 0 || grid_.first[cell[j]] == grid_.first[cell[j] + 1]) continue;
+      for (Index v : triangles_[grid_.items[grid_.first[cell[j]]]]) {
+        __builtin_prefetch(&vertices_[v]);
+        if (want_z) __builtin_prefetch(&z[v]);
+      }
+    }
+    for (size_t j = 0; j < g; ++j) {
+      const size_t i = order[g0 + j];
+      const Index t = locate(queries[i]);
+      if (!t_out.empty()) t_out[i] = t;
+      if (want_z && t != kNoNeighbor) z_out[i] = plane_value(t, z, queries[i]);
+    }
+  }
+}
+
 std::vector<Index> TinIndex::locate(std::span<const Vec2> queries) const {
   std::vector<Index> out(queries.size());
-  for (size_t i : cache_friendly_order(queries)) out[i] = locate(queries[i]);
+  locate_many(queries, cache_friendly_order(queries), {}, {}, out);
   return out;
 }
 

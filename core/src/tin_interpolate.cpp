@@ -20,10 +20,7 @@ std::vector<double> TinIndex::interpolate_linear(std::span<const double> z,
                                 std::to_string(vertices_.size()) + " vertices");
   }
   std::vector<double> out(queries.size(), std::numeric_limits<double>::quiet_NaN());
-  for (size_t i : cache_friendly_order(queries)) {
-    const Index t = locate(queries[i]);
-    if (t != kNoNeighbor) out[i] = plane_value(t, z, queries[i]);
-  }
+  locate_many(queries, cache_friendly_order(queries), out, z, {});
   return out;
 }
 

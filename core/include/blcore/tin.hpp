@@ -114,6 +114,12 @@ class TinIndex {
 
   // A permutation of query indices grouped by grid cell (O(Q + cells)).
   std::vector<size_t> cache_friendly_order(std::span<const Vec2> queries) const;
+  // locate() for queries[order[0]], queries[order[1]], ...: writes the
+  // triangle to t_out[i] (if t_out is not empty) and, if z_out is not empty,
+  // plane_value() to z_out[i] for every query inside the TIN.
+  void locate_many(std::span<const Vec2> queries, std::span<const size_t> order,
+                   std::span<double> z_out, std::span<const double> z,
+                   std::span<Index> t_out) const;
   int cell_x(double x) const;
   int cell_y(double y) const;
   void build_grid();
