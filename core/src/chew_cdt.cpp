@@ -60,12 +60,12 @@ bool triangulate_clean(std::span<const Vec2> points,
   Graph graph(sorted, std::move(gedges));
   std::vector<int> below_of, above_of;
   if (!graph.sweep(below_of, above_of)) return false;
-  StripBuilder builder(graph, std::move(below_of), std::move(above_of));
+  StripBuilder builder(graph, below_of, above_of, 0, graph.vertex_count());
   builder.build_all();
 
   // Export the faces with three finite vertices.
   const Edges& E = builder.edges();
-  const Sites& S = graph.sites();
+  const Sites& S = builder.sites();
   const auto ext = [&](int v) { return external[static_cast<size_t>(v)]; };
   std::vector<Index> face(static_cast<size_t>(E.size()), kNoNeighbor);
   std::vector<std::array<int, 3>> face_edges;

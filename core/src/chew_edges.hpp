@@ -108,6 +108,29 @@ class Edges {
     free_.push_back(e & ~1);
   }
 
+  /// Appends the edges of `other`: its half-edge h is h + the returned
+  /// (even) offset here, and its vertex ids at or above first_infinite move
+  /// up by vertex_offset (see Sites::absorb). Finite vertices keep their ids:
+  /// the two stores must hold edges of disjoint sets of finite vertices.
+  int absorb(const Edges& other, int first_infinite, int vertex_offset) {
+    const int eo = size();
+    const auto vertex = [&](int v) { return v >= first_infinite ? v + vertex_offset : v; };
+    for (size_t h = 0; h < other.org_.size(); ++h) {
+      org_.push_back(vertex(other.org_[h]));  // a dead edge's -1 stays -1
+      onext_.push_back(other.onext_[h] + eo);
+      oprev_.push_back(other.oprev_[h] + eo);
+    }
+    kind_.insert(kind_.end(), other.kind_.begin(), other.kind_.end());
+    for (int f : other.free_) free_.push_back(f + eo);
+    for (size_t v = 0; v < other.out_.size(); ++v) {
+      if (other.out_[v] < 0) continue;
+      const auto w = static_cast<size_t>(vertex(static_cast<int>(v)));
+      if (w >= out_.size()) out_.resize(w + 1, -1);
+      out_[w] = other.out_[v] + eo;
+    }
+    return eo;
+  }
+
   /// Guibas-Stolfi Connect: a new edge from dest(a) to org(b) such that
   /// the left faces of a, the new edge and b are the same face.
   int connect(int a, int b, EdgeKind k) {

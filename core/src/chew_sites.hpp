@@ -57,6 +57,16 @@ class Sites {
   int add_infinite(Corner c);
   void release(int v) { free_.push_back(v); }
   int capacity() const { return real_count() + static_cast<int>(corners_.size()); }
+  std::span<const Vec2> finite() const { return finite_; }
+
+  /// Appends the infinite vertices of `other` (over the same finite
+  /// points); an infinite id v of `other` is v + the returned offset here.
+  int absorb(const Sites& other) {
+    const int offset = capacity() - real_count();
+    corners_.insert(corners_.end(), other.corners_.begin(), other.corners_.end());
+    for (int v : other.free_) free_.push_back(v + offset);
+    return offset;
+  }
 
   /// Sign (-1, 0, +1) of the orientation of p, q, r in the limit.
   int orient(int p, int q, int r) const {

@@ -2,8 +2,11 @@
 #include "chew_strips.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
 #include <iterator>
 #include <stdexcept>
+#include <thread>
 
 namespace blcore::detail::chew {
 
@@ -14,18 +17,87 @@ constexpr int kBelow = 1;
 
 int& record(Crossing& c, int side) { return side == kAbove ? c.above : c.below; }
 
+// The top two levels of the recursion are split off (up to four
+// sub-builders): enough for the cores we run on. A split below
+// kSplitMinVertices is not worth a thread.
+constexpr int kSplitDepth = 2;
+constexpr int kSplitMinVertices = 8192;
+
+// Threads the builders of all calls may start, beyond the callers' own.
+std::atomic<int>& spare_threads() {
+  static std::atomic<int> spare{std::max(1, static_cast<int>(std::thread::hardware_concurrency())) - 1};
+  return spare;
+}
+
+bool take_spare_thread() {
+  int n = spare_threads().load();
+  while (n > 0 && !spare_threads().compare_exchange_weak(n, n - 1)) {
+  }
+  return n > 0;
+}
+
 }  // namespace
 
-StripBuilder::StripBuilder(Graph& graph, std::vector<int> below_of, std::vector<int> above_of)
-    : graph_(graph), below_of_(std::move(below_of)), above_of_(std::move(above_of)) {
-  const auto n = static_cast<size_t>(graph_.vertex_count());
-  const auto m = static_cast<size_t>(graph_.edge_count());
+StripBuilder::StripBuilder(const Graph& graph, std::span<const int> below_of,
+                           std::span<const int> above_of, int lo, int hi)
+    : graph_(graph), sites_(graph.sites().finite()), below_of_(below_of), above_of_(above_of) {
+  // Sized for the share lo..hi of the whole graph's edges.
+  const auto n = static_cast<size_t>(hi - lo);
+  const auto m = static_cast<size_t>(graph_.edge_count()) * n /
+                 static_cast<size_t>(std::max(1, graph_.vertex_count()));
   edges_.reserve(10 * n + 8 * m, 3 * n + 4 * m);
   left_slot_.assign(static_cast<size_t>(graph_.edge_count()), -1);
   right_slot_.assign(static_cast<size_t>(graph_.edge_count()), -1);
 }
 
-Strip StripBuilder::build_all() { return build(0, graph_.vertex_count()); }
+Strip StripBuilder::build_all() { return build_split(0, graph_.vertex_count(), kSplitDepth); }
+
+// The same recursion as build(), with the right half of the top levels made
+// by a sub-builder (its own edge store and infinite vertices, so the halves
+// share nothing mutable), on another thread when one is spare. Its edges
+// are then appended to this builder's store and the halves merged as usual.
+Strip StripBuilder::build_split(int lo, int hi, int depth) {
+  if (depth == 0 || hi - lo < kSplitMinVertices) return build(lo, hi);
+  const int mid = lo + (hi - lo) / 2;
+  StripBuilder right(graph_, below_of_, above_of_, mid, hi);
+  Strip R{};
+  std::exception_ptr failure;
+  const auto build_right = [&] {
+    try {
+      R = right.build_split(mid, hi, depth - 1);
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  };
+  Strip L{};
+  {
+    std::jthread worker;  // joins before L's failure, if any, leaves this scope
+    if (take_spare_thread()) {
+      worker = std::jthread([&] {
+        build_right();
+        spare_threads().fetch_add(1);
+      });
+    } else {
+      build_right();
+    }
+    L = build_split(lo, mid, depth - 1);
+  }
+  if (failure) std::rethrow_exception(failure);
+  absorb(right, R);
+  return merge(std::move(L), std::move(R));
+}
+
+void StripBuilder::absorb(const StripBuilder& other, Strip& s) {
+  const int first_infinite = sites_.real_count();
+  const int vertex_offset = sites_.absorb(other.sites_);
+  edges_.absorb(other.edges_, first_infinite, vertex_offset);
+  for (std::vector<Crossing>* side : {&s.left, &s.right}) {
+    for (Crossing& c : *side) {
+      if (c.above >= 0) c.above += vertex_offset;
+      if (c.below >= 0) c.below += vertex_offset;
+    }
+  }
+}
 
 // Section 2: strips of one vertex each, merged pairwise.
 Strip StripBuilder::build(int lo, int hi) {
@@ -128,7 +200,6 @@ void StripBuilder::delete_non_g_edges(int vertex) {
 // each region between consecutive crossing G-edges ("rungs").
 Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   const int mid = R.lo;
-  Sites& sites = graph_.sites();
 
   struct Rung {
     int edge;
@@ -275,7 +346,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
       for (int v : {c.above, c.below}) {
         if (v < 0) continue;
         if (edges_.out_of(v) >= 0) throw std::logic_error("chew: boundary vertex kept an edge");
-        sites.release(v);
+        sites_.release(v);
       }
     }
   }
@@ -310,7 +381,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
 // same strip, from g backwards, so that the base end gains an edge to g.
 // Returns true if any ear was closed. The walk stops at the other strip.
 bool StripBuilder::clip_pocket(int start, bool right_side, int mid) {
-  const Sites& S = graph_.sites();
+  const Sites& S = sites_;
   const auto mine = [&](int v) {
     const bool left = S.is_infinite(v) ? S.corner(v).sx < 0 : v < mid;
     return left != right_side;
@@ -351,7 +422,7 @@ bool StripBuilder::clip_pocket(int start, bool right_side, int mid) {
 // top_left-top_right, which exists already. G-edges and strip-side edges
 // are never deleted: they are "automatically considered a good candidate".
 void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
-  const Sites& S = graph_.sites();
+  const Sites& S = sites_;
   const auto on_left = [&](int v) {
     return S.is_infinite(v) ? S.corner(v).sx < 0 : v < mid;
   };

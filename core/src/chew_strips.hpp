@@ -23,6 +23,7 @@
 // exists"), since step 1 leaves open faces.
 #pragma once
 
+#include <span>
 #include <vector>
 
 #include "chew_edges.hpp"
@@ -46,30 +47,42 @@ struct Strip {
 
 class StripBuilder {
  public:
-  /// below_of / above_of: Graph::sweep's output.
-  StripBuilder(Graph& graph, std::vector<int> below_of, std::vector<int> above_of);
+  /// below_of / above_of: Graph::sweep's output (borrowed: they must outlive
+  /// the builder). lo..hi-1: the ranks this builder will build (sizes its
+  /// stores).
+  StripBuilder(const Graph& graph, std::span<const int> below_of, std::span<const int> above_of,
+               int lo, int hi);
 
-  /// The CDT of the graph: the strip of all vertices.
+  /// The CDT of the graph: the strip of all vertices. The top levels of the
+  /// recursion are split between sub-builders that run on other cores when
+  /// there are spare ones; the split does not depend on the core count, so
+  /// neither does the result.
   Strip build_all();
 
   const Edges& edges() const { return edges_; }
+  const Sites& sites() const { return sites_; }
 
  private:
   Strip build(int lo, int hi);
+  Strip build_split(int lo, int hi, int depth);
+  // Takes over the edges and infinite vertices of `other`, and renumbers
+  // the infinite vertices of its strip `s` to match.
+  void absorb(const StripBuilder& other, Strip& s);
   Strip leaf(int v);
   Strip merge(Strip&& L, Strip&& R);
 
   int new_infinite(int sx, int sy) {
-    return graph_.sites().add_infinite({static_cast<std::int8_t>(sx), static_cast<std::int8_t>(sy)});
+    return sites_.add_infinite({static_cast<std::int8_t>(sx), static_cast<std::int8_t>(sy)});
   }
   int g_edge_at(int record) const;  // the G-edge side ending at an infinite vertex
   void delete_non_g_edges(int record);
   void zip(int base, int top_left, int top_right, int mid);
   bool clip_pocket(int start, bool right_side, int mid);
 
-  Graph& graph_;
+  const Graph& graph_;
+  Sites sites_;  // the finite points of graph_, and this builder's infinite vertices
   Edges edges_;
-  std::vector<int> below_of_, above_of_;
+  std::span<const int> below_of_, above_of_;
   std::vector<int> left_slot_, right_slot_;
   std::vector<int> scratch_;  // reused by delete_non_g_edges  // per G-edge: index in a side list, or -1
 };

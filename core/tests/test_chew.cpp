@@ -143,3 +143,32 @@ TEST_CASE(nested_constraints_every_delaunay_edge_would_cross) {
   CHECK_EQ(dc.triangles.size(), inc.triangles.size());
   CHECK(edges_of(inc) == edges_of(dc));
 }
+
+TEST_CASE(split_builders_give_the_same_cdt_as_incremental) {
+  // Big enough for the top two levels to run in sub-builders (on other
+  // cores when spare): 30,000 random points and 200 polylines of 50
+  // vertices in disjoint horizontal bands (so no two segments cross).
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Vec2> pts;
+  std::vector<std::array<Index, 2>> segs;
+  for (int i = 0; i < 30000; ++i) pts.push_back({u(rng), u(rng)});
+  const double band = 1.0 / 200;
+  for (int k = 0; k < 200; ++k) {
+    std::vector<double> xs(50);
+    for (double& x : xs) x = u(rng);
+    std::sort(xs.begin(), xs.end());
+    for (int i = 0; i < 50; ++i) {
+      pts.push_back({xs[static_cast<size_t>(i)], k * band + 0.5 * band * u(rng)});
+      if (i > 0) segs.push_back({static_cast<Index>(pts.size() - 2), static_cast<Index>(pts.size() - 1)});
+    }
+  }
+  const auto inc = blcore::triangulate(pts, {}, segs, blcore::Engine::kIncremental);
+  const auto dc = blcore::triangulate(pts, {}, segs, blcore::Engine::kChew);
+  CHECK_EQ(inc.vertices.size(), pts.size());
+  CHECK_EQ(dc.triangles.size(), inc.triangles.size());
+  CHECK(edges_of(inc) == edges_of(dc));
+  // The same input again gives the same triangles in the same order.
+  const auto again = blcore::triangulate(pts, {}, segs, blcore::Engine::kChew);
+  CHECK(again.triangles == dc.triangles);
+}
