@@ -280,13 +280,12 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
   X::two_diff(cy, dy, cdy, cdyt);
 
   double tmp[512], sc[64];
-  if (adxt == 0.0 && bdxt == 0.0 && cdxt == 0.0 && adyt == 0.0 && bdyt == 0.0 &&
-      cdyt == 0.0) {
-    const double diffs[6] = {adx, ady, bdx, bdy, cdx, cdy};
-    if (double r; incircle_small_integers(diffs, r)) return r;
-    // Differences exact: det = alift*(bdx cdy - cdx bdy) + blift*(cdx ady -
-    // adx cdy) + clift*(adx bdy - bdx ady); each product <= 4x4 -> 32 terms.
-    double m[4], l[4], t1[32], t2[32], t3[32], s12[64], det[96];
+  // The determinant of the rounded differences, exactly: det = alift*(bdx
+  // cdy - cdx bdy) + blift*(cdx ady - adx cdy) + clift*(adx bdy - bdx ady);
+  // each product <= 4x4 -> 32 terms.
+  double det[96];
+  const auto rounded_difference_det = [&] {
+    double m[4], l[4], t1[32], t2[32], t3[32], s12[64];
     int nm = two_two_diff_products(bdx, cdy, cdx, bdy, m);
     int nl = lift(adx, ady, l);
     const int n1 = multiply(nm, m, nl, l, t1, tmp, sc);
@@ -297,9 +296,45 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
     nl = lift(cdx, cdy, l);
     const int n3 = multiply(nm, m, nl, l, t3, tmp, sc);
     const int n12 = X::sum(n1, t1, n2, t2, s12);
-    const int n = X::sum(n12, s12, n3, t3, det);
-    return det[n - 1];
+    return X::sum(n12, s12, n3, t3, det);
+  };
+  if (adxt == 0.0 && bdxt == 0.0 && cdxt == 0.0 && adyt == 0.0 && bdyt == 0.0 &&
+      cdyt == 0.0) {
+    // Differences exact: the rounded-difference determinant is the answer.
+    const double diffs[6] = {adx, ady, bdx, bdy, cdx, cdy};
+    if (double r; incircle_small_integers(diffs, r)) return r;
+    return det[rounded_difference_det() - 1];
   }
+
+  // Inexact differences (e.g. nearly cocircular points far from the
+  // origin): Shewchuk's adaptive stages B and C (1997, section 4.4, the
+  // incircle of his Figure 21) before the full expansion below, which costs
+  // ten times more. Stage B is the rounded-difference determinant, off the
+  // true one by at most kB * permanent; stage C adds the first-order terms
+  // in the difference tails, off by at most kC * permanent + kR * |det|.
+  // The bounds are Shewchuk's (iccerrboundB, iccerrboundC, resulterrbound)
+  // for exactly this evaluation order, with u = 2^-53; they assume no
+  // underflow, which after normalize() (|coordinate| < 1) can only lose
+  // absolute amounts below 2^-1000 in these few hundred operations, hence
+  // kGuard.
+  constexpr double u = 0x1p-53;
+  constexpr double kB = (4.0 + 48.0 * u) * u;
+  constexpr double kC = (44.0 + 576.0 * u) * u * u;
+  constexpr double kR = (3.0 + 8.0 * u) * u;
+  constexpr double kGuard = 0x1p-1000;
+  const double permanent =
+      (std::fabs(bdx * cdy) + std::fabs(cdx * bdy)) * (adx * adx + ady * ady) +
+      (std::fabs(cdx * ady) + std::fabs(adx * cdy)) * (bdx * bdx + bdy * bdy) +
+      (std::fabs(adx * bdy) + std::fabs(bdx * ady)) * (cdx * cdx + cdy * cdy);
+  double approx = X::estimate(rounded_difference_det(), det);
+  if (std::fabs(approx) > kB * permanent + kGuard) return approx;
+  approx += ((adx * adx + ady * ady) * ((bdx * cdyt + cdy * bdxt) - (bdy * cdxt + cdx * bdyt)) +
+             2.0 * (adx * adxt + ady * adyt) * (bdx * cdy - bdy * cdx)) +
+            ((bdx * bdx + bdy * bdy) * ((cdx * adyt + ady * cdxt) - (cdy * adxt + adx * cdyt)) +
+             2.0 * (bdx * bdxt + bdy * bdyt) * (cdx * ady - cdy * adx)) +
+            ((cdx * cdx + cdy * cdy) * ((adx * bdyt + bdy * adxt) - (ady * bdxt + bdx * adyt)) +
+             2.0 * (cdx * cdxt + cdy * cdyt) * (adx * bdy - ady * bdx));
+  if (std::fabs(approx) > kC * permanent + kR * std::fabs(approx) + kGuard) return approx;
 
   // General case, raw coordinates (4x4 determinant, Laplace along the lift
   // column):  det = |a|^2 O(b,c,d) - |b|^2 O(a,c,d) + |c|^2 O(a,b,d)
@@ -338,11 +373,11 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
   nt[3] = multiply(no, o, nl, l, t[3], tmp, sc);
   X::negate(nt[3], t[3]);
 
-  double s01[192], s23[192], det[384];
+  double s01[192], s23[192], full[384];
   const int n01 = X::sum(nt[0], t[0], nt[1], t[1], s01);
   const int n23 = X::sum(nt[2], t[2], nt[3], t[3], s23);
-  const int n = X::sum(n01, s01, n23, s23, det);
-  return det[n - 1];
+  const int n = X::sum(n01, s01, n23, s23, full);
+  return full[n - 1];
 }
 
 }  // namespace detail

@@ -361,6 +361,43 @@ TEST_CASE(incircle_naive_fails_exact_right) {
   CHECK_EQ(exact_wrong, 0);
 }
 
+TEST_CASE(incircle_inexact_differences_adaptive_stages_agree_with_the_oracle) {
+  // Nearly cocircular points whose differences are not exact doubles, so
+  // that the adaptive stages B and C (and the full expansion after them)
+  // decide: isosceles trapezoids like issue 3's nested constraints, at UTM
+  // offsets, and circle points nudged by a few ulps.
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int total = 0, wrong = 0, zeros = 0;
+  for (int j = 0; j < 3000; ++j) {
+    const double x0 = j % 2 ? 500000.0 : 0.0, y0 = j % 3 ? 5000000.0 : 0.0;
+    const double d = 0.01 * (1 + j % 7), e = 1e-5 * (1 + j % 5);
+    const int k = j % 1000;
+    const Vec2 a{x0 - 1.0 - k * d, y0 + k * e}, b{x0 + 1001.0 + k * d, y0 + k * e};
+    const Vec2 c{x0 + 1001.0 + (k + 1) * d, y0 + (k + 1) * e};
+    const Vec2 dd{x0 - 1.0 - (k + 1) * d, y0 + (k + 1) * e};
+    for (const Vec2& q : {dd, Vec2{nudge(dd.x, 1), dd.y}, Vec2{dd.x, nudge(dd.y, -1)}}) {
+      const int truth = incircle_sign(a, b, c, q);
+      zeros += truth == 0;
+      ++total;
+      if (sign_of(blcore::incircle(a, b, c, q)) != truth) ++wrong;
+    }
+  }
+  for (int trial = 0; trial < 3000; ++trial) {
+    const double cx = 4e5 + 2e5 * unit(rng), cy = 5e6 + 1e6 * unit(rng), r = 0.01 + 100 * unit(rng);
+    const auto on = [&](double t) { return Vec2{cx + r * std::cos(t), cy + r * std::sin(t)}; };
+    const Vec2 a = on(6.28 * unit(rng)), b = on(6.28 * unit(rng)), c = on(6.28 * unit(rng));
+    const Vec2 q = on(6.28 * unit(rng));
+    const Vec2 qn{nudge(q.x, static_cast<int>(rng() % 9) - 4), nudge(q.y, static_cast<int>(rng() % 9) - 4)};
+    const int truth = incircle_sign(a, b, c, qn);
+    zeros += truth == 0;
+    ++total;
+    if (sign_of(blcore::incircle(a, b, c, qn)) != truth) ++wrong;
+  }
+  std::printf("  incircle, inexact differences: %d cases, %d cocircular, %d wrong\n", total, zeros, wrong);
+  CHECK_EQ(wrong, 0);
+}
+
 // (b) algebraic contract.
 TEST_CASE(orient_and_incircle_symmetries) {
   std::mt19937_64 rng(3);
