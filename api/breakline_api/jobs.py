@@ -27,6 +27,14 @@ worker of its own process at once; idle workers also look for jobs every
 ``poll_interval`` seconds, so a job queued by a busy (or crashed) process
 is taken by another. The queue limit counts queued rows of all processes.
 
+``max_running`` (``BREAKLINE_MAX_RUNNING_JOBS``) caps the jobs running at
+once in all processes together: the claim's ``UPDATE`` also requires
+fewer than ``max_running`` rows ``running``, evaluated in the same
+write transaction, so no two processes can both take the last place.
+Workers over the cap stay idle and look again (at once when one of their
+process's jobs ends, else every ``poll_interval``). A job of a crashed
+process holds its place until recovery marks it failed (a few seconds).
+
 Progress: the runner's hook is called with ``(stage, done, total)``;
 ``dem`` per raster window, ``contours`` per batch of levels, ``build``
 per stage of the build (see :func:`_fraction`). The fraction stored never
@@ -191,6 +199,8 @@ class JobManager:
         workers: worker threads of this process.
         max_queued: jobs waiting at most (all processes); :meth:`submit`
             raises :class:`QueueFull` beyond.
+        max_running: jobs running at once, all processes together (None:
+            no cap but ``workers`` per process).
         retention: seconds a finished job (row and result files) is kept.
         cleanup_interval: seconds between expired-job cleanups.
         poll_interval: seconds an idle worker waits before looking for
@@ -207,6 +217,7 @@ class JobManager:
         runners: dict[str, Runner],
         workers: int = 2,
         max_queued: int = 100,
+        max_running: int | None = None,
         retention: float = 7 * 24 * 3600.0,
         cleanup_interval: float = 60.0,
         poll_interval: float = 1.0,
@@ -218,6 +229,7 @@ class JobManager:
         self.runners = runners
         self.workers = workers
         self.max_queued = max_queued
+        self.max_running = max_running
         self.retention = retention
         self.cleanup_interval = cleanup_interval
         self.poll_interval = poll_interval
@@ -345,6 +357,16 @@ class JobManager:
                 "ON CONFLICT (owner) DO UPDATE SET heartbeat = excluded.heartbeat",
                 (self.owner, time.time()),
             )
+
+    def process_gone(self, owner: str) -> bool:
+        """True if ``owner`` (an :attr:`owner` string) is a process of this host that has exited.
+
+        Conservative: a process of another host, or an owner string that
+        cannot be read, is never taken for gone.
+        """
+        host, _, rest = owner.partition(":")
+        pid, _, start = rest.partition(":")
+        return host == self.host and pid.isdigit() and not _pid_alive(int(pid), start)
 
     def _owner_alive(self, owner: str | None, beats: dict[str, float], now: float) -> bool:
         if not owner:
@@ -477,18 +499,24 @@ class JobManager:
         self.path(f"{job_id}.input.json").unlink(missing_ok=True)
 
     def _claim(self) -> str | None:
-        """Take the oldest queued job (of any process) for this process; None if there is none.
+        """Take the oldest queued job (of any process) for this process; None if there is none (or no place).
 
         One ``UPDATE ... WHERE status = 'queued'`` under the write lock: of
         several processes (or threads) racing for a job exactly one gets it.
+        With ``max_running``, the same statement counts the running jobs of
+        all processes: the cap and the claim are one atomic step.
         """
-        with self._write() as db:
-            row = db.execute(
-                "UPDATE jobs SET status = 'running', started = ?, owner = ? "
-                "WHERE id = (SELECT id FROM jobs WHERE status = 'queued' ORDER BY rowid LIMIT 1) "
-                "AND status = 'queued' RETURNING id",
-                (rfc3339_now(), self.owner),
-            ).fetchone()
+        sql = (
+            "UPDATE jobs SET status = 'running', started = ?, owner = ? "
+            "WHERE id = (SELECT id FROM jobs WHERE status = 'queued' ORDER BY rowid LIMIT 1) "
+            "AND status = 'queued'"
+        )
+        cap: tuple[int, ...] = ()
+        if self.max_running is not None:
+            sql += " AND (SELECT COUNT(*) FROM jobs WHERE status = 'running') < ?"
+            cap = (self.max_running,)
+        with self._write() as db:  # the start time is taken with the write lock held
+            row = db.execute(sql + " RETURNING id", (rfc3339_now(), self.owner, *cap)).fetchone()
         return str(row[0]) if row else None
 
     def _work(self) -> None:

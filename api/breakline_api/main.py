@@ -18,6 +18,7 @@ from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI
+from fastapi.concurrency import run_in_threadpool
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.routing import APIRoute
 from starlette.middleware import Middleware
@@ -47,7 +48,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     store = SurfaceStore(settings.data_dir, builder=rebuild, cache_bytes=settings.cache_bytes)
     metrics.gauge("breakline_surfaces", "Stored surfaces.", store.count)
     metrics.gauge(
-        "breakline_surface_cache_bytes", "Bytes of surfaces in the in-memory cache.", lambda: store.cache_bytes
+        "breakline_surface_cache_bytes",
+        "Bytes of surfaces in the in-memory caches (all server processes).",
+        lambda: store.cache_bytes,
+        per_process=True,
     )
 
     manager = JobManager(
@@ -55,10 +59,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         make_runners(store, settings, metrics),
         workers=settings.job_workers,
         max_queued=settings.max_queued_jobs,
+        max_running=settings.max_running_jobs,
         retention=settings.job_retention_seconds,
         cleanup_interval=settings.job_cleanup_seconds,
     )
     manager.discard_surface = store.delete
+    # counters summed over the server processes sharing the data dir (rows in its SQLite database)
+    metrics.share(store.db_path, manager.owner, manager.process_gone)
     for status in ("queued", "running"):
         metrics.gauge(f"breakline_jobs_{status}", f"Jobs {status}.", lambda s=status: manager.count(s))
 
@@ -70,10 +77,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         manager.start()  # restart recovery, then the workers
+        await run_in_threadpool(metrics.start)  # the background flushes of this process's counters
         try:
             yield
         finally:
             manager.stop()
+            metrics.stop()  # this process's final counters
             eval_pool.shutdown(wait=False, cancel_futures=True)
 
     middleware: list[Middleware] = []

@@ -17,7 +17,12 @@ variable                        meaning                              default
 ``BREAKLINE_API_KEYS``          comma-separated keys; empty: no auth  (none)
 ``BREAKLINE_CORS_ORIGINS``      comma-separated origins, ``*`` all   (none)
 ``BREAKLINE_JOB_WORKERS``       worker threads running jobs          2
-``BREAKLINE_MAX_QUEUED_JOBS``   waiting jobs; beyond: 429            100
+                                (in each server process)
+``BREAKLINE_MAX_RUNNING_JOBS``  jobs running at once in all server   (none: each
+                                processes together; the others wait  process runs
+                                queued                               ``JOB_WORKERS``)
+``BREAKLINE_MAX_QUEUED_JOBS``   waiting jobs (all processes);        100
+                                beyond: 429
 ``BREAKLINE_SYNC_BUILD_MAX_POINTS``  larger ``POST /v1/surfaces``    200,000
                                 bodies become a build job (202)
 ``BREAKLINE_JOB_RETENTION_SECONDS``  finished jobs and their result    604,800 (7 days)
@@ -61,6 +66,11 @@ class Settings(BaseModel):
     cache_bytes: int = Field(default=512 * 1024 * 1024, ge=0, description="LRU cache of loaded surfaces")
     job_workers: int = Field(default=2, gt=0, le=64, description="worker threads running jobs")
     max_queued_jobs: int = Field(default=100, gt=0, description="jobs waiting at most (429 beyond)")
+    max_running_jobs: int | None = Field(
+        default=None,
+        gt=0,
+        description="jobs running at once over all server processes; None: BREAKLINE_JOB_WORKERS per process",
+    )
     sync_build_max_points: int = Field(
         default=200_000, gt=0, description="POST /v1/surfaces with more coordinates returns a build job (202)"
     )
@@ -107,6 +117,7 @@ class Settings(BaseModel):
             "cache_bytes",
             "job_workers",
             "max_queued_jobs",
+            "max_running_jobs",
             "sync_build_max_points",
             "job_retention_seconds",
             "job_cleanup_seconds",

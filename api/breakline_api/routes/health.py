@@ -8,7 +8,8 @@ from fastapi.responses import Response
 
 from .. import __version__
 from ..deps import MetricsDep
-from ..metrics import CONTENT_TYPE
+from ..errors import Problem
+from ..metrics import CONTENT_TYPE, MetricsUnavailable
 from ..schemas import Health
 
 router = APIRouter(tags=["health"])
@@ -22,9 +23,22 @@ async def healthz() -> Health:
 @router.get(
     "/metrics",
     summary="Prometheus metrics",
+    description=(
+        "Counters and histograms summed over all server processes sharing the data dir (`--workers N`), "
+        "cumulative over the data dir's life; 503 when the shared values cannot be read."
+    ),
     response_class=Response,
     responses={200: {"content": {CONTENT_TYPE: {"example": "breakline_surfaces 3\n"}}}},
 )
 async def metrics(registry: MetricsDep) -> Response:
-    text = await run_in_threadpool(registry.render)
+    try:
+        text = await run_in_threadpool(registry.render)
+    except MetricsUnavailable as exc:  # a failed scrape, not counters that seem to go back
+        raise Problem(
+            503,
+            "metrics-unavailable",
+            f"the metrics shared by the server processes cannot be read now ({exc}); retry later",
+            title="Metrics unavailable",
+            headers={"Retry-After": "1"},
+        ) from None
     return Response(text, media_type=CONTENT_TYPE)
