@@ -68,9 +68,11 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def start_server(data_dir: Path, log_path: Path, timeout: float = 60.0) -> tuple[subprocess.Popen[bytes], str, Any]:
+def start_server(
+    data_dir: Path, log_path: Path, timeout: float = 60.0, workers: int = 1
+) -> tuple[subprocess.Popen[bytes], str, Any]:
     port = free_port()
-    env = {k: v for k, v in os.environ.items() if not k.startswith("BREAKLINE_")}
+    env = {k: v for k, v in os.environ.items() if not k.startswith("BREAKLINE_") or k == "BREAKLINE_EVAL_THREADS"}
     env.update(
         {
             "BREAKLINE_MAX_BODY_BYTES": str(512 * 1024 * 1024),
@@ -80,7 +82,7 @@ def start_server(data_dir: Path, log_path: Path, timeout: float = 60.0) -> tuple
         }
     )
     cmd = [sys.executable, "-m", "breakline_api.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
-    cmd += ["--data-dir", str(data_dir), "--log-level", "warning", "--no-access-log"]
+    cmd += ["--data-dir", str(data_dir), "--log-level", "warning", "--no-access-log", "--workers", str(workers)]
     log = open(log_path, "ab")  # noqa: SIM115 - closed by the caller
     proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     url = f"http://127.0.0.1:{port}"
@@ -310,14 +312,31 @@ def run_level_raw(*args: Any) -> dict[str, Any]:
     return asyncio.run(_raw_level(*args))
 
 
+def _level_rows(levels: list[dict[str, Any]]) -> list[str]:
+    rows = [
+        "| clients | requests | errors | p50 (ms) | p90 (ms) | p99 (ms) | max (ms) | requests/s | points/s |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for r in levels:
+        if not r["requests"]:
+            rows.append(f"| {r['clients']} | 0 | {r['errors']} | | | | | | |")
+            continue
+        rows.append(
+            f"| {r['clients']} | {r['requests']:,} | {r['errors']} | {r['latency_ms_p50']:.1f} | "
+            f"{r['latency_ms_p90']:.1f} | {r['latency_ms_p99']:.1f} | {r['latency_ms_max']:.1f} | "
+            f"{r['requests_per_s']:.0f} | {r['points_per_s']:,.0f} |"
+        )
+    return rows
+
+
 def render(results: dict[str, Any]) -> str:
     m = results["machine"]
     s = results["surface"]
     lines = [
         BEGIN,
         "## HTTP service load test\n",
-        f"`python -m bench.load_test` — real server (`breakline_api.cli serve`, one uvicorn worker) on "
-        f"127.0.0.1, loopback only; {CLIENT_TEXT[results.get('client', 'httpx')]} "
+        f"`python -m bench.load_test` — real server (`breakline serve --workers N`) on 127.0.0.1, loopback "
+        f"only; {CLIENT_TEXT[results.get('client', 'httpx')]} "
         f"Machine: {m['cpus']} CPUs, {m['platform']}, Python {m['python']}.\n",
         f"Surface: `uniform_1e6` scaled to a 10 km square in {CRS}, smooth z, created by "
         f"`POST /v1/surfaces` ({s['body_mib']:.1f} MiB GeoJSON body) in {s['create_s']:.1f} s; "
@@ -325,40 +344,34 @@ def render(results: dict[str, Any]) -> str:
         f"Each request: `POST /v1/surfaces/{{id}}/elevations` with {results['points_per_request']} random points "
         f"in the square (linear). Per level: {results['warmup_s']:g} s warm-up, then {results['duration_s']:g} s "
         f"measured (at most {results['max_requests']:,} requests).\n",
-        "| clients | requests | errors | p50 (ms) | p90 (ms) | p99 (ms) | max (ms) | requests/s | points/s |",
-        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for r in results["levels"]:
-        if not r["requests"]:
-            lines.append(f"| {r['clients']} | 0 | {r['errors']} | | | | | | |")
-            continue
+    for cfg in results["configs"]:
+        w = cfg["server_workers"]
+        lines.append(f"### `--workers {w}` ({'one process' if w == 1 else f'{w} server processes'})\n")
+        lines += _level_rows(cfg["levels"])
+        lines.append("")
+        c = cfg["checks"]
         lines.append(
-            f"| {r['clients']} | {r['requests']:,} | {r['errors']} | {r['latency_ms_p50']:.1f} | "
-            f"{r['latency_ms_p90']:.1f} | {r['latency_ms_p99']:.1f} | {r['latency_ms_max']:.1f} | "
-            f"{r['requests_per_s']:.0f} | {r['points_per_s']:,.0f} |"
+            f"Target p99 < {TARGET_P99_MS:g} ms at {c['p99_clients']} clients: **{'met' if c['p99_met'] else 'NOT met'}** "
+            f"(p99 {c['p99_ms']} ms). Throughput 1 → 4 clients: ×{c['speedup_1_to_4']} "
+            f"({'grows' if c['grows_1_to_4'] else 'does not grow'}). Server peak RSS "
+            f"{cfg['server_peak_rss_mib']} MiB (the parent process).\n"
         )
-    lines.append("")
-    c = results["checks"]
-    lines.append(
-        f"Target p99 < {TARGET_P99_MS:g} ms at {c['p99_clients']} clients: **{'met' if c['p99_met'] else 'NOT met'}** "
-        f"(p99 {c['p99_ms']} ms). Throughput 1 → 4 clients: ×{c['speedup_1_to_4']} "
-        f"({'grows' if c['grows_1_to_4'] else 'does not grow'}).\n"
-    )
     load = m.get("load_start")
     if load:
         lines.append(
             f"Load average at start {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (1/5/15 min; other work shared the 2 CPUs).\n"
         )
     lines.append(
-        "Where a request's time goes (measured with py-spy and per-thread CPU clocks, one process): the C++ "
-        "location + interpolation of 1000 random points costs ~1.3 ms in isolation and ~2.5 ms under load "
-        "(cache misses on the 1e6-vertex TIN: the 0.3 ms seen with the same 1000 points repeated is a warm-cache "
-        "figure), parsing the body ~0.3 ms, HTTP + routing ~0.6 ms; the load-generating client, on the same 2 "
-        "CPUs, uses ~1.1 ms of CPU per request. So 16 clients saturate both CPUs at ~450-520 requests/s and the "
-        "tail is queueing: p99 < 50 ms at 16 clients needs less C++ time per point (the core) or a client on "
-        "another machine. `--workers 2` (two uvicorn processes) was measured worse on this machine (~350 "
-        "requests/s, p99 ~185 ms at 16 clients): one process already uses both CPUs, as the core releases the "
-        "GIL, and a second process doubles the TIN's cache footprint.\n"
+        "Where a request's time goes (one process, measured in-process and with py-spy): parsing the body "
+        "(orjson, then numpy) ~0.22-0.34 ms, location + interpolation of the 1000 random points in C++ "
+        "~0.32 ms (the misses of 16 queries are overlapped; it was ~1.1 ms before), HTTP + routing + the hop "
+        "to the evaluation pool ~0.45 ms (a 404 on the same route runs at ~2,100 requests/s), serialising "
+        "~0.02 ms. Everything but the C++ holds the GIL, so one process tops out near 700-750 requests/s "
+        "and 16 clients queue on it; two processes (`--workers 2`) use the second core. Full collections of "
+        "Python's cyclic GC paused the server 40-60 ms every few thousand requests (measured with gc "
+        "callbacks) until the server froze its start-up objects (`gc.freeze()`); that was the p99. Runs on "
+        "this VM vary: p99 at 16 clients with `--workers 2` ranged 29-66 ms over five 8 s runs.\n"
     )
     lines.append(END)
     return "\n".join(lines) + "\n"
@@ -388,6 +401,9 @@ def main(argv: list[str] | None = None) -> int:
         default="raw",
         help="load generator: raw = asyncio connections with pre-encoded requests; httpx = one thread + httpx.Client per client",
     )
+    ap.add_argument(
+        "--workers", nargs="+", type=int, default=[2, 1], help="server processes (breakline serve --workers), one run each"
+    )
     ap.add_argument("--input", default="uniform_1e6", choices=list(bench_inputs.INPUTS))
     ap.add_argument("--out", default=str(REPO / "BENCHMARKS.md"))
     ap.add_argument("--json", default=str(REPO / "bench" / "load_results.json"))
@@ -396,35 +412,53 @@ def main(argv: list[str] | None = None) -> int:
     load_start = [round(v, 2) for v in os.getloadavg()] if hasattr(os, "getloadavg") else None
     body, n_in = survey_body(args.input)
     bodies = _bodies(64, args.points, seed=7)
-    with tempfile.TemporaryDirectory(prefix="breakline-load-") as tmp:
-        data_dir = Path(tmp) / "data"
-        proc, url, log = start_server(data_dir, Path(tmp) / "server.log")
-        try:
-            sid, rec, create_s = create_surface(url, body)
-            counts = rec.get("counts", {})
-            print(f"surface {sid}: {n_in:,} input points, created in {create_s:.1f} s: {counts}", flush=True)
-            levels = []
-            for k in args.levels:
-                run = run_level_raw if args.client == "raw" else run_level
-                r = run(url, sid, k, args.duration, args.warmup, args.max_requests, bodies, args.points)
-                levels.append(r)
-                print(json.dumps(r), flush=True)
-            rss_kib = None
+    configs = []
+    for workers in args.workers:
+        with tempfile.TemporaryDirectory(prefix="breakline-load-") as tmp:
+            data_dir = Path(tmp) / "data"
+            proc, url, log = start_server(data_dir, Path(tmp) / "server.log", workers=workers)
             try:
-                for line in Path(f"/proc/{proc.pid}/status").read_text().splitlines():
-                    if line.startswith("VmHWM:"):
-                        rss_kib = int(line.split()[1])
-            except OSError:
-                pass
-        finally:
-            stop_server(proc)
-            log.close()
+                sid, rec, create_s = create_surface(url, body)
+                counts = rec.get("counts", {})
+                print(f"--workers {workers}: surface {sid}, {n_in:,} input points, created in {create_s:.1f} s: {counts}", flush=True)
+                levels = []
+                for k in args.levels:
+                    run = run_level_raw if args.client == "raw" else run_level
+                    r = run(url, sid, k, args.duration, args.warmup, args.max_requests, bodies, args.points)
+                    levels.append(r)
+                    print(json.dumps(r), flush=True)
+                rss_kib = None
+                try:
+                    for line in Path(f"/proc/{proc.pid}/status").read_text().splitlines():
+                        if line.startswith("VmHWM:"):
+                            rss_kib = int(line.split()[1])
+                except OSError:
+                    pass
+            finally:
+                stop_server(proc)
+                log.close()
+        by = {r["clients"]: r for r in levels}
+        top = max(args.levels)
+        p99 = by[top].get("latency_ms_p99")
+        rps1, rps4 = by.get(1, {}).get("requests_per_s"), by.get(4, {}).get("requests_per_s")
+        speed = round(rps4 / rps1, 2) if rps1 and rps4 else None
+        configs.append(
+            {
+                "server_workers": workers,
+                "create_s": round(create_s, 2),
+                "server_peak_rss_mib": round(rss_kib / 1024, 1) if rss_kib else None,
+                "levels": levels,
+                "checks": {
+                    "p99_clients": top,
+                    "p99_ms": p99,
+                    "p99_target_ms": TARGET_P99_MS,
+                    "p99_met": p99 is not None and p99 < TARGET_P99_MS and by[top]["errors"] == 0,
+                    "speedup_1_to_4": speed,
+                    "grows_1_to_4": speed is not None and speed > 1.1,
+                },
+            }
+        )
 
-    by = {r["clients"]: r for r in levels}
-    top = max(args.levels)
-    p99 = by[top].get("latency_ms_p99")
-    rps1, rps4 = by.get(1, {}).get("requests_per_s"), by.get(4, {}).get("requests_per_s")
-    speed = round(rps4 / rps1, 2) if rps1 and rps4 else None
     results = {
         "machine": {
             "cpus": os.cpu_count(),
@@ -437,29 +471,20 @@ def main(argv: list[str] | None = None) -> int:
             "crs": CRS,
             "input_points": n_in,
             "body_mib": round(len(body) / 2**20, 2),
-            "create_s": round(create_s, 2),
+            "create_s": configs[0]["create_s"],
             "vertices": counts.get("vertices"),
             "triangles": counts.get("triangles"),
         },
-        "server_peak_rss_mib": round(rss_kib / 1024, 1) if rss_kib else None,
         "points_per_request": args.points,
         "client": args.client,
         "warmup_s": args.warmup,
         "duration_s": args.duration,
         "max_requests": args.max_requests,
-        "levels": levels,
-        "checks": {
-            "p99_clients": top,
-            "p99_ms": p99,
-            "p99_target_ms": TARGET_P99_MS,
-            "p99_met": p99 is not None and p99 < TARGET_P99_MS and by[top]["errors"] == 0,
-            "speedup_1_to_4": speed,
-            "grows_1_to_4": speed is not None and speed > 1.1,
-        },
+        "configs": configs,
     }
     Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
     write_markdown(Path(args.out), render(results))
-    print(json.dumps(results["checks"]))
+    print(json.dumps([c["checks"] for c in configs]))
     print(f"wrote {args.json} and {args.out}")
     return 0
 

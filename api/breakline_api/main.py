@@ -11,6 +11,7 @@ FastAPI's routing and the problem+json exception handlers.
 
 from __future__ import annotations
 
+import gc
 import logging
 from collections.abc import AsyncIterator
 from concurrent.futures import ThreadPoolExecutor
@@ -78,6 +79,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         manager.start()  # restart recovery, then the workers
         await run_in_threadpool(metrics.start)  # the background flushes of this process's counters
+        # Everything allocated so far (modules, the app, its routes and
+        # schemas) lives as long as the process: keep it out of the cyclic
+        # collector's full passes, which otherwise scan it every few thousand
+        # requests (a request's JSON makes thousands of objects) and paused
+        # the server 40-60 ms each time (measured), the load test's p99.
+        gc.freeze()
         try:
             yield
         finally:
