@@ -592,7 +592,8 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
         notedge = np.nonzero(~np.isin(ck, ukey))[0]
         col.add("constrained-edges", [f"constrained edge {i} {ce[i].tolist()} is not an edge of the triangulation" for i in notedge[:5]], len(notedge))
         constrained_keys = set(int(v) for v in ck)
-    _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner)
+    ces = tri.get("constrained_edge_segment") if isinstance(tri, dict) else getattr(tri, "constrained_edge_segment", None)
+    _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, None if ces is None else np.asarray(ces))
 
     # --- 9. local Delaunay --------------------------------------------------
     # each interior undirected edge once: the copy with src < dst
@@ -623,7 +624,7 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
     return col.msgs
 
 
-def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
+def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segment=None):
     adj: dict[int, list[int]] = {}
     for a, b in ce.tolist():
         if a == b:
@@ -662,7 +663,7 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
             m = max(abs(wx), abs(wy))
             return (cr * cr) << (-2 * STEINER_REL_TOL_LOG2) <= m * m * L2, 1
 
-        segment_tests.append((P, Q, on_seg))
+        segment_tests.append((P, Q, on_seg, si))
         # Depth-first search for a chain of constrained edges from P to Q
         # through vertices on the segment, with strict progress along it.
         # Exact vertices are tried before within-tolerance ones; with
@@ -717,7 +718,7 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
         # off the one found is fine if both ends are on (or end) one segment.
         return any(
             all(v in (P, Q) or on(v)[0] for v in (a, b)) and {a, b} != {P, Q} or {a, b} == {P, Q}
-            for P, Q, on in segment_tests
+            for P, Q, on, _ in segment_tests
         )
 
     spurious = [
@@ -729,8 +730,9 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
 
     # Steiner vertices
     sprob: list[str] = []
-    for w in range(n, N):
-        sl = steiner_segs.get(w, [])
+
+    def rounded_intersection_of_a_pair(w: int, sl: list[int]) -> tuple[bool, bool]:
+        """(some pair of sl is not parallel, some pair's rounded intersection is w, or an artifact)."""
         pairs_ok = False
         nonparallel = False
         for i in range(len(sl)):
@@ -749,6 +751,24 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner):
                     break
             if pairs_ok or (i > 30):
                 break
+        return nonparallel, pairs_ok
+
+    for w in range(n, N):
+        sl = steiner_segs.get(w, [])
+        nonparallel, pairs_ok = rounded_intersection_of_a_pair(w, sl)
+        if not pairs_ok and ce_segment is not None and len(ce_segment) == len(ce):
+            # Crossings closer than the tolerance make the chains ambiguous:
+            # the chain found for a segment may pass through a neighbouring
+            # crossing vertex instead of its own. Then judge w by the input
+            # segments the triangulation itself says its constrained edges
+            # belong to, each of which w must lie on (within tolerance).
+            claimed = sorted({int(ce_segment[k]) for k in np.nonzero((ce[:, 0] == w) | (ce[:, 1] == w))[0]})
+            on_all = all(0 <= si < len(segs) for si in claimed) and all(
+                any(on(w)[0] for _, _, on, sj in segment_tests if sj == si) for si in claimed
+            )
+            if on_all and claimed != sl:
+                nonparallel, pairs_ok = rounded_intersection_of_a_pair(w, claimed)
+                sl = claimed
         if not nonparallel:
             sprob.append(f"Steiner vertex {w} {ex.xy[w].tolist()} is on the chains of only {len(sl)} input segment(s) {sl[:4]} (no crossing pair)")
         elif not pairs_ok:

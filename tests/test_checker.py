@@ -7,6 +7,7 @@ Runs WITHOUT breakline: valid results come from the ``triangle`` package
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 from fractions import Fraction
 
@@ -85,6 +86,30 @@ def test_valid_crossing_with_rounded_steiner_points():
     # within the tolerance, rejected by the strict rounding check
     C.check_cdt(pts, segs, ref, exact_steiner=False)
     assert "steiner" in _kinds(C.cdt_violations(pts, segs, ref, exact_steiner=True))
+
+
+def test_crossings_closer_than_the_tolerance():
+    # Crossings 1x3 and 2x3 of these four UTM segments are 5e-12 apart, so the
+    # tolerant chain search may route a segment through its neighbour's
+    # crossing; the Steiner check must still accept the engine's correct
+    # vertices, and reject a vertex its edges claim for the wrong pair.
+    import breakline
+
+    pts = np.array(
+        [[500000.0011, 5000000.0006], [500000.0001, 5000000.0019], [500000.0012, 5000000.0006],
+         [500000.0012, 5000000.0007], [500000.0006, 5000000.0019], [500000.0014, 5000000.0009]]
+    )
+    segs = np.array([[4, 2], [0, 3], [5, 0], [1, 2]])
+    res = breakline.triangulate(pts, segs)
+    assert len(res.vertices) == 10  # four crossings
+    C.check_cdt(pts, segs, res)
+    # Edges around vertex 8 (the 2x3 crossing) claimed for segments 1 and 3
+    # instead: 8 is not the rounded 1x3 crossing (vertex 9 is).
+    ces = np.array(res.constrained_edge_segment)
+    at8 = (res.constrained_edges[:, 0] == 8) | (res.constrained_edges[:, 1] == 8)
+    ces[at8 & (ces == 2)] = 1
+    bad = dataclasses.replace(res, constrained_edge_segment=ces)
+    assert "steiner" in _kinds(C.cdt_violations(pts, segs, bad))
 
 
 def test_exact_steiner_accepts_correctly_rounded_point():

@@ -168,5 +168,6 @@ REGRESSION_DIR = Path(__file__).resolve().parent / "regression"
 def test_regression_case(path):
     xy, segs = read_case(path)
     for order in (segs, segs[::-1], segs[:, ::-1]):  # segment order / direction must not matter
-        res = breakline.triangulate(xy, order if len(order) else None)
-        C.check_cdt(xy, order, res)
+        for engine in ("incremental", "chew"):
+            res = breakline.triangulate(xy, order if len(order) else None, engine=engine)
+            C.check_cdt(xy, order, res)
