@@ -84,7 +84,10 @@ enum class Engine {
   /// Delaunay edges the segments would cross. Graphs with crossing segments
   /// or points inside segments are first resolved exactly as kIncremental
   /// resolves them (and pay what that costs); the CDT of the resolved graph
-  /// is then built by divide and conquer.
+  /// is then built by divide and conquer. The two top levels of the
+  /// recursion run on a second core when one is free (up to four
+  /// sub-builders, always split the same way, so the output does not depend
+  /// on the core count).
   kChew,
 };
 
