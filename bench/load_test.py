@@ -370,8 +370,13 @@ def render(results: dict[str, Any]) -> str:
         "~0.02 ms. Everything but the C++ holds the GIL, so one process tops out near 700-750 requests/s "
         "and 16 clients queue on it; two processes (`--workers 2`) use the second core. Full collections of "
         "Python's cyclic GC paused the server 40-60 ms every few thousand requests (measured with gc "
-        "callbacks) until the server froze its start-up objects (`gc.freeze()`); that was the p99. Runs on "
-        "this VM vary: p99 at 16 clients with `--workers 2` ranged 29-66 ms over five 8 s runs.\n"
+        "callbacks) until the server froze its start-up objects (`gc.freeze()`). What is left of the tail is "
+        "the machine: this VM stalls every process for 10-80 ms about twice a second (a C++ loop doing "
+        "nothing but random reads of a 100-900 MB array sees 22-27 stalls over 5 ms in 6 s, worst 42-83 ms; "
+        "a pure arithmetic loop 6, worst 21 ms; the server's slow requests come in bursts where all 16 "
+        "connections stall at once, 0.5 s apart), and every request in flight during a stall is late. So "
+        "p99 at 16 clients with `--workers 2` varies from run to run: 29-66 ms over five 8 s runs, 44-88 ms "
+        "over three 10 s runs (p90 stays at 20-30 ms).\n"
     )
     lines.append(END)
     return "\n".join(lines) + "\n"
