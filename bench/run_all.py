@@ -29,7 +29,8 @@ from bench.run_one import TOOLS
 REPO = Path(__file__).resolve().parent.parent
 
 TOOL_LABELS = {
-    "breakline": "breakline",
+    "breakline": "breakline (default, `engine=\"auto\"`)",
+    "breakline-incremental": "breakline `engine=\"incremental\"`",
     "breakline-chew": "breakline `engine=\"chew\"`",
     "triangle": "Triangle (`pcQ`)",
     "cgal": "CGAL CDT_2",
@@ -303,7 +304,9 @@ def _adversarial_series(results: dict, tools: list[str]) -> list[str]:
         out.append(f"| {TOOL_LABELS.get(tool, tool)} | " + " | ".join(cells) + " |")
     last = f"adversarial_{ms[-1]}"
     chew = results[last].get("breakline-chew", {}).get("seconds_median")
-    peers = {t: results[last].get(t, {}).get("seconds_median") for t in ("breakline", "triangle", "cgal")}
+    peers = {
+        t: results[last].get(t, {}).get("seconds_median") for t in ("breakline-incremental", "triangle", "cgal")
+    }
     said = [f"{TOOL_LABELS[t]} {v / chew:.0f}×" for t, v in peers.items() if chew and v]
     if said:
         out.append("")

@@ -2,7 +2,8 @@
 
     python -m bench.run_one TOOL INPUT
 
-TOOL is one of ``breakline``, ``breakline-chew``, ``triangle``, ``cgal``; INPUT a name from
+TOOL is one of ``breakline``, ``breakline-incremental``, ``breakline-chew``, ``triangle``,
+``cgal``; INPUT a name from
 ``bench.inputs.INPUTS``. Prints one JSON object on stdout:
 
 * ``seconds``            wall time of the timed region (perf_counter)
@@ -24,8 +25,9 @@ exits with status 2 (not importable) or 1 (failed).
 
 What is timed, per tool:
 
-* breakline: ``breakline.triangulate(points, segments)`` on the numpy arrays;
-  breakline-chew: the same with ``engine="chew"``.
+* breakline: ``breakline.triangulate(points, segments)`` on the numpy arrays
+  (the default engine, ``"auto"``); breakline-incremental and breakline-chew:
+  the same with ``engine="incremental"`` / ``engine="chew"``.
 * triangle:  ``triangle.triangulate({...}, "pcQ")`` (CDT of the convex hull).
   Duplicate points are merged and segments remapped *before* timing.
 * cgal:      ``Constrained_Delaunay_triangulation_2.insert(list_of_Point_2)``
@@ -51,7 +53,7 @@ import numpy as np
 
 from bench import inputs as bench_inputs
 
-TOOLS = ("breakline", "breakline-chew", "triangle", "cgal")
+TOOLS = ("breakline", "breakline-incremental", "breakline-chew", "triangle", "cgal")
 
 
 class ToolUnavailable(Exception):
@@ -92,7 +94,7 @@ def _dedupe(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def prepare_breakline(
-    points: np.ndarray, segments: np.ndarray, engine: str = "incremental"
+    points: np.ndarray, segments: np.ndarray, engine: str | None = None
 ) -> tuple[Callable[[], dict], dict]:
     try:
         import breakline
@@ -103,7 +105,7 @@ def prepare_breakline(
     version = getattr(breakline, "__version__", None)
 
     def run() -> dict:
-        res = breakline.triangulate(points, segments, engine=engine)
+        res = breakline.triangulate(points, segments, **({} if engine is None else {"engine": engine}))
         return _output_sizes(res)
 
     return run, {"tool_version": version}
@@ -200,6 +202,7 @@ def _dist_version(dist: str) -> str | None:
 
 PREPARE = {
     "breakline": prepare_breakline,
+    "breakline-incremental": lambda points, segments: prepare_breakline(points, segments, engine="incremental"),
     "breakline-chew": lambda points, segments: prepare_breakline(points, segments, engine="chew"),
     "triangle": prepare_triangle,
     "cgal": prepare_cgal,

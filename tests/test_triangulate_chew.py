@@ -114,10 +114,30 @@ def test_nested_constraints_that_every_delaunay_edge_crosses():
     rows = [np.column_stack([np.sort(rng.uniform(0, 1000, m)), np.full(m, y)]) for y in (1.0, -1.0)]
     pts = np.concatenate([ends, *rows])
     segs = np.column_stack([2 * np.arange(m), 2 * np.arange(m) + 1])
-    a = breakline.triangulate(pts, segs)
+    a = breakline.triangulate(pts, segs, engine="incremental")
     b = chew(pts, segs)
     C.check_cdt(pts, segs, b)
     assert edge_set(a) == edge_set(b)
+    # the default, "auto", sees the segments cross far more than 2 (n + m)
+    # Delaunay edges and starts over with divide and conquer
+    c = breakline.triangulate(pts, segs)
+    assert (a.engine, b.engine, c.engine) == ("incremental", "chew", "chew")
+    assert edge_set(c) == edge_set(a)
+
+
+def test_auto_stays_incremental_on_terrain_like_input():
+    rng = np.random.default_rng(12)
+    pts = rng.random((5000, 2)) * 1000.0
+    # 40 breaklines of 30 short segments each (neighbouring vertices 3 m apart)
+    lines = [np.column_stack([100 + 3.0 * np.arange(30), np.full(30, 20.0 * k + 7) + rng.random(30)]) for k in range(40)]
+    first = len(pts)
+    pts = np.concatenate([pts, *lines])
+    segs = np.array([[first + 30 * k + i, first + 30 * k + i + 1] for k in range(40) for i in range(29)])
+    auto = breakline.triangulate(pts, segs)
+    inc = breakline.triangulate(pts, segs, engine="incremental")
+    assert auto.engine == "incremental"
+    assert np.array_equal(auto.triangles, inc.triangles)
+    C.check_cdt(pts, segs, auto)
 
 
 def test_huge_and_tiny_coordinates():

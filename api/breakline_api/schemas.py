@@ -225,7 +225,7 @@ class BuildOptions(BaseModel):
     crossing_tolerance: float = Field(default=1e-3, ge=0)
     shore_distance: float | None = Field(default=None, ge=0)
     max_edge_length: float | None = Field(default=None, gt=0)
-    engine: Literal["incremental", "chew"] = "incremental"
+    engine: Literal["auto", "incremental", "chew"] = "auto"
 
 
 class BuildParams(BaseModel):

@@ -38,21 +38,25 @@ using blpy::ValuesIn;
 nb::dict triangulate(PointsIn points, std::optional<ValuesIn> z, EdgesIn segments,
                      const std::string& engine) {
   blcore::Engine which;
-  if (engine == "incremental") {
+  if (engine == "auto") {
+    which = blcore::Engine::kAuto;
+  } else if (engine == "incremental") {
     which = blcore::Engine::kIncremental;
   } else if (engine == "chew") {
     which = blcore::Engine::kChew;
   } else {
-    throw nb::value_error(("unknown engine '" + engine + "' (use 'incremental' or 'chew')").c_str());
+    throw nb::value_error(
+        ("unknown engine '" + engine + "' (use 'auto', 'incremental' or 'chew')").c_str());
   }
   const std::span<const blcore::Vec2> pts = blpy::points(points);
   const std::span<const double> zs = z ? blpy::values(*z) : std::span<const double>{};
   const std::span<const std::array<Index, 2>> segs = blpy::pairs(segments);
 
   blcore::CdtResult r;
+  blcore::Engine used = which;
   {
     nb::gil_scoped_release unlocked;
-    r = blcore::triangulate(pts, zs, segs, which);
+    r = blcore::triangulate(pts, zs, segs, which, &used);
   }
   std::vector<Index> crossing_vertex;
   std::vector<std::array<Index, 2>> crossing_segments;
@@ -74,6 +78,7 @@ nb::dict triangulate(PointsIn points, std::optional<ValuesIn> z, EdgesIn segment
   out["crossing_vertex"] = column<Index>(std::move(crossing_vertex));
   out["crossing_segments"] = table<Index>(std::move(crossing_segments), 2);
   out["crossing_z"] = table<double>(std::move(crossing_z), 2);
+  out["engine"] = used == blcore::Engine::kChew ? "chew" : "incremental";
   return out;
 }
 
@@ -92,7 +97,7 @@ nb::object spatial_order(PointsIn points) {
 NB_MODULE(_core, m) {
   m.doc() = "Breakline's C++ constrained Delaunay triangulation core (blcore).";
   m.def("triangulate", &triangulate, nb::arg("points"), nb::arg("z").none(),
-        nb::arg("segments"), nb::arg("engine") = "incremental",
+        nb::arg("segments"), nb::arg("engine") = "auto",
         "Constrained Delaunay triangulation. points: (n, 2) float64 C-contiguous; "
         "z: (n,) float64 or None; segments: (m, 2) int32. Returns a dict of arrays; "
         "see breakline.triangulate for their meaning. Raises ValueError on bad input.");

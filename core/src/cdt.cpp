@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -121,10 +122,11 @@ void export_triangles(const detail::Mesh& mesh, const detail::ConstraintInserter
   }
 }
 
-}  // namespace
-
-CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
-                      std::span<const std::array<Index, 2>> segments) {
+// The incremental engine; throws detail::CrossingLimitExceeded once the
+// segments have crossed more than crossing_limit Delaunay edges.
+CdtResult triangulate_incremental(std::span<const Vec2> points, std::span<const double> z,
+                                  std::span<const std::array<Index, 2>> segments,
+                                  size_t crossing_limit) {
   validate(points, z, segments);
   CdtResult out;
   out.vertices.assign(points.begin(), points.end());
@@ -194,7 +196,8 @@ CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
     internal_segments[s] = {internal[static_cast<size_t>(segments[s][0])],
                             internal[static_cast<size_t>(segments[s][1])]};
   }
-  detail::ConstraintInserter constraints(mesh, sorted_z, internal_segments, canonical);
+  detail::ConstraintInserter constraints(mesh, sorted_z, internal_segments, canonical,
+                                         crossing_limit);
   for (size_t s = 0; s < segments.size(); ++s) constraints.insert(static_cast<Index>(s));
 
   // Back to the caller's numbering; vertices created at crossings keep
@@ -213,9 +216,34 @@ CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
   return out;
 }
 
+}  // namespace
+
 CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
-                      std::span<const std::array<Index, 2>> segments, Engine engine) {
+                      std::span<const std::array<Index, 2>> segments) {
+  return triangulate_incremental(points, z, segments, SIZE_MAX);
+}
+
+CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
+                      std::span<const std::array<Index, 2>> segments, Engine engine,
+                      Engine* used) {
+  if (used != nullptr) *used = engine;
   if (engine == Engine::kIncremental) return triangulate(points, z, segments);
+  if (engine == Engine::kAuto) {
+    // Introspective, like introsort: the incremental engine is the fastest
+    // on typical terrain, where a segment crosses a few Delaunay edges, but
+    // its flips cost the number of edges crossed, Theta(n^2) on nested
+    // constraints. Past kAutoCrossingsPerElement * (n + m) crossed edges it
+    // stops, and the divide-and-conquer engine, O(n log n) whatever the
+    // constraints, builds the CDT from scratch: at most that linear amount
+    // of work is wasted.
+    const size_t limit = kAutoCrossingsPerElement * (points.size() + segments.size());
+    try {
+      if (used != nullptr) *used = Engine::kIncremental;
+      return triangulate_incremental(points, z, segments, limit);
+    } catch (const detail::CrossingLimitExceeded&) {
+      if (used != nullptr) *used = Engine::kChew;
+    }
+  }
   validate(points, z, segments);
   CdtResult out;
   if (detail::chew::triangulate_clean(points, segments, out)) {

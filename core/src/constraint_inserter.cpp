@@ -24,14 +24,16 @@ int sign(double v) { return (v > 0) - (v < 0); }
 
 ConstraintInserter::ConstraintInserter(Mesh& mesh, std::vector<double>& z,
                                        std::span<const std::array<Index, 2>> segments,
-                                       std::span<const Index> vertex_map)
+                                       std::span<const Index> vertex_map,
+                                       size_t crossing_limit)
     : mesh_(mesh),
       z_(z),
       segments_(segments),
       vertex_map_(vertex_map),
       // Each unit of work either finishes a piece or creates a vertex; the
       // bound only guards against rounding cycles that would never end.
-      budget_(64 * (segments.size() + vertex_map.size()) + 100000) {}
+      budget_(64 * (segments.size() + vertex_map.size()) + 100000),
+      crossing_limit_(crossing_limit) {}
 
 Index ConstraintInserter::endpoint(Index segment, int k) const {
   return vertex_map_[static_cast<size_t>(
@@ -207,6 +209,8 @@ void ConstraintInserter::insert_piece(const Piece& piece) {
     cur = n;
   }
 
+  crossed_total_ += crossed.size();
+  if (crossed_total_ > crossing_limit_) throw CrossingLimitExceeded{};
   const Index last = remove_crossed_edges(a, target, crossed);
   (void)last;
   const auto [t, i] = mesh_.find_edge(a, target);

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <unordered_map>
@@ -10,6 +11,11 @@
 #include "mesh.hpp"
 
 namespace blcore::detail {
+
+/// Thrown by ConstraintInserter::insert when the edges crossed by the pieces
+/// inserted so far exceed its crossing limit (Engine::kAuto then starts over
+/// with the divide-and-conquer engine).
+struct CrossingLimitExceeded {};
 
 /// Inserts input segments one at a time, keeping the triangulation a CDT.
 ///
@@ -23,9 +29,12 @@ namespace blcore::detail {
 /// which by the flip lemma makes the result Chew's CDT (section 1).
 class ConstraintInserter {
  public:
+  /// crossing_limit: the total number of Delaunay edges the segments may
+  /// cross (each crossed edge costs a flip) before insert() throws
+  /// CrossingLimitExceeded.
   ConstraintInserter(Mesh& mesh, std::vector<double>& z,
                      std::span<const std::array<Index, 2>> segments,
-                     std::span<const Index> vertex_map);
+                     std::span<const Index> vertex_map, size_t crossing_limit = SIZE_MAX);
 
   /// Inserts input segment `s` (its endpoints through vertex_map).
   void insert(Index s);
@@ -63,6 +72,8 @@ class ConstraintInserter {
   std::vector<Piece> work_;
   std::vector<ConstraintCrossing> crossings_;
   size_t budget_;
+  size_t crossing_limit_;
+  size_t crossed_total_ = 0;
 };
 
 }  // namespace blcore::detail

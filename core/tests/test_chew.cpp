@@ -142,6 +142,33 @@ TEST_CASE(nested_constraints_every_delaunay_edge_would_cross) {
   const auto dc = blcore::triangulate(pts, {}, segs, blcore::Engine::kChew);
   CHECK_EQ(dc.triangles.size(), inc.triangles.size());
   CHECK(edges_of(inc) == edges_of(dc));
+  // Every segment crosses ~2m Delaunay edges, far past kAuto's 2 (n + m)
+  // crossed edges in all: kAuto switches to divide and conquer.
+  blcore::Engine used = blcore::Engine::kAuto;
+  const auto au = blcore::triangulate(pts, {}, segs, blcore::Engine::kAuto, &used);
+  CHECK(used == blcore::Engine::kChew);
+  CHECK(edges_of(au) == edges_of(inc));
+}
+
+TEST_CASE(auto_stays_incremental_on_short_segments) {
+  // Terrain-like: segments between near neighbours cross few edges.
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Vec2> pts;
+  std::vector<std::array<Index, 2>> segs;
+  for (int i = 0; i < 2000; ++i) pts.push_back({u(rng), u(rng)});
+  for (int k = 0; k < 20; ++k) {  // 20 polylines of 20 vertices, 0.01 apart
+    const double y = 0.05 * k + 0.01;
+    for (int i = 0; i < 20; ++i) {
+      pts.push_back({0.1 + 0.01 * i, y + 0.001 * u(rng)});
+      if (i > 0) segs.push_back({static_cast<Index>(pts.size() - 2), static_cast<Index>(pts.size() - 1)});
+    }
+  }
+  blcore::Engine used = blcore::Engine::kAuto;
+  const auto au = blcore::triangulate(pts, {}, segs, blcore::Engine::kAuto, &used);
+  CHECK(used == blcore::Engine::kIncremental);
+  const auto inc = blcore::triangulate(pts, {}, segs, blcore::Engine::kIncremental);
+  CHECK(au.triangles == inc.triangles);
 }
 
 TEST_CASE(split_builders_give_the_same_cdt_as_incremental) {

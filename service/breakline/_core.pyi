@@ -14,7 +14,7 @@ _F64 = npt.NDArray[np.float64]
 _I32 = npt.NDArray[np.int32]
 
 def triangulate(
-    points: _F64, z: _F64 | None, segments: _I32, engine: str = "incremental"
+    points: _F64, z: _F64 | None, segments: _I32, engine: str = "auto"
 ) -> dict[str, Any]:
     """CDT of (n, 2) points (optional (n,) z) and (m, 2) int32 segments.
 

@@ -84,7 +84,7 @@ def _surface(args: argparse.Namespace) -> Any:
     options: dict[str, Any] = {}
     if args.max_edge_length is not None:
         options["max_edge_length"] = args.max_edge_length
-    if args.engine != "incremental":
+    if args.engine != "auto":
         options["engine"] = args.engine
     surface = Surface.from_files(args.inputs, crs=args.crs, **options)
     if not args.quiet:
@@ -263,10 +263,11 @@ def _add_inputs(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--engine",
-        choices=("incremental", "chew"),
-        default="incremental",
-        help="CDT engine: incremental (default) or chew (divide and conquer; much faster with many long "
-        "breaklines across dense points)",
+        choices=("auto", "incremental", "chew"),
+        default="auto",
+        help="CDT engine: auto (default: incremental, switching to chew when the breaklines cross many "
+        "Delaunay edges), incremental, or chew (divide and conquer; much faster with many long breaklines "
+        "across dense points)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, warnings or summary")
 

@@ -99,9 +99,11 @@ class SurfaceOptions:
             whose outer, unconstrained edge is longer than this (x, y
             units), repeatedly. None: keep the convex hull (or boundary).
         engine: the CDT engine (see :func:`breakline.triangulate`):
-            ``"incremental"`` (default) or ``"chew"``, much faster when many
-            long breaklines run across dense points (contour-digitised
-            lines, terraces). Both give the same surface.
+            ``"auto"`` (default: incremental, or divide and conquer once the
+            breaklines cross many Delaunay edges), ``"incremental"`` or
+            ``"chew"`` (much faster when many long breaklines run across
+            dense points: contour-digitised lines, terraces). All give the
+            same surface.
     """
 
     duplicate_z: DuplicatePolicy = "mean"
@@ -109,11 +111,11 @@ class SurfaceOptions:
     crossing_tolerance: float = 1e-3
     shore_distance: float | None = None
     max_edge_length: float | None = None
-    engine: str = "incremental"
+    engine: str = "auto"
 
     def __post_init__(self) -> None:
-        if self.engine not in ("incremental", "chew"):
-            raise ValueError(f"engine must be 'incremental' or 'chew', got {self.engine!r}")
+        if self.engine not in ("auto", "incremental", "chew"):
+            raise ValueError(f"engine must be 'auto', 'incremental' or 'chew', got {self.engine!r}")
         if self.duplicate_z not in ("mean", "first", "min", "max"):
             raise ValueError(f"duplicate_z must be 'mean', 'first', 'min' or 'max', got {self.duplicate_z!r}")
         if self.crossing_z not in ("first", "mean", "error"):

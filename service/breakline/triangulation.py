@@ -46,6 +46,8 @@ class Triangulation:
         crossing_segments: (K, 2) int32, the two input segments.
         crossing_z: (K, 2) float64, z at the crossing along each of the two
             segments (linear along each input segment; 0 without z).
+        engine: the engine that built it, ``"incremental"`` or ``"chew"``
+            (``engine="auto"`` picks one).
     """
 
     vertices: npt.NDArray[np.float64]
@@ -57,6 +59,7 @@ class Triangulation:
     crossing_vertex: npt.NDArray[np.int32]
     crossing_segments: npt.NDArray[np.int32]
     crossing_z: npt.NDArray[np.float64]
+    engine: str = "incremental"
 
     @property
     def num_input_points(self) -> int:
@@ -102,7 +105,7 @@ def _as_segments(segments: npt.ArrayLike | None, n: int) -> npt.NDArray[np.int32
 def triangulate(
     points: npt.ArrayLike,
     segments: npt.ArrayLike | None = None,
-    engine: Literal["incremental", "chew"] = "incremental",
+    engine: Literal["auto", "incremental", "chew"] = "auto",
 ) -> Triangulation:
     """Constrained Delaunay triangulation of ``points`` with ``segments``.
 
@@ -110,14 +113,19 @@ def triangulate(
         points: (n, 2) or (n, 3) float64 array; a third column is z, carried
             through untouched (and interpolated at constraint crossings).
         segments: optional (m, 2) integer array of indices into ``points``.
-        engine: ``"incremental"`` (default; incremental Delaunay, then
-            constraints by flips: fastest on typical terrain) or ``"chew"``
-            (Chew's divide and conquer over vertical strips, 1989: O(n log n)
-            however many Delaunay edges the segments cross, e.g. many long
-            parallel breaklines over dense points). Both give a CDT of the
-            same graph, the same one when no four vertices are cocircular.
-            With crossing segments or points on segments, ``"chew"`` first
-            resolves them as the default engine does.
+        engine: ``"auto"`` (default), ``"incremental"`` or ``"chew"``.
+            ``"incremental"``: incremental Delaunay, then constraints by
+            flips; fastest on typical terrain, but the flips cost the number
+            of Delaunay edges a segment crosses, quadratic for many long
+            parallel breaklines over dense points. ``"chew"``: Chew's divide
+            and conquer over vertical strips (1989), O(n log n) however the
+            segments lie. ``"auto"`` runs ``"incremental"`` until the
+            segments have crossed 2 (n + m) Delaunay edges in all, then
+            starts over with ``"chew"``; ``Triangulation.engine`` says which
+            one built the result. All give a CDT of the same graph, the same
+            one when no four vertices are cocircular. With crossing segments
+            or points on segments, ``"chew"`` first resolves them as
+            ``"incremental"`` does.
 
     Returns:
         A :class:`Triangulation`. Degenerate input is normal input: fewer
@@ -150,4 +158,5 @@ def triangulate(
         crossing_vertex=r["crossing_vertex"],
         crossing_segments=r["crossing_segments"],
         crossing_z=r["crossing_z"],
+        engine=r["engine"],
     )

@@ -337,9 +337,12 @@ async def create_surface(
         float | None, Query(gt=0, allow_inf_nan=False, description="trim outer triangles with longer edges")
     ] = None,
     engine: Annotated[
-        Literal["incremental", "chew"],
-        Query(description="CDT engine; chew (divide and conquer) is much faster with many long breaklines"),
-    ] = "incremental",
+        Literal["auto", "incremental", "chew"],
+        Query(
+            description="CDT engine; auto (incremental, or divide and conquer once the breaklines cross many "
+            "Delaunay edges), incremental, or chew (divide and conquer, much faster with many long breaklines)"
+        ),
+    ] = "auto",
 ) -> SurfacePublic:
     media = (request.headers.get("content-type") or "").split(";", 1)[0].strip().lower()
     if media == MULTIPART:

@@ -19,6 +19,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -69,8 +70,8 @@ struct CdtResult {
 CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
                       std::span<const std::array<Index, 2>> segments);
 
-/// How the CDT is built; both give a CDT of the same graph (the same one
-/// when no four vertices are cocircular).
+/// How the CDT is built; every engine gives a CDT of the same graph (the
+/// same one when no four vertices are cocircular).
 enum class Engine {
   /// Incremental Delaunay insertion, then constraint insertion by flips
   /// (Sloan). Fastest on typical terrain; O(n^2) when many constraints cross
@@ -89,9 +90,21 @@ enum class Engine {
   /// sub-builders, always split the same way, so the output does not depend
   /// on the core count).
   kChew,
+  /// kIncremental while the segments cross at most kAutoCrossingsPerElement
+  /// * (n + m) Delaunay edges in all (typical terrain: a few per segment),
+  /// else kChew from scratch. As fast as kIncremental on typical input,
+  /// O(n log n) on graphs without crossings however the constraints lie.
+  kAuto,
 };
 
+/// Engine::kAuto's switch point, in crossed Delaunay edges per point plus
+/// segment.
+inline constexpr std::size_t kAutoCrossingsPerElement = 2;
+
+/// `used` (if not null) receives the engine that built the result
+/// (kIncremental or kChew for kAuto).
 CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
-                      std::span<const std::array<Index, 2>> segments, Engine engine);
+                      std::span<const std::array<Index, 2>> segments, Engine engine,
+                      Engine* used = nullptr);
 
 }  // namespace blcore
