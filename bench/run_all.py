@@ -299,22 +299,27 @@ def _adversarial_series(results: dict, tools: list[str]) -> list[str]:
     out = [
         "## Adversarial series: time per doubling\n",
         "m nested segments, 2m points (`bench/inputs.py: adversarial_nested`); every Delaunay edge between "
-        "the two rows crosses the whole stack. Seconds (median), and in brackets the ratio to the previous m.\n",
-        "| tool | " + " | ".join(f"m = {m:,}" for m in ms) + " |",
-        "| --- |" + " ---: |" * len(ms),
+        "the two rows crosses the whole stack. Seconds, and in brackets the ratio to the previous m: first "
+        "the median of the runs, then the fastest run (least touched by the VM's stalls).\n",
     ]
-    for tool in tools:
-        cells, prev = [], None
-        for m in ms:
-            r = results[f"adversarial_{m}"].get(tool, {})
-            t = r.get("seconds_median")
-            if t is None:
-                cells.append("n/a")
-                prev = None
-                continue
-            cells.append(_fmt_s(t) + (f" (×{t / prev:.2f})" if prev else ""))
-            prev = t
-        out.append(f"| {TOOL_LABELS.get(tool, tool)} | " + " | ".join(cells) + " |")
+    for stat, title in (("seconds_median", "median"), ("seconds_min", "fastest run")):
+        out += [
+            f"**{title}**\n",
+            "| tool | " + " | ".join(f"m = {m:,}" for m in ms) + " |",
+            "| --- |" + " ---: |" * len(ms),
+        ]
+        for tool in tools:
+            cells, prev = [], None
+            for m in ms:
+                t = results[f"adversarial_{m}"].get(tool, {}).get(stat)
+                if t is None:
+                    cells.append("n/a")
+                    prev = None
+                    continue
+                cells.append(_fmt_s(t) + (f" (×{t / prev:.2f})" if prev else ""))
+                prev = t
+            out.append(f"| {TOOL_LABELS.get(tool, tool)} | " + " | ".join(cells) + " |")
+        out.append("")
     last = f"adversarial_{ms[-1]}"
     chew = results[last].get("breakline-chew", {}).get("seconds_median")
     peers = {
@@ -322,8 +327,7 @@ def _adversarial_series(results: dict, tools: list[str]) -> list[str]:
     }
     said = [f"{TOOL_LABELS[t]} {v / chew:.0f}×" for t, v in peers.items() if chew and v]
     if said:
-        out.append("")
-        out.append(f"At m = {ms[-1]:,}, `engine=\"chew\"` is faster than: " + "; ".join(said) + ".\n")
+        out.append(f"At m = {ms[-1]:,} (medians), `engine=\"chew\"` is faster than: " + "; ".join(said) + ".\n")
     return out
 
 
