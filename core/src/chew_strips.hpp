@@ -1,7 +1,8 @@
 // Strips and their merge: the divide-and-conquer of Chew 1989, sections 2-5.
 //
 // A strip holds the vertices of a range of x ranks and the CDT of its
-// vertex-containing regions, in one Edges store shared by all strips. G-edges
+// vertex-containing regions, in the Edges store of its builder (one for the
+// whole recursion, but for the sub-builders of build_split). G-edges
 // that leave a strip end at infinite vertices on its sides (section 4); each
 // side keeps, bottom to top, the G-edges crossing it that the strip tracks:
 // those with an endpoint inside (half-edges) and the cross edges bounding a
@@ -83,8 +84,8 @@ class StripBuilder {
   Sites sites_;  // the finite points of graph_, and this builder's infinite vertices
   Edges edges_;
   std::span<const int> below_of_, above_of_;
-  std::vector<int> left_slot_, right_slot_;
-  std::vector<int> scratch_;  // reused by delete_non_g_edges  // per G-edge: index in a side list, or -1
+  std::vector<int> left_slot_, right_slot_;  // per G-edge: index in a side list, or -1
+  std::vector<int> scratch_;                 // reused by delete_non_g_edges
 };
 
 }  // namespace blcore::detail::chew
