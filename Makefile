@@ -25,6 +25,14 @@ CTEST_CONFIGURE := -S core -B $(CTEST_DIR) -G Ninja \
 	-DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" \
 	-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON -DBLCORE_SANITIZE=ON
+# The divide-and-conquer engine builds on two threads: its tests also run
+# under ThreadSanitizer (a separate build; TSan and ASan do not mix).
+TSAN_DIR := $(BUILD)/tsan
+TSAN_CONFIGURE := -S core -B $(TSAN_DIR) -G Ninja \
+	-DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+	-DCMAKE_CXX_FLAGS="-fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
+	-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON
 
 .PHONY: all venv install install-bench ctest pytest test run bench lint clean distclean help
 
@@ -62,6 +70,9 @@ ctest: venv
 	cmake $(CTEST_CONFIGURE)
 	cmake --build $(CTEST_DIR) -j $(JOBS)
 	ctest --test-dir $(CTEST_DIR) --output-on-failure -j $(JOBS)
+	cmake $(TSAN_CONFIGURE)
+	cmake --build $(TSAN_DIR) -j $(JOBS) --target test_chew
+	TSAN_OPTIONS="halt_on_error=1 exitcode=66" $(TSAN_DIR)/test_chew
 
 pytest: install
 	$(VPY) -m pytest
