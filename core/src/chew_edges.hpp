@@ -24,23 +24,21 @@ class Edges {
   /// Room for `half_edges` half-edges and `vertices` vertices (avoids
   /// regrowth; page faults on growth were a tenth of the run time).
   void reserve(size_t half_edges, size_t vertices) {
-    org_.reserve(half_edges);
-    onext_.reserve(half_edges);
-    oprev_.reserve(half_edges);
+    half_.reserve(half_edges);
     kind_.reserve(half_edges / 2);
     out_.reserve(vertices);
   }
   static int sym(int e) { return e ^ 1; }
-  int org(int e) const { return org_[static_cast<size_t>(e)]; }
-  int dest(int e) const { return org_[static_cast<size_t>(e ^ 1)]; }
-  int onext(int e) const { return onext_[static_cast<size_t>(e)]; }
-  int oprev(int e) const { return oprev_[static_cast<size_t>(e)]; }
+  int org(int e) const { return half_[static_cast<size_t>(e)].org; }
+  int dest(int e) const { return half_[static_cast<size_t>(e ^ 1)].org; }
+  int onext(int e) const { return half_[static_cast<size_t>(e)].onext; }
+  int oprev(int e) const { return half_[static_cast<size_t>(e)].oprev; }
   /// Next edge counter-clockwise around the face left of e.
   int lnext(int e) const { return oprev(e ^ 1); }
   EdgeKind kind(int e) const { return kind_[static_cast<size_t>(e >> 1)]; }
   void set_kind(int e, EdgeKind k) { kind_[static_cast<size_t>(e >> 1)] = k; }
-  bool alive(int e) const { return org_[static_cast<size_t>(e)] >= 0; }
-  int size() const { return static_cast<int>(org_.size()); }
+  bool alive(int e) const { return half_[static_cast<size_t>(e)].org >= 0; }
+  int size() const { return static_cast<int>(half_.size()); }
 
   /// Some half-edge leaving v, or -1.
   int out_of(int v) const {
@@ -55,19 +53,12 @@ class Edges {
       free_.pop_back();
     } else {
       e = size();
-      for (int i = 0; i < 2; ++i) {
-        org_.push_back(-1);
-        onext_.push_back(e + i);
-        oprev_.push_back(e + i);
-      }
+      half_.push_back({-1, e, e});
+      half_.push_back({-1, e + 1, e + 1});
       kind_.push_back(k);
     }
-    for (int h : {e, e ^ 1}) {
-      onext_[static_cast<size_t>(h)] = h;
-      oprev_[static_cast<size_t>(h)] = h;
-    }
-    org_[static_cast<size_t>(e)] = a;
-    org_[static_cast<size_t>(e ^ 1)] = b;
+    half_[static_cast<size_t>(e)] = {a, e, e};
+    half_[static_cast<size_t>(e ^ 1)] = {b, e ^ 1, e ^ 1};
     kind_[static_cast<size_t>(e >> 1)] = k;
     note_out(a, e);
     note_out(b, e ^ 1);
@@ -78,10 +69,10 @@ class Edges {
   /// onext(b), which joins two rings or splits one.
   void splice(int a, int b) {
     const int na = onext(a), nb = onext(b);
-    onext_[static_cast<size_t>(a)] = nb;
-    onext_[static_cast<size_t>(b)] = na;
-    oprev_[static_cast<size_t>(nb)] = a;
-    oprev_[static_cast<size_t>(na)] = b;
+    half_[static_cast<size_t>(a)].onext = nb;
+    half_[static_cast<size_t>(b)].onext = na;
+    half_[static_cast<size_t>(nb)].oprev = a;
+    half_[static_cast<size_t>(na)].oprev = b;
   }
 
   /// Puts the lone half-edge h into the ring of `after`, just after it.
@@ -96,15 +87,15 @@ class Edges {
 
   /// Moves the origin of h (already detached) to v.
   void set_org(int h, int v) {
-    org_[static_cast<size_t>(h)] = v;
+    half_[static_cast<size_t>(h)].org = v;
     note_out(v, h);
   }
 
   void remove(int e) {
     detach(e);
     detach(e ^ 1);
-    org_[static_cast<size_t>(e)] = -1;
-    org_[static_cast<size_t>(e ^ 1)] = -1;
+    half_[static_cast<size_t>(e)].org = -1;
+    half_[static_cast<size_t>(e ^ 1)].org = -1;
     free_.push_back(e & ~1);
   }
 
@@ -115,10 +106,8 @@ class Edges {
   int absorb(const Edges& other, int first_infinite, int vertex_offset) {
     const int eo = size();
     const auto vertex = [&](int v) { return v >= first_infinite ? v + vertex_offset : v; };
-    for (size_t h = 0; h < other.org_.size(); ++h) {
-      org_.push_back(vertex(other.org_[h]));  // a dead edge's -1 stays -1
-      onext_.push_back(other.onext_[h] + eo);
-      oprev_.push_back(other.oprev_[h] + eo);
+    for (const Half& h : other.half_) {
+      half_.push_back({vertex(h.org), h.onext + eo, h.oprev + eo});  // a dead edge's -1 stays -1
     }
     kind_.insert(kind_.end(), other.kind_.begin(), other.kind_.end());
     for (int f : other.free_) free_.push_back(f + eo);
@@ -149,7 +138,12 @@ class Edges {
     }
   }
 
-  std::vector<int> org_, onext_, oprev_;
+  // One record per half-edge, so that a splice or a ring step touches one
+  // cache line instead of three.
+  struct Half {
+    int org, onext, oprev;
+  };
+  std::vector<Half> half_;
   std::vector<EdgeKind> kind_;
   std::vector<int> out_;
   std::vector<int> free_;
