@@ -7,8 +7,14 @@
 #include "chew_graph.hpp"
 #include "hilbert_order.hpp"
 #include "chew_strips.hpp"
+#include "chew_threads.hpp"
 
 namespace blcore::detail::chew {
+
+namespace {
+// Below this many half-edges a thread costs more than half the export.
+constexpr int kParallelExportEdges = 1 << 15;
+}  // namespace
 
 bool triangulate_clean(std::span<const Vec2> points,
                        std::span<const std::array<Index, 2>> segments, CdtResult& out) {
@@ -63,35 +69,47 @@ bool triangulate_clean(std::span<const Vec2> points,
   StripBuilder builder(graph, below_of, above_of, 0, graph.vertex_count());
   builder.build_all();
 
-  // Export the faces with three finite vertices.
+  // Export the faces with three finite vertices, each found at its lowest
+  // half-edge, so the two halves of the edge range can be scanned at once
+  // and their faces concatenated in the order one scan would give.
   const Edges& E = builder.edges();
   const Sites& S = builder.sites();
   const auto ext = [&](int v) { return external[static_cast<size_t>(v)]; };
-  std::vector<Index> face(static_cast<size_t>(E.size()), kNoNeighbor);
-  std::vector<std::array<int, 3>> face_edges;
-  for (int e = 0; e < E.size(); ++e) {
-    if (!E.alive(e) || face[static_cast<size_t>(e)] != kNoNeighbor) continue;
-    const int e1 = E.lnext(e), e2 = E.lnext(e1);
-    if (E.lnext(e2) != e) continue;
-    const int a = E.org(e), b = E.org(e1), c = E.org(e2);
-    if (S.is_infinite(a) || S.is_infinite(b) || S.is_infinite(c)) continue;
-    if (orient2d(sorted[static_cast<size_t>(a)], sorted[static_cast<size_t>(b)],
-                 sorted[static_cast<size_t>(c)]) <= 0) {
-      throw std::logic_error("chew: a finite face is not counter-clockwise");
+  const auto faces_in = [&](int from, int to, std::vector<std::array<int, 3>>& found) {
+    for (int e = from; e < to; ++e) {
+      if (!E.alive(e)) continue;
+      const int e1 = E.lnext(e), e2 = E.lnext(e1);
+      if (E.lnext(e2) != e || e1 < e || e2 < e) continue;
+      const int a = E.org(e), b = E.org(e1), c = E.org(e2);
+      if (S.is_infinite(a) || S.is_infinite(b) || S.is_infinite(c)) continue;
+      if (orient2d(sorted[static_cast<size_t>(a)], sorted[static_cast<size_t>(b)],
+                   sorted[static_cast<size_t>(c)]) <= 0) {
+        throw std::logic_error("chew: a finite face is not counter-clockwise");
+      }
+      found.push_back({e, e1, e2});
     }
-    const auto id = static_cast<Index>(face_edges.size());
-    face[static_cast<size_t>(e)] = face[static_cast<size_t>(e1)] = face[static_cast<size_t>(e2)] = id;
-    face_edges.push_back({e, e1, e2});
+  };
+  std::vector<std::array<int, 3>> face_edges, upper;
+  const int half = E.size() / 2;
+  const bool big = E.size() >= kParallelExportEdges;
+  run_both([&] { faces_in(half, E.size(), upper); }, [&] { faces_in(0, half, face_edges); }, big);
+  face_edges.insert(face_edges.end(), upper.begin(), upper.end());
+  std::vector<Index> face(static_cast<size_t>(E.size()), kNoNeighbor);
+  for (size_t id = 0; id < face_edges.size(); ++id) {
+    for (int h : face_edges[id]) face[static_cast<size_t>(h)] = static_cast<Index>(id);
   }
-  out.triangles.clear();
-  out.neighbors.clear();
-  out.triangles.reserve(face_edges.size());
-  out.neighbors.reserve(face_edges.size());
-  for (const auto& [e, e1, e2] : face_edges) {
-    out.triangles.push_back({ext(E.org(e)), ext(E.org(e1)), ext(E.org(e2))});
+  out.triangles.resize(face_edges.size());
+  out.neighbors.resize(face_edges.size());
+  const auto fill = [&](size_t from, size_t to) {
     const auto across = [&](int h) { return face[static_cast<size_t>(Edges::sym(h))]; };
-    out.neighbors.push_back({across(e1), across(e2), across(e)});
-  }
+    for (size_t id = from; id < to; ++id) {
+      const auto& [e, e1, e2] = face_edges[id];
+      out.triangles[id] = {ext(E.org(e)), ext(E.org(e1)), ext(E.org(e2))};
+      out.neighbors[id] = {across(e1), across(e2), across(e)};
+    }
+  };
+  const size_t mid_face = face_edges.size() / 2;
+  run_both([&] { fill(mid_face, face_edges.size()); }, [&] { fill(0, mid_face); }, big);
   out.constrained_edges.clear();
   out.constrained_edge_segment.clear();
   for (const Keyed& k : keyed) {

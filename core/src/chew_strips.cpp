@@ -2,11 +2,10 @@
 #include "chew_strips.hpp"
 
 #include <algorithm>
-#include <atomic>
-#include <exception>
 #include <iterator>
 #include <stdexcept>
-#include <thread>
+
+#include "chew_threads.hpp"
 
 namespace blcore::detail::chew {
 
@@ -22,19 +21,6 @@ int& record(Crossing& c, int side) { return side == kAbove ? c.above : c.below; 
 // kSplitMinVertices is not worth a thread.
 constexpr int kSplitDepth = 2;
 constexpr int kSplitMinVertices = 8192;
-
-// Threads the builders of all calls may start, beyond the callers' own.
-std::atomic<int>& spare_threads() {
-  static std::atomic<int> spare{std::max(1, static_cast<int>(std::thread::hardware_concurrency())) - 1};
-  return spare;
-}
-
-bool take_spare_thread() {
-  int n = spare_threads().load();
-  while (n > 0 && !spare_threads().compare_exchange_weak(n, n - 1)) {
-  }
-  return n > 0;
-}
 
 }  // namespace
 
@@ -60,29 +46,9 @@ Strip StripBuilder::build_split(int lo, int hi, int depth) {
   if (depth == 0 || hi - lo < kSplitMinVertices) return build(lo, hi);
   const int mid = lo + (hi - lo) / 2;
   StripBuilder right(graph_, below_of_, above_of_, mid, hi);
-  Strip R{};
-  std::exception_ptr failure;
-  const auto build_right = [&] {
-    try {
-      R = right.build_split(mid, hi, depth - 1);
-    } catch (...) {
-      failure = std::current_exception();
-    }
-  };
-  Strip L{};
-  {
-    std::jthread worker;  // joins before L's failure, if any, leaves this scope
-    if (take_spare_thread()) {
-      worker = std::jthread([&] {
-        build_right();
-        spare_threads().fetch_add(1);
-      });
-    } else {
-      build_right();
-    }
-    L = build_split(lo, mid, depth - 1);
-  }
-  if (failure) std::rethrow_exception(failure);
+  Strip L{}, R{};
+  run_both([&] { R = right.build_split(mid, hi, depth - 1); },
+           [&] { L = build_split(lo, mid, depth - 1); });
   absorb(right, R);
   return merge(std::move(L), std::move(R));
 }
