@@ -221,26 +221,13 @@ INPUTS: dict[str, tuple[Generator, str]] = {
         "terrain survey: 1,000,000 points in 5 km x 5 km (UTM-like coordinates), "
         "500 non-crossing meandering breaklines of 80-120 vertices (~50,000 segments)",
     ),
-    "adversarial_1000": (
-        lambda m=1000: adversarial_nested(m),
-        "adversarial: 1000 nested near-horizontal segments with staggered endpoints + 2 x 1000 points above/below",
-    ),
-    "adversarial_2000": (
-        lambda m=2000: adversarial_nested(m),
-        "adversarial: 2000 nested near-horizontal segments with staggered endpoints + 2 x 2000 points above/below",
-    ),
-    "adversarial_4000": (
-        lambda m=4000: adversarial_nested(m),
-        "adversarial: 4000 nested near-horizontal segments with staggered endpoints + 2 x 4000 points above/below",
-    ),
-    "adversarial_8000": (
-        lambda m=8000: adversarial_nested(m),
-        "adversarial: 8000 nested near-horizontal segments with staggered endpoints + 2 x 8000 points above/below",
-    ),
-    "adversarial_16000": (
-        lambda m=16000: adversarial_nested(m),
-        "adversarial: 16000 nested near-horizontal segments with staggered endpoints + 2 x 16000 points above/below",
-    ),
+    **{
+        f"adversarial_{m}": (
+            lambda m=m: adversarial_nested(m),
+            f"adversarial: {m} nested near-horizontal segments with staggered endpoints + 2 x {m} points above/below",
+        )
+        for m in (1000, 2000, 4000, 8000, 16000)
+    },
 }
 
 DEFAULT_INPUTS = list(INPUTS)
