@@ -50,6 +50,25 @@ std::set<std::pair<Index, Index>> edges_of(const blcore::CdtResult& r) {
   return e;
 }
 
+// n uniform random points in the unit square, then each polyline's vertices
+// with a segment between consecutive ones.
+struct Pslg {
+  std::vector<Vec2> pts;
+  std::vector<std::array<Index, 2>> segs;
+};
+Pslg points_and_polylines(std::mt19937& rng, int n, const std::vector<std::vector<Vec2>>& lines) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Pslg g;
+  for (int i = 0; i < n; ++i) g.pts.push_back({u(rng), u(rng)});
+  for (const auto& line : lines) {
+    for (size_t i = 0; i < line.size(); ++i) {
+      g.pts.push_back(line[i]);
+      if (i > 0) g.segs.push_back({static_cast<Index>(g.pts.size() - 2), static_cast<Index>(g.pts.size() - 1)});
+    }
+  }
+  return g;
+}
+
 }  // namespace
 
 TEST_CASE(closed_form_in_circle_tests_match_the_exact_limit) {
@@ -154,16 +173,11 @@ TEST_CASE(auto_stays_incremental_on_short_segments) {
   // Terrain-like: segments between near neighbours cross few edges.
   std::mt19937 rng(31);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<Vec2> pts;
-  std::vector<std::array<Index, 2>> segs;
-  for (int i = 0; i < 2000; ++i) pts.push_back({u(rng), u(rng)});
-  for (int k = 0; k < 20; ++k) {  // 20 polylines of 20 vertices, 0.01 apart
-    const double y = 0.05 * k + 0.01;
-    for (int i = 0; i < 20; ++i) {
-      pts.push_back({0.1 + 0.01 * i, y + 0.001 * u(rng)});
-      if (i > 0) segs.push_back({static_cast<Index>(pts.size() - 2), static_cast<Index>(pts.size() - 1)});
-    }
+  std::vector<std::vector<Vec2>> lines(20);  // 20 polylines of 20 vertices, 0.01 apart
+  for (int k = 0; k < 20; ++k) {
+    for (int i = 0; i < 20; ++i) lines[k].push_back({0.1 + 0.01 * i, 0.05 * k + 0.01 + 0.001 * u(rng)});
   }
+  const auto [pts, segs] = points_and_polylines(rng, 2000, lines);
   blcore::Engine used = blcore::Engine::kAuto;
   const auto au = blcore::triangulate(pts, {}, segs, blcore::Engine::kAuto, &used);
   CHECK(used == blcore::Engine::kIncremental);
@@ -177,19 +191,15 @@ TEST_CASE(split_builders_give_the_same_cdt_as_incremental) {
   // vertices in disjoint horizontal bands (so no two segments cross).
   std::mt19937 rng(23);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<Vec2> pts;
-  std::vector<std::array<Index, 2>> segs;
-  for (int i = 0; i < 30000; ++i) pts.push_back({u(rng), u(rng)});
   const double band = 1.0 / 200;
+  std::vector<std::vector<Vec2>> lines(200);
   for (int k = 0; k < 200; ++k) {
     std::vector<double> xs(50);
     for (double& x : xs) x = u(rng);
     std::sort(xs.begin(), xs.end());
-    for (int i = 0; i < 50; ++i) {
-      pts.push_back({xs[static_cast<size_t>(i)], k * band + 0.5 * band * u(rng)});
-      if (i > 0) segs.push_back({static_cast<Index>(pts.size() - 2), static_cast<Index>(pts.size() - 1)});
-    }
+    for (double x : xs) lines[k].push_back({x, k * band + 0.5 * band * u(rng)});
   }
+  const auto [pts, segs] = points_and_polylines(rng, 30000, lines);
   const auto inc = blcore::triangulate(pts, {}, segs, blcore::Engine::kIncremental);
   const auto dc = blcore::triangulate(pts, {}, segs, blcore::Engine::kChew);
   CHECK_EQ(inc.vertices.size(), pts.size());
