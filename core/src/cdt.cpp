@@ -243,8 +243,9 @@ CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
     } catch (const detail::CrossingLimitExceeded&) {
       if (used != nullptr) *used = Engine::kChew;
     }
+  } else {
+    validate(points, z, segments);  // kAuto's incremental attempt validated already
   }
-  validate(points, z, segments);
   CdtResult out;
   if (detail::chew::triangulate_clean(points, segments, out)) {
     out.vertices.assign(points.begin(), points.end());
