@@ -375,7 +375,7 @@ def render(results: dict[str, Any]) -> str:
         "nothing but random reads of a 100-900 MB array sees 22-27 stalls over 5 ms in 6 s, worst 42-83 ms; "
         "a pure arithmetic loop 6, worst 21 ms; the server's slow requests come in bursts where all 16 "
         "connections stall at once, 0.5 s apart), and every request in flight during a stall is late. So "
-        "p99 at 16 clients with `--workers 2` varies from run to run: 29-66 ms over five 8 s runs, 44-88 ms "
+        "p99 at 16 clients with `--workers 2` varies from run to run: 29-67 ms over five 8 s runs, 44-88 ms "
         "over three 10 s runs (p90 stays at 20-30 ms).\n"
     )
     lines.append(END)
