@@ -42,6 +42,7 @@ import orjson
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 from bench import inputs as bench_inputs  # noqa: E402
+from bench.freeze_probe import FreezeProbe, overlapping  # noqa: E402
 
 BEGIN, END = "<!-- load-test:begin -->", "<!-- load-test:end -->"
 CRS = "EPSG:32633"
@@ -159,7 +160,7 @@ def run_level(
     path = f"/v1/surfaces/{sid}/elevations"
     headers = {"Content-Type": "application/json"}
     lock = threading.Lock()
-    latencies: list[float] = []
+    spans: list[tuple[float, float]] = []
     errors: list[str] = []
     count = [0]  # measured requests started (the max_requests bound)
     start_barrier = threading.Barrier(clients + 1)
@@ -190,11 +191,11 @@ def run_level(
                     err = None if ok else f"HTTP {r.status_code}"
                 except Exception as e:  # noqa: BLE001 - counted, reported
                     err = type(e).__name__
-                dt = time.perf_counter() - t0
+                t1 = time.perf_counter()
                 if measured:
                     with lock:
                         if err is None:
-                            latencies.append(dt)
+                            spans.append((t0, t1))
                         else:
                             errors.append(err)
 
@@ -207,17 +208,40 @@ def run_level(
     now = time.perf_counter()
     t_measure[0] = now + warmup
     t_stop[0] = now + warmup + duration
-    start_barrier.wait()
-    for t in threads:
-        t.join(timeout=warmup + duration + 60)
+    with FreezeProbe() as probe:
+        start_barrier.wait()
+        for t in threads:
+            t.join(timeout=warmup + duration + 60)
     # a request in flight at t_stop still counts (its latency is real); wall = until the last finished
     wall = max(time.perf_counter() - t_measure[0], 1e-9)
-    return summarize(clients, min(wall, duration + 30), latencies, errors, n_points)
+    return summarize(clients, min(wall, duration + 30), spans, errors, n_points, probe.result)
 
 
-def summarize(clients: int, wall: float, latencies: list[float], errors: list[str], n_points: int) -> dict[str, Any]:
-    """Latency percentiles (ms) and throughput of one level's measured window."""
-    lat = np.array(latencies) * 1000.0
+def _percentiles(lat_ms: np.ndarray) -> dict[str, float]:
+    return {
+        "latency_ms_p50": round(float(np.percentile(lat_ms, 50)), 2),
+        "latency_ms_p90": round(float(np.percentile(lat_ms, 90)), 2),
+        "latency_ms_p99": round(float(np.percentile(lat_ms, 99)), 2),
+        "latency_ms_max": round(float(lat_ms.max()), 2),
+    }
+
+
+def summarize(
+    clients: int,
+    wall: float,
+    spans: list[tuple[float, float]],
+    errors: list[str],
+    n_points: int,
+    probe: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Latency percentiles (ms) and throughput of one level's measured window.
+
+    ``spans`` are the (start, end) perf_counter times of the successful
+    requests; ``probe`` the freeze probe's report for the window. The
+    ``unfrozen`` figures leave out the requests a freeze overlapped: what
+    the server did while the machine ran (a diagnostic, not the target).
+    """
+    lat = np.array([b - a for a, b in spans]) * 1000.0
     n_ok = int(lat.size)
     res: dict[str, Any] = {
         "clients": clients,
@@ -228,17 +252,29 @@ def summarize(clients: int, wall: float, latencies: list[float], errors: list[st
         "points_per_request": n_points,
     }
     if n_ok:
+        res.update(_percentiles(lat))
         res.update(
             {
-                "latency_ms_p50": round(float(np.percentile(lat, 50)), 2),
-                "latency_ms_p90": round(float(np.percentile(lat, 90)), 2),
-                "latency_ms_p99": round(float(np.percentile(lat, 99)), 2),
-                "latency_ms_max": round(float(lat.max()), 2),
                 "latency_ms_mean": round(float(lat.mean()), 2),
                 "requests_per_s": round(n_ok / wall, 1),
                 "points_per_s": round(n_ok * n_points / wall, 0),
             }
         )
+    if probe is not None:
+        t0, t1 = spans[0][0] if spans else 0.0, spans[-1][1] if spans else 0.0
+        freezes = sorted(f for f in probe["freezes"] if f[1] > t0 and f[0] < t1)
+        gaps_ms = [(b - a) * 1000.0 for a, b in freezes]
+        hit = np.array(overlapping(spans, freezes), dtype=bool)
+        res["freezes"] = {
+            "realtime_probe": probe["realtime"],
+            "threshold_ms": probe["threshold_ms"],
+            "count": len(freezes),
+            "frozen_ms": round(sum(gaps_ms), 1),
+            "worst_ms": round(max(gaps_ms), 1) if gaps_ms else 0.0,
+            "requests_overlapped": int(hit.sum()),
+        }
+        if n_ok and (~hit).any():
+            res["unfrozen"] = _percentiles(lat[~hit])
     return res
 
 
@@ -260,7 +296,7 @@ async def _raw_level(
         f"Content-Length: {len(b)}\r\n\r\n".encode() + b
         for b in bodies
     ]
-    latencies: list[float] = []
+    spans: list[tuple[float, float]] = []
     errors: list[str] = []
     t_measure = time.perf_counter() + warmup
     t_stop = t_measure + duration
@@ -294,18 +330,19 @@ async def _raw_level(
                     err = None if ok else f"HTTP {status}"
                 except Exception as e:  # noqa: BLE001 - counted, reported
                     err = type(e).__name__
-                dt = time.perf_counter() - t0
+                t1 = time.perf_counter()
                 i += clients
                 if measured:
-                    (latencies.append(dt) if err is None else errors.append(err))
+                    (spans.append((t0, t1)) if err is None else errors.append(err))
                 if err is not None and not err.startswith("HTTP"):
                     return  # the connection is broken
         finally:
             writer.close()
 
-    await asyncio.gather(*(one(k) for k in range(clients)))
+    with FreezeProbe() as probe:
+        await asyncio.gather(*(one(k) for k in range(clients)))
     wall = max(time.perf_counter() - t_measure, 1e-9)
-    return summarize(clients, min(wall, duration + 30), latencies, errors, n_points)
+    return summarize(clients, min(wall, duration + 30), spans, errors, n_points, probe.result)
 
 
 def run_level_raw(*args: Any) -> dict[str, Any]:
@@ -314,17 +351,22 @@ def run_level_raw(*args: Any) -> dict[str, Any]:
 
 def _level_rows(levels: list[dict[str, Any]]) -> list[str]:
     rows = [
-        "| clients | requests | errors | p50 (ms) | p90 (ms) | p99 (ms) | max (ms) | requests/s | points/s |",
-        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| clients | requests | errors | p50 (ms) | p90 (ms) | p99 (ms) | max (ms) | requests/s | points/s "
+        "| machine frozen (ms, times) | requests a freeze overlapped | p99 of the others (ms) |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in levels:
         if not r["requests"]:
-            rows.append(f"| {r['clients']} | 0 | {r['errors']} | | | | | | |")
+            rows.append(f"| {r['clients']} | 0 | {r['errors']} | | | | | | | | | |")
             continue
+        f = r.get("freezes")
+        frozen = f"{f['frozen_ms']:.0f} ({f['count']})" if f else "n/a"
+        hit = f"{f['requests_overlapped']:,} ({100 * f['requests_overlapped'] / r['requests']:.1f}%)" if f else "n/a"
+        clean = f"{r['unfrozen']['latency_ms_p99']:.1f}" if "unfrozen" in r else "n/a"
         rows.append(
             f"| {r['clients']} | {r['requests']:,} | {r['errors']} | {r['latency_ms_p50']:.1f} | "
             f"{r['latency_ms_p90']:.1f} | {r['latency_ms_p99']:.1f} | {r['latency_ms_max']:.1f} | "
-            f"{r['requests_per_s']:.0f} | {r['points_per_s']:,.0f} |"
+            f"{r['requests_per_s']:.0f} | {r['points_per_s']:,.0f} | {frozen} | {hit} | {clean} |"
         )
     return rows
 
@@ -371,12 +413,14 @@ def render(results: dict[str, Any]) -> str:
         "and 16 clients queue on it; two processes (`--workers 2`) use the second core. Full collections of "
         "Python's cyclic GC paused the server 40-60 ms every few thousand requests (measured with gc "
         "callbacks) until the server froze its start-up objects (`gc.freeze()`). What is left of the tail is "
-        "the machine: this VM stalls every process for 10-80 ms about twice a second (a C++ loop doing "
-        "nothing but random reads of a 100-900 MB array sees 22-27 stalls over 5 ms in 6 s, worst 42-83 ms; "
-        "a pure arithmetic loop 6, worst 21 ms; the server's slow requests come in bursts where all 16 "
-        "connections stall at once, 0.5 s apart), and every request in flight during a stall is late. So "
-        "p99 at 16 clients with `--workers 2` varies from run to run: 29-67 ms over five 8 s runs, 44-88 ms "
-        "over three 10 s runs (p90 stays at 20-30 ms).\n"
+        "the machine. This VM (a Firecracker microVM) stops running anything at all, for 4 to over 100 ms, "
+        "several times a second, and every request in flight then is late. `bench/freeze_probe.py` measures "
+        "that during every level: a process at real-time priority (SCHED_FIFO) sleeps 1 ms at a time, and a "
+        "wake-up more than 4 ms late means nothing ran (with real-time priority no other process can delay "
+        "it). 'machine frozen' is the time lost that way in the measured window; 'p99 of the others' is p99 "
+        "over the requests that no freeze overlapped, i.e. what the server does while the machine runs. That "
+        "is a diagnostic, not the target (the target is p99 of all requests), and it still carries the "
+        "freezes' after-effects: a request that starts just after a freeze waits for the backlog it left.\n"
     )
     lines.append(END)
     return "\n".join(lines) + "\n"
