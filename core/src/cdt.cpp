@@ -122,6 +122,30 @@ void export_triangles(const detail::Mesh& mesh, const detail::ConstraintInserter
   }
 }
 
+// kAuto's census, before any flip: walks a sample of kCensusSegments
+// evenly spaced segments through the Delaunay triangulation, counting the
+// edges they cross, and throws detail::CrossingLimitExceeded if the count,
+// scaled to all segments, is over the limit. On nested constraints the
+// first sampled segment already crosses O(m) edges, so the switch to kChew
+// costs one walk instead of the flips of the first few segments (the
+// insertion keeps its own limit, which is what bounds the wasted work when
+// the sample misses the crowded part). Typical terrain: about 1% of the
+// flips' work (the sample is a fiftieth of the segments on terrain_1e6).
+constexpr size_t kCensusSegments = 1024;
+
+void census(detail::Mesh& mesh, std::vector<double>& z,
+            std::span<const std::array<Index, 2>> segments, std::span<const Index> vertex_map,
+            size_t crossing_limit) {
+  const size_t m = segments.size();
+  if (m == 0) return;
+  const size_t stride = (m + kCensusSegments - 1) / kCensusSegments;
+  const size_t sampled = (m + stride - 1) / stride;
+  // crossing_limit * sampled / m, without overflow
+  const size_t scaled = crossing_limit / m * sampled + crossing_limit % m * sampled / m;
+  detail::ConstraintInserter walker(mesh, z, segments, vertex_map, scaled, /*count_only=*/true);
+  for (size_t s = 0; s < m; s += stride) walker.insert(static_cast<Index>(s));
+}
+
 // The incremental engine; throws detail::CrossingLimitExceeded once the
 // segments have crossed more than crossing_limit Delaunay edges.
 CdtResult triangulate_incremental(std::span<const Vec2> points, std::span<const double> z,
@@ -195,6 +219,9 @@ CdtResult triangulate_incremental(std::span<const Vec2> points, std::span<const 
   for (size_t s = 0; s < segments.size(); ++s) {
     internal_segments[s] = {internal[static_cast<size_t>(segments[s][0])],
                             internal[static_cast<size_t>(segments[s][1])]};
+  }
+  if (crossing_limit != SIZE_MAX) {
+    census(mesh, sorted_z, internal_segments, canonical, crossing_limit);
   }
   detail::ConstraintInserter constraints(mesh, sorted_z, internal_segments, canonical,
                                          crossing_limit);

@@ -25,7 +25,7 @@ int sign(double v) { return (v > 0) - (v < 0); }
 ConstraintInserter::ConstraintInserter(Mesh& mesh, std::vector<double>& z,
                                        std::span<const std::array<Index, 2>> segments,
                                        std::span<const Index> vertex_map,
-                                       size_t crossing_limit)
+                                       size_t crossing_limit, bool count_only)
     : mesh_(mesh),
       z_(z),
       segments_(segments),
@@ -33,7 +33,8 @@ ConstraintInserter::ConstraintInserter(Mesh& mesh, std::vector<double>& z,
       // Each unit of work either finishes a piece or creates a vertex; the
       // bound only guards against rounding cycles that would never end.
       budget_(64 * (segments.size() + vertex_map.size()) + 100000),
-      crossing_limit_(crossing_limit) {}
+      crossing_limit_(crossing_limit),
+      count_only_(count_only) {}
 
 Index ConstraintInserter::endpoint(Index segment, int k) const {
   return vertex_map_[static_cast<size_t>(
@@ -72,6 +73,7 @@ Index ConstraintInserter::segment_of(Index a, Index b) const {
 }
 
 void ConstraintInserter::mark(Index t, int i, Index segment) {
+  if (count_only_) return;
   const Triangle& T = mesh_.tris[static_cast<size_t>(t)];
   if (T.constrained(i)) return;  // overlapping constraints merge
   mesh_.set_constrained_edge(t, i, true);
@@ -211,6 +213,10 @@ void ConstraintInserter::insert_piece(const Piece& piece) {
 
   crossed_total_ += crossed.size();
   if (crossed_total_ > crossing_limit_) throw CrossingLimitExceeded{};
+  if (count_only_) {  // the walk has found where this piece ends: go on from there
+    if (target != b) work_.push_back({target, b, piece.segment});
+    return;
+  }
   const Index last = remove_crossed_edges(a, target, crossed);
   (void)last;
   const auto [t, i] = mesh_.find_edge(a, target);

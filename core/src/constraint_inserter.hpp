@@ -31,10 +31,13 @@ class ConstraintInserter {
  public:
   /// crossing_limit: the total number of Delaunay edges the segments may
   /// cross (each crossed edge costs a flip) before insert() throws
-  /// CrossingLimitExceeded.
+  /// CrossingLimitExceeded. count_only: walk the segments and count the
+  /// edges they cross, but change nothing (no flips, no marks); for a
+  /// triangulation with no constrained edges yet (Engine::kAuto's census).
   ConstraintInserter(Mesh& mesh, std::vector<double>& z,
                      std::span<const std::array<Index, 2>> segments,
-                     std::span<const Index> vertex_map, size_t crossing_limit = SIZE_MAX);
+                     std::span<const Index> vertex_map, size_t crossing_limit = SIZE_MAX,
+                     bool count_only = false);
 
   /// Inserts input segment `s` (its endpoints through vertex_map).
   void insert(Index s);
@@ -74,6 +77,7 @@ class ConstraintInserter {
   size_t budget_;
   size_t crossing_limit_;
   size_t crossed_total_ = 0;
+  bool count_only_;
 };
 
 }  // namespace blcore::detail

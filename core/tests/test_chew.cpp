@@ -185,6 +185,28 @@ TEST_CASE(auto_stays_incremental_on_short_segments) {
   CHECK(au.triangles == inc.triangles);
 }
 
+TEST_CASE(auto_census_decides_before_any_flip) {
+  // kAuto first walks (a sample of) the segments through the Delaunay
+  // triangulation without flipping. Ten copies of one long segment: the
+  // insertion crosses its ~1000 edges once (the copies find the edge made),
+  // under the limit of 2 (n + m) = 2020; the census counts all ten walks,
+  // ~10,000, and so switches to divide and conquer.
+  std::vector<Vec2> pts{{-1.0, 0.0}, {1001.0, 0.0}};
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> x(0.0, 1000.0);
+  for (double y : {1.0, -1.0}) {
+    for (int i = 0; i < 499; ++i) pts.push_back({x(rng), y});
+  }
+  const std::vector<std::array<Index, 2>> one{{0, 1}};
+  blcore::Engine used = blcore::Engine::kAuto;
+  const auto single = blcore::triangulate(pts, {}, one, blcore::Engine::kAuto, &used);
+  CHECK(used == blcore::Engine::kIncremental);
+  const std::vector<std::array<Index, 2>> copies(10, {0, 1});
+  const auto au = blcore::triangulate(pts, {}, copies, blcore::Engine::kAuto, &used);
+  CHECK(used == blcore::Engine::kChew);
+  CHECK(edges_of(au) == edges_of(single));
+}
+
 TEST_CASE(split_builders_give_the_same_cdt_as_incremental) {
   // Big enough for the top two levels to run in sub-builders (on other
   // cores when spare): 30,000 random points and 200 polylines of 50

@@ -120,7 +120,8 @@ def triangulate(
             parallel breaklines over dense points. ``"chew"``: Chew's divide
             and conquer over vertical strips (1989), O(n log n) however the
             segments lie. ``"auto"`` runs ``"incremental"`` until the
-            segments have crossed 2 (n + m) Delaunay edges in all, then
+            segments have crossed 2 (n + m) Delaunay edges in all (predicted
+            before any flip by walking a sample of the segments), then
             starts over with ``"chew"``; ``Triangulation.engine`` says which
             one built the result. All give a CDT of the same graph, the same
             one when no four vertices are cocircular. With crossing segments

@@ -92,8 +92,11 @@ enum class Engine {
   kChew,
   /// kIncremental while the segments cross at most kAutoCrossingsPerElement
   /// * (n + m) Delaunay edges in all (typical terrain: a few per segment),
-  /// else kChew from scratch. As fast as kIncremental on typical input,
-  /// O(n log n) on graphs without crossings however the constraints lie.
+  /// else kChew from scratch. A walk of up to 1024 evenly spaced segments
+  /// through the Delaunay triangulation, before any flip, predicts the
+  /// total; the insertion's own count is the guarantee. As fast as
+  /// kIncremental on typical input, O(n log n) on graphs without crossings
+  /// however the constraints lie.
   kAuto,
 };
 
