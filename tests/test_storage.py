@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import struct
@@ -187,3 +188,29 @@ def test_save_over_a_loaded_memory_map(valley: Surface, saved: Path) -> None:
     back = Surface.load(saved)
     back.save(saved)  # reads from the map of the file being replaced
     np.testing.assert_array_equal(Surface.load(saved).vertices, valley.vertices)
+
+
+def test_index_of_a_loaded_surface_reads_its_memory_maps(valley: Surface, saved: Path) -> None:
+    # One copy of the mesh per process is what the TinIndex used to cost; a
+    # loaded surface's index reads the read-only maps (pages shared by every
+    # worker process) and the Tin's own x, y copy instead.
+    back = Surface.load(saved)
+    index = back.tin.index
+    assert index.borrows_topology and index.borrows_vertices
+    assert not valley.tin.index.borrows_topology  # built in memory: writeable arrays, copied
+    lo, hi = valley.vertices[:, :2].min(axis=0), valley.vertices[:, :2].max(axis=0)
+    q = np.random.default_rng(5).uniform(lo, hi, (2000, 2))
+    want = valley.tin.locate(q)
+    np.testing.assert_array_equal(index.locate(q), want)
+    # The index keeps what it reads alive: the maps outlive the surface.
+    del back
+    gc.collect()
+    np.testing.assert_array_equal(index.locate(q), want)
+
+
+def test_crs_comes_back_with_its_authoritys_definition(valley: Surface, saved: Path) -> None:
+    # WKT2 keeps only the CRS's own identifier; the loaded CRS must still
+    # write the full WKT1 (LandXML exports embed it).
+    back = Surface.load(saved)
+    assert valley.crs is not None and valley.crs.to_epsg() is not None
+    assert back.crs.to_wkt("WKT1_GDAL") == valley.crs.to_wkt("WKT1_GDAL")

@@ -374,3 +374,23 @@ def test_property_kernels_agree_and_contours_are_sound(tin):
     for i in range(len(segs)):
         for j in range(i + 1, len(segs)):
             assert crossing_pairs(segs[i], segs[j]) == []
+
+
+def test_index_copies_arrays_the_caller_can_change():
+    rng = np.random.default_rng(12)
+    pts = np.column_stack([rng.random(500), rng.random(500), rng.random(500)])
+    tri = breakline.triangulate(pts)
+    xy = np.ascontiguousarray(tri.vertices[:, :2])
+    triangles, neighbors = tri.triangles.copy(), tri.neighbors.copy()
+    tin = Tin(xy, tri.vertices[:, 2], triangles, neighbors)
+    q = rng.random((1000, 2))
+    want_t, want_z = tin.locate(q), tin.interpolate_linear(q)
+    assert not tin.index.borrows_topology
+    # a read-only view of arrays that stay writeable is no promise either
+    ro = triangles.view()
+    ro.flags.writeable = False
+    assert not Tin(xy, tri.vertices[:, 2], ro, neighbors).index.borrows_topology
+    triangles[:] = triangles[::-1]  # the caller reuses its arrays
+    xy[:] = 0.5
+    np.testing.assert_array_equal(tin.locate(q), want_t)
+    np.testing.assert_array_equal(tin.interpolate_linear(q), want_z)

@@ -6,6 +6,9 @@ from a worker thread (``run_in_threadpool``), never on the event loop.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import functools
 import json
 from datetime import UTC, datetime
 from typing import Any
@@ -102,6 +105,28 @@ def build_surface(obj: Any, options: dict[str, Any]) -> Any:
                 title="Invalid GeoJSON",
             )
         return Surface.from_geojson(obj, crs=crs, **opts)
+
+
+@functools.cache
+def _malloc_trim() -> Any:
+    name = ctypes.util.find_library("c")
+    try:
+        return ctypes.CDLL(name).malloc_trim if name else None
+    except (OSError, AttributeError):  # not glibc
+        return None
+
+
+def give_back_free_memory() -> None:
+    """Return the heap's free pages to the OS (glibc's malloc_trim; a no-op elsewhere).
+
+    Call it after a build, once its temporaries are gone: the parsed body's
+    Python objects and the triangulation's buffers are freed then, but glibc
+    keeps their pages, so a worker that built a big surface would stay
+    hundreds of MB larger than one that only loaded it.
+    """
+    trim = _malloc_trim()
+    if trim is not None:
+        trim(0)
 
 
 def rebuild(source: bytes, options: dict[str, Any]) -> Any:

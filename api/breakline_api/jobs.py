@@ -793,6 +793,8 @@ def make_runners(store: Any, settings: Any, metrics: Any) -> dict[str, Runner]:
         srec = store.create(
             surface, body, {**meta, "name": name, "created": builder.rfc3339_now(), "options": options}
         )
+        del obj, surface  # the store serves the surface from its file now
+        builder.give_back_free_memory()
         return {"surface": srec.id}
 
     return {"contours": contours, "dem": dem, "build": build}

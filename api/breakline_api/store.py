@@ -273,8 +273,21 @@ class SurfaceStore:
             self._unlink(surface_id)
             raise
         self._records.put(rec)
-        self._cache.put(surface_id, surface, surface_nbytes(surface))
+        cached = self._file_backed(surface, brk) if binary else surface
+        self._cache.put(surface_id, cached, surface_nbytes(cached))
         return rec
+
+    @staticmethod
+    def _file_backed(surface: Any, brk: Path) -> Any:
+        """The surface read back from its file, whose read-only maps the OS
+        shares between worker processes (and the TIN index reads in place),
+        so this process keeps no private copy of what it built; the built
+        surface itself if that fails."""
+        try:
+            return type(surface).load(brk)
+        except Exception:
+            log.warning("surface file %s: cannot read it back; keeping the built surface", brk, exc_info=True)
+            return surface
 
     def _still_stored(self, surface_id: str) -> bool:
         """False (and the caches dropped) once the surface is deleted, by any process."""

@@ -3,7 +3,7 @@
 //
 // Inputs are read in place (C-contiguous float64 / int32, checked by
 // nanobind); the index copies the mesh, so later changes to the caller's
-// arrays do not affect it. Every kernel runs with the GIL released (the
+// arrays do not affect it, unless told to borrow arrays that cannot change. Every kernel runs with the GIL released (the
 // index is immutable, so concurrent calls from several Python threads are
 // safe). Outputs take over the C++ buffers (ndarray_out.hpp).
 #include <nanobind/nanobind.h>
@@ -39,9 +39,13 @@ using blpy::triples;
 using blpy::values;
 using blpy::ValuesIn;
 
-void init(TinIndex* self, PointsIn vertices, TrianglesIn triangles, TrianglesIn neighbors) {
+void init(TinIndex* self, PointsIn vertices, TrianglesIn triangles, TrianglesIn neighbors,
+          bool borrow_vertices, bool borrow_topology) {
+  using S = TinIndex::Storage;
   nb::gil_scoped_release unlocked;
-  new (self) TinIndex(points(vertices), triples(triangles), triples(neighbors));
+  new (self) TinIndex(points(vertices), triples(triangles), triples(neighbors),
+                      borrow_vertices ? S::kBorrow : S::kCopy,
+                      borrow_topology ? S::kBorrow : S::kCopy);
 }
 
 nb::object locate(const TinIndex& tin, PointsIn queries) {
@@ -150,13 +154,23 @@ nb::object label_regions(const TinIndex& tin, EdgesIn constrained_edges) {
 
 void bind_terrain(nb::module_& m) {
   nb::class_<TinIndex>(m, "TinIndex",
-                       "A TIN prepared for queries (copies the mesh). A point belongs to the "
+                       "A TIN prepared for queries (copies or borrows the mesh). A point belongs to the "
                        "lowest-id triangle that owns it: strictly inside, or on an inclusive "
                        "edge (boundary edges; interior edges by the top-left rule). Exact.")
-      .def("__init__", &init, nb::arg("vertices"), nb::arg("triangles"), nb::arg("neighbors"),
-           "vertices: (N, 2) float64; triangles, neighbors: (T, 3) int32, CCW, neighbor i "
-           "opposite vertex i, -1 on the boundary (holes allowed). Raises ValueError for "
-           "bad ids, non-CCW triangles or an asymmetric neighbor table.")
+      // No implicit conversion: a borrowed array must be the caller's own,
+      // not a temporary; the index keeps the arrays alive.
+      .def("__init__", &init, nb::arg("vertices").noconvert(), nb::arg("triangles").noconvert(),
+           nb::arg("neighbors").noconvert(), nb::arg("borrow_vertices") = false,
+           nb::arg("borrow_topology") = false, nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(),
+           nb::keep_alive<1, 4>(),
+           "vertices: (N, 2) float64; triangles, neighbors: (T, 3) int32, C-contiguous, CCW, "
+           "neighbor i opposite vertex i, -1 on the boundary (holes allowed). "
+           "borrow_vertices / borrow_topology: read vertices / triangles and neighbors in "
+           "place instead of copying them, only for arrays that will not change (the index "
+           "keeps them alive). Raises ValueError for bad ids, non-CCW triangles or an "
+           "asymmetric neighbor table.")
+      .def_prop_ro("borrows_vertices", &TinIndex::borrows_vertices)
+      .def_prop_ro("borrows_topology", &TinIndex::borrows_topology)
       .def_prop_ro("num_vertices", [](const TinIndex& t) { return t.vertices().size(); })
       .def_prop_ro("num_triangles", [](const TinIndex& t) { return t.triangles().size(); })
       .def("locate", &locate, nb::arg("queries"),

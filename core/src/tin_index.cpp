@@ -25,10 +25,19 @@ bool is_top_left(const Vec2& a, const Vec2& b) {
 
 TinIndex::TinIndex(std::span<const Vec2> vertices,
                    std::span<const std::array<Index, 3>> triangles,
-                   std::span<const std::array<Index, 3>> neighbors)
-    : vertices_(vertices.begin(), vertices.end()),
-      triangles_(triangles.begin(), triangles.end()),
-      neighbors_(neighbors.begin(), neighbors.end()) {
+                   std::span<const std::array<Index, 3>> neighbors, Storage vertex_storage,
+                   Storage topology_storage)
+    : vertices_(vertices), triangles_(triangles), neighbors_(neighbors) {
+  if (vertex_storage == Storage::kCopy) {
+    own_vertices_.assign(vertices.begin(), vertices.end());
+    vertices_ = own_vertices_;
+  }
+  if (topology_storage == Storage::kCopy) {
+    own_triangles_.assign(triangles.begin(), triangles.end());
+    own_neighbors_.assign(neighbors.begin(), neighbors.end());
+    triangles_ = own_triangles_;
+    neighbors_ = own_neighbors_;
+  }
   if (neighbors_.size() != triangles_.size()) {
     throw std::invalid_argument("neighbors has " + std::to_string(neighbors_.size()) +
                                 " rows, triangles has " + std::to_string(triangles_.size()));

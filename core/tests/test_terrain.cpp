@@ -213,6 +213,24 @@ TEST_CASE(locate_random_tin_matches_brute_force) {
   check_location(tin, q);
 }
 
+TEST_CASE(borrowing_index_reads_the_callers_arrays) {
+  const Mesh m = cdt(random_points(300, 13));
+  using S = TinIndex::Storage;
+  const TinIndex copy = m.index();
+  const TinIndex borrowed(m.vertices, m.triangles, m.neighbors, S::kBorrow, S::kBorrow);
+  CHECK(!copy.borrows_vertices() && !copy.borrows_topology());
+  CHECK(borrowed.borrows_vertices() && borrowed.borrows_topology());
+  CHECK(borrowed.vertices().data() == m.vertices.data());
+  CHECK(borrowed.triangles().data() == m.triangles.data());
+  CHECK(copy.triangles().data() != m.triangles.data());
+  const std::vector<Vec2> q = random_points(1000, 14, 100.0);
+  CHECK(borrowed.locate(q) == copy.locate(q));
+  // Moving an index that owns its copy keeps its spans valid.
+  TinIndex moved = m.index();
+  const TinIndex target = std::move(moved);
+  CHECK(target.locate(q) == copy.locate(q));
+}
+
 TEST_CASE(tin_rejects_invalid_meshes) {
   const std::vector<Vec2> v = {{0, 0}, {1, 0}, {0, 1}};
   const std::vector<Tri> ccw = {{0, 1, 2}}, cw = {{0, 2, 1}}, bad_id = {{0, 1, 3}};

@@ -208,6 +208,25 @@ def _read_header(path: Path) -> dict[str, Any]:
     return head
 
 
+def _with_authority(crs: Any) -> Any:
+    """The authority's own definition of ``crs`` when it is exactly that one.
+
+    WKT2 keeps the CRS's identifier but not those of its datum, ellipsoid
+    and so on, so a CRS read back from it would write a poorer WKT1 (e.g.
+    in LandXML) than the one it was saved from.
+    """
+    import pyproj
+
+    auth = crs.to_authority(min_confidence=100)
+    if auth is None:
+        return crs
+    try:
+        same = pyproj.CRS.from_authority(*auth)
+    except pyproj.exceptions.CRSError:
+        return crs
+    return same if same == crs else crs
+
+
 def load(cls: type[Surface], path: str | os.PathLike[str], verify: bool = True) -> Surface:
     """Read a surface written by :func:`save`; arrays are read-only memory maps.
 
@@ -268,6 +287,7 @@ def load(cls: type[Surface], path: str | os.PathLike[str], verify: bool = True) 
             crs = pyproj.CRS.from_wkt(head["crs"])
         except pyproj.exceptions.CRSError as e:
             raise StorageError(f"{path}: the saved CRS cannot be read by this PROJ: {e}") from e
+        crs = _with_authority(crs)
     try:
         log = ConflictLog([_conflict_from_json(c) for c in head.get("conflicts", [])])
     except (KeyError, TypeError, ValueError) as e:

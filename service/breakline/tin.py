@@ -44,6 +44,26 @@ def _table(values: npt.ArrayLike, cols: int, name: str) -> npt.NDArray[np.int32]
     return np.ascontiguousarray(arr, dtype=np.int32)
 
 
+def _own_read_only(a: np.ndarray) -> bool:
+    """True for the read-only x, y copy a Tin makes of its vertices."""
+    return a.base is None and not a.flags.writeable
+
+
+def _unchangeable(a: np.ndarray) -> bool:
+    """True iff no array or buffer can write a's memory: a and every array it
+    views are read-only, down to a read-only root (bytes, a read-only mmap)."""
+    while isinstance(a, np.ndarray):
+        if a.flags.writeable:
+            return False
+        if a.base is None:
+            return False  # owns its memory, read-only for now only: setflags(write=True) undoes it
+        a = a.base
+    try:
+        return memoryview(a).readonly  # type: ignore[arg-type]
+    except TypeError:
+        return False
+
+
 @dataclass(frozen=True, eq=False)
 class Tin:
     """A TIN: (N, 2) vertices, (N,) z, (T, 3) CCW triangles and their neighbours.
@@ -59,7 +79,10 @@ class Tin:
     _index: list[_core.TinIndex] = field(default_factory=list, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "vertices", _points(self.vertices, "vertices"))
+        xy = _points(self.vertices, "vertices")
+        if xy.base is None:  # our own copy: read-only, so the index may read it in place
+            xy.setflags(write=False)
+        object.__setattr__(self, "vertices", xy)
         z = np.ascontiguousarray(self.z, dtype=np.float64)
         if z.shape != (self.vertices.shape[0],):
             raise ValueError(f"z must have shape ({self.vertices.shape[0]},), got {z.shape}")
@@ -80,9 +103,24 @@ class Tin:
 
     @property
     def index(self) -> _core.TinIndex:
-        """The C++ location index (built on first use; O(N + T))."""
+        """The C++ location index (built on first use; O(N + T)).
+
+        It reads the arrays in place where that is safe, and copies them
+        otherwise. The vertices: when read-only (this Tin's own x, y copy is).
+        Triangles and neighbours, whose ids index memory: only when nothing
+        at all can change them, e.g. the read-only memory maps of a surface
+        opened from its file, whose pages every process then shares.
+        """
         if not self._index:
-            self._index.append(_core.TinIndex(self.vertices, self.triangles, self.neighbors))
+            self._index.append(
+                _core.TinIndex(
+                    self.vertices,
+                    self.triangles,
+                    self.neighbors,
+                    borrow_vertices=_own_read_only(self.vertices) or _unchangeable(self.vertices),
+                    borrow_topology=_unchangeable(self.triangles) and _unchangeable(self.neighbors),
+                )
+            )
         return self._index[0]
 
     def locate(self, points: npt.ArrayLike) -> npt.NDArray[np.int32]:

@@ -243,7 +243,10 @@ def _create(
     metrics.build.observe(time.perf_counter() - t0)
     name = obj.get("name") if isinstance(obj.get("name"), str) else None
     meta = builder.summary(surface)
-    return store.create(surface, body, {**meta, "name": name, "created": builder.rfc3339_now(), "options": options})
+    rec = store.create(surface, body, {**meta, "name": name, "created": builder.rfc3339_now(), "options": options})
+    del obj, surface  # the store serves the surface from its file now
+    builder.give_back_free_memory()
+    return rec
 
 
 @router.post(

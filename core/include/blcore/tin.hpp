@@ -64,14 +64,32 @@ struct Facet {
 
 class TinIndex {
  public:
-  /// Copies the mesh and builds the location grid (O(N + T) time and memory).
-  /// REQUIRES: triangles form a valid planar triangulation of their union
-  /// (no overlaps). Checked: indices in range, every triangle strictly CCW,
-  /// neighbour table symmetric (t's neighbour across edge (a, b) has t as
-  /// its neighbour across (b, a)).
+  /// What the index does with the mesh it is given.
+  enum class Storage {
+    kCopy,    ///< keeps its own copy
+    kBorrow,  ///< reads the caller's arrays, which must outlive the index
+              ///< and never change (e.g. a read-only memory map of a
+              ///< surface file, shared by every process that maps it)
+  };
+
+  /// Takes the vertices and the topology (triangles and neighbours) as
+  /// told (see Storage) and builds the location grid (O(N + T) time and
+  /// memory). REQUIRES: triangles form a valid planar
+  /// triangulation of their union (no overlaps). Checked: indices in range,
+  /// every triangle strictly CCW, neighbour table symmetric (t's neighbour
+  /// across edge (a, b) has t as its neighbour across (b, a)).
   /// @throws std::invalid_argument naming the first offending triangle.
   TinIndex(std::span<const Vec2> vertices, std::span<const std::array<Index, 3>> triangles,
-           std::span<const std::array<Index, 3>> neighbors);
+           std::span<const std::array<Index, 3>> neighbors,
+           Storage vertex_storage = Storage::kCopy, Storage topology_storage = Storage::kCopy);
+  // A copy would read the original's arrays; moving keeps them.
+  TinIndex(const TinIndex&) = delete;
+  TinIndex& operator=(const TinIndex&) = delete;
+  TinIndex(TinIndex&&) = default;
+  TinIndex& operator=(TinIndex&&) = default;
+
+  bool borrows_vertices() const { return own_vertices_.empty() && !vertices_.empty(); }
+  bool borrows_topology() const { return own_triangles_.empty() && !triangles_.empty(); }
 
   std::span<const Vec2> vertices() const { return vertices_; }
   std::span<const std::array<Index, 3>> triangles() const { return triangles_; }
@@ -124,9 +142,12 @@ class TinIndex {
   int cell_y(double y) const;
   void build_grid();
 
-  std::vector<Vec2> vertices_;
-  std::vector<std::array<Index, 3>> triangles_;
-  std::vector<std::array<Index, 3>> neighbors_;
+  // The mesh: the caller's arrays (Storage::kBorrow) or own_*.
+  std::vector<Vec2> own_vertices_;
+  std::vector<std::array<Index, 3>> own_triangles_, own_neighbors_;
+  std::span<const Vec2> vertices_;
+  std::span<const std::array<Index, 3>> triangles_;
+  std::span<const std::array<Index, 3>> neighbors_;
   Vec2 lo_{0, 0}, hi_{0, 0};  // bounding box of the triangles' vertices
   Grid grid_;
 };
