@@ -129,8 +129,8 @@ void export_triangles(const detail::Mesh& mesh, const detail::ConstraintInserter
 // first sampled segment already crosses O(m) edges, so the switch to kChew
 // costs one walk instead of the flips of the first few segments (the
 // insertion keeps its own limit, which is what bounds the wasted work when
-// the sample misses the crowded part). Typical terrain: about 1% of the
-// flips' work (the sample is a fiftieth of the segments on terrain_1e6).
+// the sample misses the crowded part). On terrain_1e6 the sample is one
+// segment in 49, and its walks make no flips.
 constexpr size_t kCensusSegments = 1024;
 
 void census(detail::Mesh& mesh, std::vector<double>& z,
