@@ -18,9 +18,12 @@ int& record(Crossing& c, int side) { return side == kAbove ? c.above : c.below; 
 
 // The top two levels of the recursion are split off (up to four
 // sub-builders): enough for the cores we run on. A split below
-// kSplitMinVertices is not worth a thread.
+// kSplitMinVertices is not worth a thread. 2048: a thread costs ~0.1 ms and
+// 2048 vertices ~3 ms of work; on the adversarial input with m = 1000 and
+// 2000 (4,000 and 8,000 vertices, under the former 8192) the build went
+// from 12.3 to 5.4 ms and from 26.2 to 14.7 ms (best of 30).
 constexpr int kSplitDepth = 2;
-constexpr int kSplitMinVertices = 8192;
+constexpr int kSplitMinVertices = 2048;
 
 }  // namespace
 
