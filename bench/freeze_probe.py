@@ -6,8 +6,8 @@ A process that asks for 1 ms sleeps, at real-time priority (SCHED_FIFO) when
 it may, and records every wake-up that comes more than ``threshold`` late:
 with real-time priority no ordinary process delays its wake-up, so a late one
 means that nothing in the VM ran (the hypervisor paused it) or the kernel did
-not schedule. It prints one JSON object on stdout when stdin closes or on
-SIGTERM: ``{"realtime": bool, "threshold_ms": t, "watched": [t0, t1], "freezes": [[start, end], ...]}``
+not schedule. It prints ``watching`` once it watches, then one JSON object on stdout
+when stdin closes or on SIGTERM: ``{"realtime": bool, "threshold_ms": t, "watched": [t0, t1], "freezes": [[start, end], ...]}``
 in ``time.perf_counter()`` seconds (CLOCK_MONOTONIC on Linux, the same clock
 in every process), each freeze being the interval between the last on-time
 wake-up and the late one.
@@ -31,8 +31,7 @@ from types import TracebackType
 from typing import Any
 
 
-def _watch(threshold: float, stop: threading.Event, freezes: list[list[float]]) -> None:
-    last = time.perf_counter()
+def _watch(threshold: float, stop: threading.Event, freezes: list[list[float]], last: float) -> None:
     while not stop.is_set():
         time.sleep(0.001)
         now = time.perf_counter()
@@ -55,8 +54,10 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     # The main thread watches; a helper thread waits for stdin to close.
     threading.Thread(target=lambda: (sys.stdin.read(), stop.set()), daemon=True).start()
-    t0 = time.perf_counter()
-    _watch(args.threshold_ms / 1000.0, stop, freezes)
+    t0 = time.perf_counter()  # a pause from here on is a gap of the watch
+    sys.stdout.write("watching\n")
+    sys.stdout.flush()
+    _watch(args.threshold_ms / 1000.0, stop, freezes, t0)
     out = {"realtime": realtime, "threshold_ms": args.threshold_ms, "watched": [t0, time.perf_counter()], "freezes": freezes}
     sys.stdout.write(json.dumps(out) + "\n")
     sys.stdout.flush()
@@ -83,7 +84,8 @@ class FreezeProbe:
             text=True,
             cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
         )
-        time.sleep(0.2)  # let it start watching
+        assert self._proc.stdout is not None
+        self._proc.stdout.readline()  # "watching" (or "" if it died: then result stays None)
         return self
 
     def __exit__(self, et: type[BaseException] | None, e: BaseException | None, tb: TracebackType | None) -> None:

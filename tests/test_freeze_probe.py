@@ -33,7 +33,7 @@ def test_probe_reports_a_pause_of_its_process() -> None:
     assert len(spanning) == 1, r["freezes"]
     start, end = spanning[0]
     assert end - start < 1.0
-    assert r["watched"][0] < start < end < r["watched"][1]
+    assert r["watched"][0] <= start < end <= r["watched"][1]
 
 
 intervals = st.lists(
