@@ -99,6 +99,36 @@ class Edges {
     free_.push_back(e & ~1);
   }
 
+  /// Removes every edge at v but those of kind kG, and leaves those in v's
+  /// ring in their order (`kept`: scratch). For a vertex about to go (step 1
+  /// of the merge): the other ends' rings are spliced as remove() does, but
+  /// v's own ring is rebuilt once instead of spliced per edge. The ids are
+  /// freed in the same order as remove() edge by edge around v would.
+  void remove_all_but_g(int v, std::vector<int>& kept) {
+    kept.clear();
+    const int first = out_of(v);
+    if (first < 0) return;
+    int e = first;
+    do {
+      const int next = onext(e);  // v's ring is only read here
+      if (kind(e) == EdgeKind::kG) {
+        kept.push_back(e);
+      } else {
+        detach(e ^ 1);
+        half_[static_cast<size_t>(e)].org = -1;
+        half_[static_cast<size_t>(e ^ 1)].org = -1;
+        free_.push_back(e & ~1);
+      }
+      e = next;
+    } while (e != first);
+    for (size_t i = 0; i < kept.size(); ++i) {
+      const int a = kept[i], b = kept[(i + 1) % kept.size()];
+      half_[static_cast<size_t>(a)].onext = b;
+      half_[static_cast<size_t>(b)].oprev = a;
+    }
+    out_[static_cast<size_t>(v)] = kept.empty() ? -1 : kept.front();
+  }
+
   /// Appends the edges of `other`: its half-edge h is h + the returned
   /// (even) offset here, and its vertex ids at or above first_infinite move
   /// up by vertex_offset (see Sites::absorb). Finite vertices keep their ids:

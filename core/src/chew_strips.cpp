@@ -144,6 +144,7 @@ Strip StripBuilder::leaf(int v) {
 
 int StripBuilder::g_edge_at(int vertex) const {
   const int first = edges_.out_of(vertex);
+  if (first < 0) throw std::logic_error("chew: infinite vertex without edges");
   int e = first;
   do {
     if (edges_.kind(e) == EdgeKind::kG) return e;
@@ -152,17 +153,6 @@ int StripBuilder::g_edge_at(int vertex) const {
   throw std::logic_error("chew: infinite vertex without its G-edge");
 }
 
-void StripBuilder::delete_non_g_edges(int vertex) {
-  std::vector<int>& doomed = scratch_;
-  doomed.clear();
-  const int first = edges_.out_of(vertex);
-  int e = first;
-  do {
-    if (edges_.kind(e) != EdgeKind::kG) doomed.push_back(e);
-    e = edges_.onext(e);
-  } while (e != first);
-  for (int d : doomed) edges_.remove(d);
-}
 
 // Section 5. Step 1 removes the infinite vertices on the shared boundary and
 // joins the pieces of each G-edge crossing it; step 2 runs the merge loop in
@@ -224,6 +214,15 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   Strip M{L.lo, R.hi, merged_side(L.left, left_slot_, true),
           merged_side(R.right, right_slot_, false)};
 
+  // Step 1, first half: the infinite vertices on the shared boundary keep
+  // only their G-edge pieces (so finding those below is one step).
+  for (std::vector<Crossing>* side : {&L.right, &R.left}) {
+    for (Crossing& c : *side) {
+      for (int v : {c.above, c.below}) {
+        if (v >= 0) edges_.remove_all_but_g(v, scratch_);
+      }
+    }
+  }
   for (Rung& r : rungs) {
     const GEdge& e = graph_.edge(r.edge);
     r.left_real = e.lo >= L.lo;
@@ -253,14 +252,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     need_r[k] = a.right_real || b.right_real || a.piece_r[kAbove] >= 0 || b.piece_r[kBelow] >= 0;
   }
 
-  // Step 1.
-  for (std::vector<Crossing>* side : {&L.right, &R.left}) {
-    for (Crossing& c : *side) {
-      for (int v : {c.above, c.below}) {
-        if (v >= 0) delete_non_g_edges(v);
-      }
-    }
-  }
+  // Step 1, second half: join the pieces of each rung.
   const auto left_end = [&](Rung& r, int s) {
     if (r.left_real) return graph_.edge(r.edge).lo;
     int& v = record(M.left[static_cast<size_t>(left_slot_[static_cast<size_t>(r.edge)])], s);

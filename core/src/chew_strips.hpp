@@ -76,7 +76,6 @@ class StripBuilder {
     return sites_.add_infinite({static_cast<std::int8_t>(sx), static_cast<std::int8_t>(sy)});
   }
   int g_edge_at(int record) const;  // the G-edge side ending at an infinite vertex
-  void delete_non_g_edges(int record);
   void zip(int base, int top_left, int top_right, int mid);
   bool clip_pocket(int start, bool right_side, int mid);
 
@@ -85,7 +84,7 @@ class StripBuilder {
   Edges edges_;
   std::span<const int> below_of_, above_of_;
   std::vector<int> left_slot_, right_slot_;  // per G-edge: index in a side list, or -1
-  std::vector<int> scratch_;                 // reused by delete_non_g_edges
+  std::vector<int> scratch_;                 // reused by Edges::remove_all_but_g
 };
 
 }  // namespace blcore::detail::chew
