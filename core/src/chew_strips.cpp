@@ -92,6 +92,7 @@ Strip StripBuilder::leaf(int v) {
   std::sort(lefts.begin(), lefts.end(), by_height);
   std::sort(rights.begin(), rights.end(), by_height);
   const auto fill_side = [&](std::vector<Crossing>& side, int sx, const std::vector<int>& own) {
+    side.reserve(own.size() + 2);  // one allocation, not one per growth
     side.push_back({below_of_[static_cast<size_t>(v)], new_infinite(sx, -1), -1});
     for (int g : own) side.push_back({g, new_infinite(sx, -1), new_infinite(sx, +1)});
     side.push_back({above_of_[static_cast<size_t>(v)], -1, new_infinite(sx, +1)});
@@ -205,9 +206,13 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
       if (crosses && slot[static_cast<size_t>(r.edge)] < 0) extra.push_back({r.edge});
     }
     std::vector<Crossing> out;
-    out.reserve(old.size() + extra.size());
-    std::merge(old.begin(), old.end(), extra.begin(), extra.end(), std::back_inserter(out),
-               [&](const Crossing& a, const Crossing& b) { return graph_.below(a.edge, b.edge); });
+    if (extra.empty()) {
+      out = std::move(old);  // the old strip's side is not used again
+    } else {
+      out.reserve(old.size() + extra.size());
+      std::merge(old.begin(), old.end(), extra.begin(), extra.end(), std::back_inserter(out),
+                 [&](const Crossing& a, const Crossing& b) { return graph_.below(a.edge, b.edge); });
+    }
     for (size_t k = 0; k < out.size(); ++k) slot[static_cast<size_t>(out[k].edge)] = static_cast<int>(k);
     return out;
   };
