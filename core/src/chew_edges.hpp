@@ -5,6 +5,7 @@
 // org(e), oprev(e) the previous one.
 #pragma once
 
+#include <cassert>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -42,7 +43,9 @@ class Edges {
 
   /// Some half-edge leaving v, or -1.
   int out_of(int v) const {
-    return static_cast<size_t>(v) < out_.size() ? out_[static_cast<size_t>(v)] : -1;
+    const int e = static_cast<size_t>(v) < out_.size() ? out_[static_cast<size_t>(v)] : -1;
+    assert(e < 0 || org(e) == v);
+    return e;
   }
 
   /// A new isolated edge a->b.
@@ -160,12 +163,13 @@ class Edges {
   }
 
  private:
+  // out_[v] is exact: detach, remove and remove_all_but_g update it, so a
+  // vertex that has an edge keeps the one it has (no load of that edge).
   void note_out(int v, int h) {
     if (static_cast<size_t>(v) >= out_.size()) out_.resize(static_cast<size_t>(v) + 1, -1);
-    if (out_[static_cast<size_t>(v)] < 0 || !alive(out_[static_cast<size_t>(v)]) ||
-        org(out_[static_cast<size_t>(v)]) != v) {
-      out_[static_cast<size_t>(v)] = h;
-    }
+    const int had = out_[static_cast<size_t>(v)];
+    assert(had < 0 || org(had) == v);  // the invariant (checked in the test builds)
+    if (had < 0) out_[static_cast<size_t>(v)] = h;
   }
 
   // One record per half-edge, so that a splice or a ring step touches one
