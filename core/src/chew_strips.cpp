@@ -154,7 +154,6 @@ int StripBuilder::g_edge_at(int vertex) const {
   throw std::logic_error("chew: infinite vertex without its G-edge");
 }
 
-
 // Section 5. Step 1 removes the infinite vertices on the shared boundary and
 // joins the pieces of each G-edge crossing it; step 2 runs the merge loop in
 // each region between consecutive crossing G-edges ("rungs").
