@@ -50,6 +50,14 @@ std::set<std::pair<Index, Index>> edges_of(const blcore::CdtResult& r) {
   return e;
 }
 
+// kAuto's result and the engine it picked.
+std::pair<blcore::CdtResult, blcore::Engine> run_auto(const std::vector<Vec2>& pts,
+                                                      const std::vector<std::array<Index, 2>>& segs) {
+  blcore::Engine used = blcore::Engine::kAuto;
+  blcore::CdtResult r = blcore::triangulate(pts, {}, segs, blcore::Engine::kAuto, &used);
+  return {std::move(r), used};
+}
+
 // n uniform random points in the unit square, then each polyline's vertices
 // with a segment between consecutive ones.
 struct Pslg {
@@ -163,8 +171,7 @@ TEST_CASE(nested_constraints_every_delaunay_edge_would_cross) {
   CHECK(edges_of(inc) == edges_of(dc));
   // Every segment crosses ~2m Delaunay edges, far past kAuto's 2 (n + m)
   // crossed edges in all: kAuto switches to divide and conquer.
-  blcore::Engine used = blcore::Engine::kAuto;
-  const auto au = blcore::triangulate(pts, {}, segs, blcore::Engine::kAuto, &used);
+  const auto [au, used] = run_auto(pts, segs);
   CHECK(used == blcore::Engine::kChew);
   CHECK(edges_of(au) == edges_of(inc));
 }
@@ -178,8 +185,7 @@ TEST_CASE(auto_stays_incremental_on_short_segments) {
     for (int i = 0; i < 20; ++i) lines[k].push_back({0.1 + 0.01 * i, 0.05 * k + 0.01 + 0.001 * u(rng)});
   }
   const auto [pts, segs] = points_and_polylines(rng, 2000, lines);
-  blcore::Engine used = blcore::Engine::kAuto;
-  const auto au = blcore::triangulate(pts, {}, segs, blcore::Engine::kAuto, &used);
+  const auto [au, used] = run_auto(pts, segs);
   CHECK(used == blcore::Engine::kIncremental);
   const auto inc = blcore::triangulate(pts, {}, segs, blcore::Engine::kIncremental);
   CHECK(au.triangles == inc.triangles);
@@ -198,11 +204,10 @@ TEST_CASE(auto_census_decides_before_any_flip) {
     for (int i = 0; i < 499; ++i) pts.push_back({x(rng), y});
   }
   const std::vector<std::array<Index, 2>> one{{0, 1}};
-  blcore::Engine used = blcore::Engine::kAuto;
-  const auto single = blcore::triangulate(pts, {}, one, blcore::Engine::kAuto, &used);
-  CHECK(used == blcore::Engine::kIncremental);
+  const auto [single, used_single] = run_auto(pts, one);
+  CHECK(used_single == blcore::Engine::kIncremental);
   const std::vector<std::array<Index, 2>> copies(10, {0, 1});
-  const auto au = blcore::triangulate(pts, {}, copies, blcore::Engine::kAuto, &used);
+  const auto [au, used] = run_auto(pts, copies);
   CHECK(used == blcore::Engine::kChew);
   CHECK(edges_of(au) == edges_of(single));
 }
