@@ -261,7 +261,9 @@ def summarize(
             }
         )
     if probe is not None:
-        t0, t1 = spans[0][0] if spans else 0.0, spans[-1][1] if spans else 0.0
+        # spans are in completion order: the window is from the earliest start to the latest end
+        t0 = min((a for a, _ in spans), default=0.0)
+        t1 = max((b for _, b in spans), default=0.0)
         freezes = sorted(f for f in probe["freezes"] if f[1] > t0 and f[0] < t1)
         gaps_ms = [(b - a) * 1000.0 for a, b in freezes]
         hit = np.array(overlapping(spans, freezes), dtype=bool)

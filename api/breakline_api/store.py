@@ -284,7 +284,8 @@ class SurfaceStore:
         so this process keeps no private copy of what it built; the built
         surface itself if that fails."""
         try:
-            return type(surface).load(brk)
+            # just written from these arrays (atomically): no need to read it all for checksums
+            return type(surface).load(brk, verify=False)
         except Exception:
             log.warning("surface file %s: cannot read it back; keeping the built surface", brk, exc_info=True)
             return surface
