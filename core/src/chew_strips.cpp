@@ -168,6 +168,9 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     int piece_r[2] = {-1, -1};      // from R's infinite vertex to the right end
     int end_l[2] = {-1, -1}, end_r[2] = {-1, -1};
     int side[2] = {-1, -1};         // the joined edge, left end -> right end
+    int rec_l[2] = {-1, -1};        // L's infinite vertex on each side, or -1
+    int rec_r[2] = {-1, -1};        // R's infinite vertex on each side, or -1
+    bool kept[2] = {false, false};  // this side's infinite vertex moved to M
   };
   static thread_local std::vector<Rung> rungs;
   rungs.clear();
@@ -218,6 +221,65 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   Strip M{L.lo, R.hi, merged_side(L.left, left_slot_, true),
           merged_side(R.right, right_slot_, false)};
 
+  for (Rung& r : rungs) {
+    const GEdge& e = graph_.edge(r.edge);
+    r.left_real = e.lo >= L.lo;
+    r.right_real = e.hi < R.hi;
+    for (int s : {kAbove, kBelow}) {
+      if (r.li >= 0) r.rec_l[s] = record(L.right[static_cast<size_t>(r.li)], s);
+      if (r.ri >= 0) r.rec_r[s] = record(R.left[static_cast<size_t>(r.ri)], s);
+    }
+  }
+  const size_t K = rungs.size();
+  // A region between rungs k and k+1 needs the merge loop if either strip
+  // has a vertex there; a strip has one iff one of the rungs has an end in
+  // it or the strip's triangulation reaches the rung from that region.
+  static thread_local std::vector<char> need_l, need_r, moved;
+  need_l.assign(K, 0);
+  need_r.assign(K, 0);
+  moved.assign(K, 0);
+  for (size_t k = 0; k + 1 < K; ++k) {
+    const Rung& a = rungs[k];
+    const Rung& b = rungs[k + 1];
+    need_l[k] = a.left_real || b.left_real || a.rec_l[kAbove] >= 0 || b.rec_l[kBelow] >= 0;
+    need_r[k] = a.right_real || b.right_real || a.rec_r[kAbove] >= 0 || b.rec_r[kBelow] >= 0;
+  }
+
+  // A region only one strip has vertices in is already triangulated there:
+  // its infinite vertices on the shared boundary sit at the same corners as
+  // those the merged strip needs on its outer side (an infinite vertex is
+  // nothing but its corner, section 4), and the other strip adds no vertex
+  // and no G-edge between the two rungs, so the merge loop would rebuild the
+  // same triangles. Those two infinite vertices move to the merged strip's
+  // outer side with their edges, and the region is left as it is.
+  const auto move_region = [&](Rung& a, Rung& b, int (Rung::*rec)[2], std::vector<Crossing>& outer,
+                               std::vector<int>& slot, std::vector<Crossing>& old_side,
+                               int Rung::*old_index) {
+    int& up = outer[static_cast<size_t>(slot[static_cast<size_t>(a.edge)])].above;
+    int& down = outer[static_cast<size_t>(slot[static_cast<size_t>(b.edge)])].below;
+    if (up >= 0 || down >= 0) throw std::logic_error("chew: moved region's outer side is taken");
+    up = (a.*rec)[kAbove];
+    down = (b.*rec)[kBelow];
+    // Off the shared boundary: step 1 must neither strip nor release them.
+    old_side[static_cast<size_t>(a.*old_index)].above = -1;
+    old_side[static_cast<size_t>(b.*old_index)].below = -1;
+    (a.*rec)[kAbove] = -1;
+    (b.*rec)[kBelow] = -1;
+    a.kept[kAbove] = true;
+    b.kept[kBelow] = true;
+  };
+  for (size_t k = 0; k + 1 < K; ++k) {
+    Rung& a = rungs[k];
+    Rung& b = rungs[k + 1];
+    if (need_l[k] && !need_r[k] && a.rec_l[kAbove] >= 0 && b.rec_l[kBelow] >= 0) {
+      move_region(a, b, &Rung::rec_l, M.right, right_slot_, L.right, &Rung::li);
+      moved[k] = 1;
+    } else if (need_r[k] && !need_l[k] && a.rec_r[kAbove] >= 0 && b.rec_r[kBelow] >= 0) {
+      move_region(a, b, &Rung::rec_r, M.left, left_slot_, R.left, &Rung::ri);
+      moved[k] = 1;
+    }
+  }
+
   // Step 1, first half: the infinite vertices on the shared boundary keep
   // only their G-edge pieces (so finding those below is one step).
   for (std::vector<Crossing>* side : {&L.right, &R.left}) {
@@ -228,32 +290,10 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     }
   }
   for (Rung& r : rungs) {
-    const GEdge& e = graph_.edge(r.edge);
-    r.left_real = e.lo >= L.lo;
-    r.right_real = e.hi < R.hi;
     for (int s : {kAbove, kBelow}) {
-      if (r.li >= 0) {
-        const int v = record(L.right[static_cast<size_t>(r.li)], s);
-        if (v >= 0) r.piece_l[s] = g_edge_at(v);
-      }
-      if (r.ri >= 0) {
-        const int v = record(R.left[static_cast<size_t>(r.ri)], s);
-        if (v >= 0) r.piece_r[s] = g_edge_at(v);
-      }
+      if (r.rec_l[s] >= 0) r.piece_l[s] = g_edge_at(r.rec_l[s]);
+      if (r.rec_r[s] >= 0) r.piece_r[s] = g_edge_at(r.rec_r[s]);
     }
-  }
-  const size_t K = rungs.size();
-  // A region between rungs k and k+1 needs the merge loop if either strip
-  // has a vertex there; a strip has one iff one of the rungs has an end in
-  // it or the strip's triangulation reaches the rung from that region.
-  static thread_local std::vector<char> need_l, need_r;
-  need_l.assign(K, 0);
-  need_r.assign(K, 0);
-  for (size_t k = 0; k + 1 < K; ++k) {
-    const Rung& a = rungs[k];
-    const Rung& b = rungs[k + 1];
-    need_l[k] = a.left_real || b.left_real || a.piece_l[kAbove] >= 0 || b.piece_l[kBelow] >= 0;
-    need_r[k] = a.right_real || b.right_real || a.piece_r[kAbove] >= 0 || b.piece_r[kBelow] >= 0;
   }
 
   // Step 1, second half: join the pieces of each rung.
@@ -275,6 +315,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
                             k > 0 && (need_l[k - 1] || need_r[k - 1])};
     const bool single = r.left_real && r.right_real;  // one edge, both sides
     for (int s : {kAbove, kBelow}) {
+      if (r.kept[s]) continue;  // its region was moved whole
       if (!needed[s] || (single && s == kBelow && needed[kAbove])) {
         if (r.piece_l[s] >= 0) edges_.remove(r.piece_l[s]);
         if (r.piece_r[s] >= 0) edges_.remove(r.piece_r[s]);
@@ -320,7 +361,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // in the region, its side of the region is the strip side between the two
   // rungs' infinite vertices.
   for (size_t k = 0; k + 1 < K; ++k) {
-    if (!need_l[k] && !need_r[k]) continue;
+    if ((!need_l[k] && !need_r[k]) || moved[k]) continue;
     Rung& a = rungs[k];
     Rung& b = rungs[k + 1];
     if (!need_l[k]) {
