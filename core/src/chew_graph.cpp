@@ -5,6 +5,7 @@
 
 #include <iterator>
 #include <set>
+#include <utility>
 
 namespace blcore::detail::chew {
 
@@ -88,16 +89,40 @@ bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) const 
     const auto upper = std::next(lower);
     return upper == status.end() || !conflict(*lower, *upper);
   };
+  // Consecutive vertices often fall in the same gap of the status (points
+  // along a breakline, rows of a survey): the last two gaps found are tried
+  // before a search. A gap is named by the edge above it (end() for none);
+  // checking both of its edges is the search's own test, so a hit is the
+  // search's answer.
+  Status::iterator recent[2] = {status.end(), status.end()};
+  const auto in_gap = [&](Status::iterator above, int v) {
+    const Order order{this};
+    return (above == status.end() || !order(*above, Probe{v})) &&
+           (above == status.begin() || order(*std::prev(above), Probe{v}));
+  };
   for (int v = 0; v < n; ++v) {
     for (int g : incident(v)) {  // edges ending here leave the status
       if (edge(g).hi != v) continue;
-      auto it = where[static_cast<size_t>(g)];
-      auto after = status.erase(it);
+      const auto it = where[static_cast<size_t>(g)];
+      for (auto& r : recent) {
+        if (r == it) r = std::next(it);  // the gap below the edge joins the one above
+      }
+      const auto after = status.erase(it);
       if (after != status.begin() && after != status.end() && !check_pair(std::prev(after))) {
         return false;
       }
     }
-    auto above = status.lower_bound(Probe{v});
+    Status::iterator above;
+    if (in_gap(recent[0], v)) {
+      above = recent[0];
+    } else if (in_gap(recent[1], v)) {
+      above = recent[1];
+      std::swap(recent[0], recent[1]);
+    } else {
+      above = status.lower_bound(Probe{v});
+      recent[1] = recent[0];
+      recent[0] = above;
+    }
     if (above != status.end()) {
       const GEdge& e = edge(*above);
       if (sites_.orient(e.lo, e.hi, v) == 0) return false;  // v inside an edge
@@ -106,8 +131,11 @@ bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) const 
     if (above != status.begin()) below_of[static_cast<size_t>(v)] = *std::prev(above);
     for (int g : incident(v)) {  // edges starting here enter it
       if (edge(g).lo != v) continue;
-      auto [it, inserted] = status.insert(g);
-      if (!inserted) return false;  // overlaps an edge from the same vertex
+      // An edge from v enters v's gap: just before `above`, unless another
+      // edge from v went in there first (then the hint is ignored).
+      const size_t before = status.size();
+      const auto it = status.insert(above, g);
+      if (status.size() == before) return false;  // overlaps an edge from the same vertex
       where[static_cast<size_t>(g)] = it;
       if (it != status.begin() && !check_pair(std::prev(it))) return false;
       if (!check_pair(it)) return false;
