@@ -250,6 +250,69 @@ bool incircle_small_integers(const double* d, double& result) {
   return true;
 }
 
+// The in-circle determinant of six doubles (the rounded differences of
+// incircle_exact), alift (bdx cdy - cdx bdy) + blift (cdx ady - adx cdy) +
+// clift (adx bdy - bdx ady), in double-double arithmetic: Dekker's exact
+// products and Knuth's TwoSum for the leading parts, one rounding for the
+// trailing ones. Stages B and C need this value only to within a small
+// multiple of u^2 times the permanent; the exact expansion of it (four
+// 4x4-term products and their sums) cost ~4,700 instructions a call, this
+// ~150.
+//
+// Error (u = 2^-53; S = |x1 y1| + |x2 y2| of a minor, L its lift, P = sum of
+// L S over the three terms, the `permanent` of incircle_exact):
+//  * minor x1 y1 - x2 y2 = (p1 + e1) - (p2 + e2) exactly, p1 - p2 = s + t
+//    exactly; s + fl(t + fl(e1 - e2)) is off by <= u |e1 - e2| + u |t + ..|
+//    <= (2 + 4u) u^2 S, since |e_i| <= u |p_i| and |t| <= u |s|;
+//  * lift likewise, off by <= (2 + 4u) u^2 L;
+//  * product (g + l)(s + r): g s exact, fl(e + fl(g r + l s)) drops l r and
+//    rounds three times: <= 5 u^2 L S (1 + 4u), plus the inputs' errors
+//    times the other factor, <= (4 + 16u) u^2 L S: <= 9.5 u^2 L S;
+//  * the sum: two exact TwoSums, then four roundings of partial sums of
+//    the trailing parts, each below 5 u P: <= 20 u^2 P.
+// Total <= 30 u^2 P; kDoubleDoubleErr doubles it. The last addition's
+// rounding keeps the sign (fl(x) = 0 iff x = 0, rounding is monotone).
+// Underflow: inside the exactness domain (above) every product is
+// error-free, as for the exact stages; kGuard covers the rest.
+constexpr double kDoubleDoubleErr = 64.0 * 0x1p-53 * 0x1p-53;
+
+struct DoubleDouble {
+  double hi, lo;
+};
+
+DoubleDouble dd_diff_of_products(double x1, double y1, double x2, double y2) {
+  double p1, e1, p2, e2, s, t;
+  X::two_product(x1, y1, p1, e1);
+  X::two_product(x2, y2, p2, e2);
+  X::two_diff(p1, p2, s, t);
+  return {s, t + (e1 - e2)};
+}
+
+DoubleDouble dd_lift(double x, double y) {
+  double q1, f1, q2, f2, g, h;
+  X::two_product(x, x, q1, f1);
+  X::two_product(y, y, q2, f2);
+  X::two_sum(q1, q2, g, h);
+  return {g, h + (f1 + f2)};
+}
+
+DoubleDouble dd_mul(DoubleDouble a, DoubleDouble b) {
+  double p, e;
+  X::two_product(a.hi, b.hi, p, e);
+  return {p, e + (a.hi * b.lo + a.lo * b.hi)};
+}
+
+double incircle_double_double(double adx, double ady, double bdx, double bdy, double cdx,
+                              double cdy) {
+  const DoubleDouble ta = dd_mul(dd_lift(adx, ady), dd_diff_of_products(bdx, cdy, cdx, bdy));
+  const DoubleDouble tb = dd_mul(dd_lift(bdx, bdy), dd_diff_of_products(cdx, ady, adx, cdy));
+  const DoubleDouble tc = dd_mul(dd_lift(cdx, cdy), dd_diff_of_products(adx, bdy, bdx, ady));
+  double s1, t1, s, t2;
+  X::two_sum(ta.hi, tb.hi, s1, t1);
+  X::two_sum(s1, tc.hi, s, t2);
+  return s + ((((t1 + t2) + ta.lo) + tb.lo) + tc.lo);
+}
+
 }  // namespace
 
 namespace detail {
@@ -298,9 +361,19 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
     const int n12 = X::sum(n1, t1, n2, t2, s12);
     return X::sum(n12, s12, n3, t3, det);
   };
+  constexpr double kGuard = 0x1p-1000;
+  const double permanent =
+      (std::fabs(bdx * cdy) + std::fabs(cdx * bdy)) * (adx * adx + ady * ady) +
+      (std::fabs(cdx * ady) + std::fabs(adx * cdy)) * (bdx * bdx + bdy * bdy) +
+      (std::fabs(adx * bdy) + std::fabs(bdx * ady)) * (cdx * cdx + cdy * cdy);
+  // The rounded-difference determinant, to within dd_err (see above).
+  const double approx_b = incircle_double_double(adx, ady, bdx, bdy, cdx, cdy);
+  const double dd_err = kDoubleDoubleErr * permanent + kGuard;
   if (adxt == 0.0 && bdxt == 0.0 && cdxt == 0.0 && adyt == 0.0 && bdyt == 0.0 &&
       cdyt == 0.0) {
-    // Differences exact: the rounded-difference determinant is the answer.
+    // Differences exact: the rounded-difference determinant is the answer;
+    // its sign is that of approx_b unless approx_b is within dd_err of 0.
+    if (std::fabs(approx_b) > dd_err) return approx_b;
     const double diffs[6] = {adx, ady, bdx, bdy, cdx, cdy};
     if (double r; incircle_small_integers(diffs, r)) return r;
     return det[rounded_difference_det() - 1];
@@ -312,6 +385,8 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
   // ten times more. Stage B is the rounded-difference determinant, off the
   // true one by at most kB * permanent; stage C adds the first-order terms
   // in the difference tails, off by at most kC * permanent + kR * |det|.
+  // Shewchuk evaluates stage B exactly; approx_b is within dd_err of it,
+  // which is added to both bounds.
   // The bounds are Shewchuk's (iccerrboundB, iccerrboundC, resulterrbound)
   // for exactly this evaluation order, with u = 2^-53; they assume no
   // underflow, which after normalize() (|coordinate| < 1) can only lose
@@ -321,20 +396,17 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
   constexpr double kB = (4.0 + 48.0 * u) * u;
   constexpr double kC = (44.0 + 576.0 * u) * u * u;
   constexpr double kR = (3.0 + 8.0 * u) * u;
-  constexpr double kGuard = 0x1p-1000;
-  const double permanent =
-      (std::fabs(bdx * cdy) + std::fabs(cdx * bdy)) * (adx * adx + ady * ady) +
-      (std::fabs(cdx * ady) + std::fabs(adx * cdy)) * (bdx * bdx + bdy * bdy) +
-      (std::fabs(adx * bdy) + std::fabs(bdx * ady)) * (cdx * cdx + cdy * cdy);
-  double approx = X::estimate(rounded_difference_det(), det);
-  if (std::fabs(approx) > kB * permanent + kGuard) return approx;
+  // approx_b stands in for the exact stage-B value: its error dd_err joins
+  // both bounds.
+  double approx = approx_b;
+  if (std::fabs(approx) > kB * permanent + dd_err) return approx;
   approx += ((adx * adx + ady * ady) * ((bdx * cdyt + cdy * bdxt) - (bdy * cdxt + cdx * bdyt)) +
              2.0 * (adx * adxt + ady * adyt) * (bdx * cdy - bdy * cdx)) +
             ((bdx * bdx + bdy * bdy) * ((cdx * adyt + ady * cdxt) - (cdy * adxt + adx * cdyt)) +
              2.0 * (bdx * bdxt + bdy * bdyt) * (cdx * ady - cdy * adx)) +
             ((cdx * cdx + cdy * cdy) * ((adx * bdyt + bdy * adxt) - (ady * bdxt + bdx * adyt)) +
              2.0 * (cdx * cdxt + cdy * cdyt) * (adx * bdy - ady * bdx));
-  if (std::fabs(approx) > kC * permanent + kR * std::fabs(approx) + kGuard) return approx;
+  if (std::fabs(approx) > kC * permanent + kR * std::fabs(approx) + dd_err) return approx;
 
   // General case, raw coordinates (4x4 determinant, Laplace along the lift
   // column):  det = |a|^2 O(b,c,d) - |b|^2 O(a,c,d) + |c|^2 O(a,b,d)

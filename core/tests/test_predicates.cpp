@@ -6,6 +6,7 @@
 // evaluated in that exact arithmetic.  No floating point is involved in the
 // oracle.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -399,6 +400,40 @@ TEST_CASE(incircle_inexact_differences_adaptive_stages_agree_with_the_oracle) {
 }
 
 // (b) algebraic contract.
+TEST_CASE(incircle_exact_differences_beyond_small_integers_agree_with_the_oracle) {
+  // Points on a dyadic grid (exact differences) spanning more than the 30
+  // bits incircle_small_integers takes, nearly or exactly cocircular: the
+  // double-double value of the determinant decides unless it is within its
+  // error bound of zero, then the exact expansion does.
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int total = 0, wrong = 0, zeros = 0;
+  const double grid = std::ldexp(1.0, -20);
+  const auto snap = [&](double v) { return std::round(v / grid) * grid; };
+  for (int trial = 0; trial < 4000; ++trial) {
+    const double cx = snap(1e3 * unit(rng)), cy = snap(1e3 * unit(rng));
+    const double r = trial % 2 ? 3e3 : 5.0 + 50.0 * unit(rng);
+    const auto on = [&](double t) { return Vec2{snap(cx + r * std::cos(t)), snap(cy + r * std::sin(t))}; };
+    const Vec2 a = on(6.28 * unit(rng)), b = on(6.28 * unit(rng)), c = on(6.28 * unit(rng));
+    Vec2 q = on(6.28 * unit(rng));
+    q.x += grid * static_cast<double>(static_cast<int>(rng() % 3) - 1);
+    // And an exactly cocircular one: a and its mirror images in the grid
+    // lines through the centre (a rectangle), shifted by one grid step.
+    const Vec2 ax{2 * cx - a.x, a.y}, axy{2 * cx - a.x, 2 * cy - a.y}, ay{a.x, 2 * cy - a.y};
+    const Vec2 nudged{ay.x, ay.y + grid * static_cast<double>(trial % 3 - 1)};
+    for (const auto& quad : {std::array<Vec2, 4>{a, b, c, q}, std::array<Vec2, 4>{a, ax, axy, nudged}}) {
+      const int truth = incircle_sign(quad[0], quad[1], quad[2], quad[3]);
+      zeros += truth == 0;
+      ++total;
+      if (sign_of(blcore::incircle(quad[0], quad[1], quad[2], quad[3])) != truth) ++wrong;
+    }
+  }
+  std::printf("  incircle, exact differences on a 2^-20 grid: %d cases, %d cocircular, %d wrong\n",
+              total, zeros, wrong);
+  CHECK(zeros > 100);
+  CHECK_EQ(wrong, 0);
+}
+
 TEST_CASE(orient_and_incircle_symmetries) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> U(-1.0, 1.0), T(-1.0, 2.0);
