@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <numeric>
 
+#include "chew_threads.hpp"
+
 namespace blcore::detail {
 
 namespace {
@@ -77,11 +79,22 @@ std::vector<Index> hilbert_order(std::span<const Vec2> points) {
 std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
   std::vector<Index> order(points.size());
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+  const auto before = [&](Index a, Index b) {
     const Vec2& p = points[static_cast<size_t>(a)];
     const Vec2& q = points[static_cast<size_t>(b)];
     return p.x != q.x ? p.x < q.x : p.y != q.y ? p.y < q.y : a < b;
-  });
+  };
+  // The halves sort at once when a core is spare, then merge. This sort is
+  // the serial start of the divide-and-conquer engine, when the other core
+  // has nothing to do yet (on the adversarial benchmark, m = 16,000, its
+  // critical path lost 10 M of 808 M instructions). The order is total, so
+  // the result is the same either way.
+  constexpr size_t kParallelSortPoints = size_t{1} << 14;
+  const auto mid = order.begin() + static_cast<std::ptrdiff_t>(order.size() / 2);
+  chew::run_both([&] { std::sort(mid, order.end(), before); },
+                 [&] { std::sort(order.begin(), mid, before); },
+                 order.size() >= kParallelSortPoints);
+  std::inplace_merge(order.begin(), mid, order.end(), before);
   return order;
 }
 
