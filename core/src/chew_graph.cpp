@@ -5,6 +5,7 @@
 
 #include <iterator>
 #include <set>
+#include <stdexcept>
 #include <utility>
 
 namespace blcore::detail::chew {
@@ -31,7 +32,7 @@ Graph::Graph(std::span<const Vec2> sorted_points, std::vector<GEdge> edges)
 // Both edges cross the vertical line just left of rank max(lo_g, lo_h)'s
 // successor. Compare at the later left endpoint, which lies strictly inside
 // the other edge's x-range (or is shared, then compare the right ends).
-bool Graph::below(int g, int h) const {
+bool Graph::below_where_both_pass(int g, int h) const {
   if (g == h) return false;
   if (g == bottom() || h == top()) return true;
   if (h == bottom() || g == top()) return false;
@@ -61,7 +62,7 @@ bool Graph::conflict(int g, int h) const {
          (o3 == 0 && inside(a.lo, b)) || (o4 == 0 && inside(a.hi, b));
 }
 
-bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) const {
+bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) {
   const int n = vertex_count();
   below_of.assign(static_cast<size_t>(n), bottom());
   above_of.assign(static_cast<size_t>(n), top());
@@ -71,7 +72,7 @@ bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) const 
   struct Order {
     using is_transparent = void;
     const Graph* graph;
-    bool operator()(int g, int h) const { return graph->below(g, h); }
+    bool operator()(int g, int h) const { return graph->below_where_both_pass(g, h); }
     bool operator()(int g, Probe p) const {  // g passes below vertex p
       const GEdge& e = graph->edge(g);
       return graph->sites_.orient(e.lo, e.hi, p.v) > 0;
@@ -83,6 +84,8 @@ bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) const 
   };
   using Status = std::set<int, Order>;
   Status status(Order{this});
+  std::vector<std::pair<int, int>> lower_upper;  // status neighbours, for rank_heights()
+  lower_upper.reserve(3 * static_cast<size_t>(bottom()));
   std::vector<Status::iterator> where(edges_.size());
   const auto check_pair = [&](Status::iterator lower) {
     if (lower == status.end()) return true;
@@ -108,8 +111,9 @@ bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) const 
         if (r == it) r = std::next(it);  // the gap below the edge joins the one above
       }
       const auto after = status.erase(it);
-      if (after != status.begin() && after != status.end() && !check_pair(std::prev(after))) {
-        return false;
+      if (after != status.begin() && after != status.end()) {
+        if (!check_pair(std::prev(after))) return false;
+        lower_upper.emplace_back(*std::prev(after), *after);
       }
     }
     Status::iterator above;
@@ -137,11 +141,53 @@ bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) const 
       const auto it = status.insert(above, g);
       if (status.size() == before) return false;  // overlaps an edge from the same vertex
       where[static_cast<size_t>(g)] = it;
-      if (it != status.begin() && !check_pair(std::prev(it))) return false;
+      if (it != status.begin()) {
+        if (!check_pair(std::prev(it))) return false;
+        lower_upper.emplace_back(*std::prev(it), g);
+      }
       if (!check_pair(it)) return false;
+      if (std::next(it) != status.end()) lower_upper.emplace_back(g, *std::next(it));
     }
   }
+  rank_heights(lower_upper);
   return true;
+}
+
+// Any two edges that share a vertical line are, on it, joined by a chain of
+// status neighbours, and the sweep saw each pair of neighbours when they
+// became neighbours: a topological order of those pairs agrees with
+// below_where_both_pass() on every pair the strips compare (Kahn's
+// algorithm; the pairs form a DAG because the edges do not cross). It
+// turns each later comparison into two loads instead of an orientation
+// test.
+void Graph::rank_heights(const std::vector<std::pair<int, int>>& lower_upper) {
+  const auto m = static_cast<size_t>(edge_count());
+  std::vector<int> first(m + 1, 0), uppers(lower_upper.size()), waiting(m, 0);
+  for (const auto& [lo, up] : lower_upper) {
+    ++first[static_cast<size_t>(lo) + 1];
+    ++waiting[static_cast<size_t>(up)];
+  }
+  for (size_t g = 0; g < m; ++g) first[g + 1] += first[g];
+  std::vector<int> fill(first.begin(), first.end() - 1);
+  for (const auto& [lo, up] : lower_upper) uppers[static_cast<size_t>(fill[static_cast<size_t>(lo)]++)] = up;
+  height_.assign(m, 0);
+  std::vector<int> ready;
+  for (int g = 0; g < bottom(); ++g) {
+    if (waiting[static_cast<size_t>(g)] == 0) ready.push_back(g);
+  }
+  int next_height = 1;  // 0: bottom(); real edges 1..; top() last
+  while (!ready.empty()) {
+    const int g = ready.back();
+    ready.pop_back();
+    height_[static_cast<size_t>(g)] = next_height++;
+    for (int k = first[static_cast<size_t>(g)]; k < first[static_cast<size_t>(g) + 1]; ++k) {
+      const int up = uppers[static_cast<size_t>(k)];
+      if (--waiting[static_cast<size_t>(up)] == 0) ready.push_back(up);
+    }
+  }
+  if (next_height != bottom() + 1) throw std::logic_error("chew: status neighbours form a cycle");
+  height_[static_cast<size_t>(bottom())] = 0;
+  height_[static_cast<size_t>(top())] = next_height;
 }
 
 }  // namespace blcore::detail::chew

@@ -6,6 +6,7 @@
 
 #include <climits>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "chew_sites.hpp"
@@ -36,23 +37,31 @@ class Graph {
   }
 
   /// True iff G-edge g lies below h along every vertical line crossing
-  /// both. REQUIRES: both cross a common strip boundary, and the graph is
-  /// clean (edges meet only at shared endpoints).
-  bool below(int g, int h) const;
+  /// both. REQUIRES: both cross a common strip boundary, and sweep() has
+  /// returned true (it ranks the edges; this compares the ranks).
+  bool below(int g, int h) const {
+    return height_[static_cast<size_t>(g)] < height_[static_cast<size_t>(h)];
+  }
 
   /// The vertical sweep of section 3: for each vertex, the G-edge
   /// immediately below and above it among those passing it (bottom() /
   /// top() if none). Returns false, leaving the outputs unspecified, if the
   /// graph is not clean: two edges cross or overlap, or a vertex lies in the
   /// interior of an edge (Shamos and Hoey's test rides along the sweep).
-  bool sweep(std::vector<int>& below_of, std::vector<int>& above_of) const;
+  /// Also ranks the edges bottom to top for below().
+  bool sweep(std::vector<int>& below_of, std::vector<int>& above_of);
 
  private:
+  bool below_where_both_pass(int g, int h) const;  // the geometric test behind below()
   bool conflict(int g, int h) const;  // do g and h meet other than at a shared end?
+  // Ranks consistent with every below relation the sweep saw between
+  // neighbours in its status (a topological order of them).
+  void rank_heights(const std::vector<std::pair<int, int>>& lower_upper);
 
   Sites sites_;
   std::vector<GEdge> edges_;
   std::vector<int> first_, incident_;
+  std::vector<int> height_;  // per G-edge, sentinels included; set by sweep()
 };
 
 }  // namespace blcore::detail::chew

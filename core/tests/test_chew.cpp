@@ -9,6 +9,7 @@
 
 #include "blcore/cdt.hpp"
 #include "check.hpp"
+#include "chew_graph.hpp"
 #include "chew_sites.hpp"
 
 using blcore::Index;
@@ -235,4 +236,50 @@ TEST_CASE(split_builders_give_the_same_cdt_as_incremental) {
   // The same input again gives the same triangles in the same order.
   const auto again = blcore::triangulate(pts, {}, segs, blcore::Engine::kChew);
   CHECK(again.triangles == dc.triangles);
+}
+
+TEST_CASE(sweep_heights_agree_with_the_geometric_order) {
+  // below() compares ranks from the sweep; on every pair of G-edges over a
+  // common strip boundary they must give the geometric order: the later
+  // left end against the other edge's line (both directions checked).
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Vec2> pts;
+  for (int i = 0; i < 600; ++i) pts.push_back({u(rng), u(rng)});
+  std::sort(pts.begin(), pts.end(), [](const Vec2& a, const Vec2& b) { return a.x < b.x; });
+  // Polylines through the points of 12 horizontal bands, left to right:
+  // edges of one band never cross those of another, and fans of long and
+  // short edges overlap in x every way.
+  std::vector<blcore::detail::chew::GEdge> edges;
+  std::vector<int> last(12, -1);
+  for (int r = 0; r < static_cast<int>(pts.size()); ++r) {
+    const int band = std::min(11, static_cast<int>(pts[static_cast<size_t>(r)].y * 12));
+    if (u(rng) < 0.7) continue;  // not on its band's polyline: edges span wider
+    if (last[static_cast<size_t>(band)] >= 0) edges.push_back({last[static_cast<size_t>(band)], r});
+    last[static_cast<size_t>(band)] = r;
+  }
+  blcore::detail::chew::Graph graph(pts, edges);
+  std::vector<int> below_of, above_of;
+  CHECK(graph.sweep(below_of, above_of));
+  const auto geometric = [&](int g, int h) {  // g below h where both pass
+    const auto& a = edges[static_cast<size_t>(g)];
+    const auto& b = edges[static_cast<size_t>(h)];
+    const auto P = [&](int v) { return pts[static_cast<size_t>(v)]; };
+    if (a.lo >= b.lo) return blcore::orient2d(P(b.lo), P(b.hi), P(a.lo == b.lo ? a.hi : a.lo)) < 0;
+    return blcore::orient2d(P(a.lo), P(a.hi), P(b.lo)) > 0;
+  };
+  int pairs = 0, wrong = 0;
+  for (int g = 0; g < static_cast<int>(edges.size()); ++g) {
+    for (int h = 0; h < static_cast<int>(edges.size()); ++h) {
+      const auto& a = edges[static_cast<size_t>(g)];
+      const auto& b = edges[static_cast<size_t>(h)];
+      if (g == h || std::max(a.lo, b.lo) >= std::min(a.hi, b.hi)) continue;  // no common boundary
+      ++pairs;
+      if (graph.below(g, h) != geometric(g, h)) ++wrong;
+    }
+    CHECK(graph.below(graph.bottom(), g) && graph.below(g, graph.top()));
+  }
+  std::printf("  %d pairs over a common boundary, %d ordered wrongly\n", pairs, wrong);
+  CHECK(pairs > 2000);
+  CHECK_EQ(wrong, 0);
 }
