@@ -315,60 +315,21 @@ bool Sites::in_circle_limit(int a, int b, int c, int d) const {
 // in_circle_limit by the C++ tests); anything else, and every tie, goes to
 // the exact polynomial.
 bool Sites::in_circle(int a, int b, int c, int d) const {
-  const bool ia = is_infinite(a), ib = is_infinite(b), ic = is_infinite(c);
-  const int count = ia + ib + ic;
-  if (count == 0) {
-    // A finite circle holds no point at infinity.
-    return is_infinite(d) ? false : incircle(point(a), point(b), point(c), point(d)) > 0;
+  // Rotating (a, b, c) cyclically keeps the circle: one infinite vertex is
+  // put last, two infinite ones after the finite one.
+  const int R = real_count();
+  switch ((a >= R) | (b >= R) << 1 | (c >= R) << 2) {
+    case 0:  // a finite circle holds no point at infinity
+      return is_infinite(d) ? false : incircle(point(a), point(b), point(c), point(d)) > 0;
+    case 1: return circle_with_one_infinite(b, c, a, d);
+    case 2: return circle_with_one_infinite(c, a, b, d);
+    case 4: return circle_with_one_infinite(a, b, c, d);
+    case 3: return circle_with_two_infinite(c, a, b, d);
+    case 5: return circle_with_two_infinite(b, c, a, d);
+    case 6: return circle_with_two_infinite(a, b, c, d);
+    default: break;
   }
-  // Rotate (a, b, c) cyclically, which keeps the circle: count 1 puts the
-  // infinite vertex last, count 2 puts the finite vertex first.
-  int v[3] = {a, b, c};
-  const bool inf[3] = {ia, ib, ic};
-  int shift = 0;
-  for (int k = 0; k < 3; ++k) {
-    if ((count == 1 && inf[(k + 2) % 3]) || (count == 2 && !inf[k])) shift = k;
-  }
-  const int p = v[shift], q = v[(shift + 1) % 3], r = v[(shift + 2) % 3];
-  if (count == 1) {
-    if (!is_infinite(d)) return circle_one_infinite(p, q, d);
-    // Both far: d is inside iff it lies on the circle's side of line pq and
-    // is nearer than the circle's far point r, i.e. approaches more slowly.
-    const Corner cr = corner(r), cd = corner(d);
-    if (rate(cd) > rate(cr)) return false;
-    if (rate(cd) < rate(cr)) return orient(p, q, d) > 0;
-    if (cd.sx == cr.sx) return false;  // the same corner: on the circle
-    // Same rate, other side: the centre lies ~W^rate out along the normal
-    // of pq, and d is inside iff that normal leans towards d in x.
-    if (const int up = compare(point(q).y, point(p).y); up != 0) return up == cr.sx;
-    // pq horizontal: the centre is above its midpoint, so d is inside iff
-    // that midpoint lies on d's side of x = 0 (on the circle if at 0).
-    return compare(point(p).x, -point(q).x) == -cr.sx;
-  }
-  if (count == 2) {
-    const Corner u = corner(q), w = corner(r);
-    if (u.sx == w.sx && u.sy == w.sy) return false;  // one corner twice: no circle
-    const int lower_sx = u.sy < 0 ? u.sx : w.sx;
-    if (is_infinite(d)) {
-      // Through a and two corners on one side (both below, above, left or
-      // right): a circle of their scale that no other corner reaches. Through
-      // opposite corners: a circle bulging far to the lower corner's side,
-      // which holds the corners on that side.
-      const Corner e = corner(d);
-      const bool repeats = (e.sx == u.sx && e.sy == u.sy) || (e.sx == w.sx && e.sy == w.sy);
-      return u.sx != w.sx && u.sy != w.sy && !repeats && e.sx == lower_sx;
-    }
-    const Vec2 &A = point(p), &D = point(d);
-    const int dx = compare(D.x, A.x), dy = compare(D.y, A.y);
-    if (u.sy == w.sy) {  // both below or both above: the circle is centred on x = 0
-      if (dy != 0) return dy == u.sy;
-      return (D.x < 0 ? -D.x : D.x) < (A.x < 0 ? -A.x : A.x);
-    }
-    if (u.sx == w.sx && dx != 0) return dx == u.sx;  // both left or both right
-    if (u.sx != w.sx && dx != 0) return dx == lower_sx;  // opposite corners
-    return dy > 0;  // vertical ties: the centre is ~W^3 up
-  }
-  if (count == 3 && !is_infinite(d)) {
+  if (!is_infinite(d)) {
     // Three distinct corners: a circle of radius ~W^3 about a point ~W^3
     // away that holds every finite point (when a, b, c are ccw).
     const Corner x = corner(a), y = corner(b), z = corner(c);
@@ -376,6 +337,48 @@ bool Sites::in_circle(int a, int b, int c, int d) const {
     if (!same(x, y) && !same(y, z) && !same(x, z)) return orient(a, b, c) > 0;
   }
   return in_circle_limit(a, b, c, d);
+}
+
+// p, q finite, r infinite.
+bool Sites::circle_with_one_infinite(int p, int q, int r, int d) const {
+  if (!is_infinite(d)) return circle_one_infinite(p, q, d);
+  // Both far: d is inside iff it lies on the circle's side of line pq and
+  // is nearer than the circle's far point r, i.e. approaches more slowly.
+  const Corner cr = corner(r), cd = corner(d);
+  if (rate(cd) > rate(cr)) return false;
+  if (rate(cd) < rate(cr)) return orient(p, q, d) > 0;
+  if (cd.sx == cr.sx) return false;  // the same corner: on the circle
+  // Same rate, other side: the centre lies ~W^rate out along the normal
+  // of pq, and d is inside iff that normal leans towards d in x.
+  if (const int up = compare(point(q).y, point(p).y); up != 0) return up == cr.sx;
+  // pq horizontal: the centre is above its midpoint, so d is inside iff
+  // that midpoint lies on d's side of x = 0 (on the circle if at 0).
+  return compare(point(p).x, -point(q).x) == -cr.sx;
+}
+
+// p finite, q and r infinite.
+bool Sites::circle_with_two_infinite(int p, int q, int r, int d) const {
+  const Corner u = corner(q), w = corner(r);
+  if (u.sx == w.sx && u.sy == w.sy) return false;  // one corner twice: no circle
+  const int lower_sx = u.sy < 0 ? u.sx : w.sx;
+  if (is_infinite(d)) {
+    // Through p and two corners on one side (both below, above, left or
+    // right): a circle of their scale that no other corner reaches. Through
+    // opposite corners: a circle bulging far to the lower corner's side,
+    // which holds the corners on that side.
+    const Corner e = corner(d);
+    const bool repeats = (e.sx == u.sx && e.sy == u.sy) || (e.sx == w.sx && e.sy == w.sy);
+    return u.sx != w.sx && u.sy != w.sy && !repeats && e.sx == lower_sx;
+  }
+  const Vec2 &A = point(p), &D = point(d);
+  const int dx = compare(D.x, A.x), dy = compare(D.y, A.y);
+  if (u.sy == w.sy) {  // both below or both above: the circle is centred on x = 0
+    if (dy != 0) return dy == u.sy;
+    return (D.x < 0 ? -D.x : D.x) < (A.x < 0 ? -A.x : A.x);
+  }
+  if (u.sx == w.sx && dx != 0) return dx == u.sx;  // both left or both right
+  if (u.sx != w.sx && dx != 0) return dx == lower_sx;  // opposite corners
+  return dy > 0;  // vertical ties: the centre is ~W^3 up
 }
 
 }  // namespace blcore::detail::chew

@@ -91,6 +91,8 @@ class Sites {
   int orient_one_infinite(int p, int q, int r) const;   // r infinite
   int orient_two_infinite(int p, int q, int r) const;   // q, r infinite
   bool circle_one_infinite(int a, int b, int d) const;  // c infinite
+  bool circle_with_one_infinite(int p, int q, int r, int d) const;  // r infinite
+  bool circle_with_two_infinite(int p, int q, int r, int d) const;  // q, r infinite
 
   std::span<const Vec2> finite_;
   std::vector<Corner> corners_;
