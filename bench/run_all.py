@@ -29,9 +29,11 @@ from bench.run_one import TOOLS
 REPO = Path(__file__).resolve().parent.parent
 
 # Short runs are repeated more: a 0.1 s run that meets one of this VM's
-# 10-80 ms stalls (see the load test section) is off by up to 80%.
+# stalls (10-80 ms, up to 0.5 s at times; see the load test section) is off
+# by up to 80% or more, and with 7 runs the median still moved by a third
+# between sessions at m = 16,000.
 SHORT_RUN_S = 0.5
-SHORT_REPS = 7
+SHORT_REPS = 15
 
 
 

@@ -35,8 +35,6 @@ StripBuilder::StripBuilder(const Graph& graph, std::span<const int> below_of,
   const auto m = static_cast<size_t>(graph_.edge_count()) * n /
                  static_cast<size_t>(std::max(1, graph_.vertex_count()));
   edges_.reserve(10 * n + 8 * m, 3 * n + 4 * m);
-  left_slot_.assign(static_cast<size_t>(graph_.edge_count()), -1);
-  right_slot_.assign(static_cast<size_t>(graph_.edge_count()), -1);
 }
 
 Strip StripBuilder::build_all() { return build_split(0, graph_.vertex_count(), kSplitDepth); }
@@ -171,6 +169,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     int rec_l[2] = {-1, -1};        // L's infinite vertex on each side, or -1
     int rec_r[2] = {-1, -1};        // R's infinite vertex on each side, or -1
     bool kept[2] = {false, false};  // this side's infinite vertex moved to M
+    int mi_left = -1, mi_right = -1;  // index in M.left / M.right, if it crosses there
   };
   static thread_local std::vector<Rung> rungs;
   rungs.clear();
@@ -191,45 +190,58 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
         r.li = static_cast<int>(i++);
         r.ri = static_cast<int>(j++);
       }
+      const GEdge& e = graph_.edge(r.edge);
+      r.left_real = e.lo >= L.lo;
+      r.right_real = e.hi < R.hi;
+      for (int s : {kAbove, kBelow}) {
+        if (r.li >= 0) r.rec_l[s] = record(L.right[static_cast<size_t>(r.li)], s);
+        if (r.ri >= 0) r.rec_r[s] = record(R.left[static_cast<size_t>(r.ri)], s);
+      }
       rungs.push_back(r);
     }
   }
 
   // The merged strip's sides: each old outer side plus the rungs that cross
-  // it and that the old strip did not track (they crossed an empty region).
-  const auto merged_side = [&](std::vector<Crossing>& old, std::vector<int>& slot,
-                               bool crosses_left) {
-    for (size_t k = 0; k < old.size(); ++k) slot[static_cast<size_t>(old[k].edge)] = 1;
-    static thread_local std::vector<Crossing> extra;
-    extra.clear();
-    for (const Rung& r : rungs) {
-      const GEdge& e = graph_.edge(r.edge);
-      const bool crosses = crosses_left ? e.lo < L.lo : e.hi >= R.hi;
-      if (crosses && slot[static_cast<size_t>(r.edge)] < 0) extra.push_back({r.edge});
+  // it and that the old strip did not track (they crossed an empty region),
+  // merged by height (all of them cross the old outer side); each rung that
+  // crosses learns its index there.
+  const auto merged_side = [&](std::vector<Crossing>& old, bool left, int Rung::*index) {
+    const auto crosses = [&](const Rung& r) {
+      return !(left ? r.left_real : r.right_real);
+    };
+    // Most often every crossing rung is tracked already: then the old side
+    // is the merged one.
+    size_t i = 0;
+    bool adds = false;
+    for (Rung& r : rungs) {
+      if (!crosses(r)) continue;
+      while (i < old.size() && graph_.below(old[i].edge, r.edge)) ++i;
+      if (i == old.size() || old[i].edge != r.edge) {
+        adds = true;
+        break;
+      }
+      r.*index = static_cast<int>(i++);
     }
+    if (!adds) return std::move(old);
     std::vector<Crossing> out;
-    if (extra.empty()) {
-      out = std::move(old);  // the old strip's side is not used again
-    } else {
-      out.reserve(old.size() + extra.size());
-      std::merge(old.begin(), old.end(), extra.begin(), extra.end(), std::back_inserter(out),
-                 [&](const Crossing& a, const Crossing& b) { return graph_.below(a.edge, b.edge); });
+    out.reserve(old.size() + rungs.size());
+    i = 0;
+    for (Rung& r : rungs) {
+      if (!crosses(r)) continue;
+      while (i < old.size() && graph_.below(old[i].edge, r.edge)) out.push_back(old[i++]);
+      if (i < old.size() && old[i].edge == r.edge) {
+        out.push_back(old[i++]);
+      } else {
+        out.push_back({r.edge});
+      }
+      r.*index = static_cast<int>(out.size() - 1);
     }
-    for (size_t k = 0; k < out.size(); ++k) slot[static_cast<size_t>(out[k].edge)] = static_cast<int>(k);
+    out.insert(out.end(), old.begin() + static_cast<std::ptrdiff_t>(i), old.end());
     return out;
   };
-  Strip M{L.lo, R.hi, merged_side(L.left, left_slot_, true),
-          merged_side(R.right, right_slot_, false)};
+  Strip M{L.lo, R.hi, merged_side(L.left, true, &Rung::mi_left),
+          merged_side(R.right, false, &Rung::mi_right)};
 
-  for (Rung& r : rungs) {
-    const GEdge& e = graph_.edge(r.edge);
-    r.left_real = e.lo >= L.lo;
-    r.right_real = e.hi < R.hi;
-    for (int s : {kAbove, kBelow}) {
-      if (r.li >= 0) r.rec_l[s] = record(L.right[static_cast<size_t>(r.li)], s);
-      if (r.ri >= 0) r.rec_r[s] = record(R.left[static_cast<size_t>(r.ri)], s);
-    }
-  }
   const size_t K = rungs.size();
   // A region between rungs k and k+1 needs the merge loop if either strip
   // has a vertex there; a strip has one iff one of the rungs has an end in
@@ -253,10 +265,10 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // same triangles. Those two infinite vertices move to the merged strip's
   // outer side with their edges, and the region is left as it is.
   const auto move_region = [&](Rung& a, Rung& b, int (Rung::*rec)[2], std::vector<Crossing>& outer,
-                               std::vector<int>& slot, std::vector<Crossing>& old_side,
+                               int Rung::*outer_index, std::vector<Crossing>& old_side,
                                int Rung::*old_index) {
-    int& up = outer[static_cast<size_t>(slot[static_cast<size_t>(a.edge)])].above;
-    int& down = outer[static_cast<size_t>(slot[static_cast<size_t>(b.edge)])].below;
+    int& up = outer[static_cast<size_t>(a.*outer_index)].above;
+    int& down = outer[static_cast<size_t>(b.*outer_index)].below;
     if (up >= 0 || down >= 0) throw std::logic_error("chew: moved region's outer side is taken");
     up = (a.*rec)[kAbove];
     down = (b.*rec)[kBelow];
@@ -272,10 +284,10 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     Rung& a = rungs[k];
     Rung& b = rungs[k + 1];
     if (need_l[k] && !need_r[k] && a.rec_l[kAbove] >= 0 && b.rec_l[kBelow] >= 0) {
-      move_region(a, b, &Rung::rec_l, M.right, right_slot_, L.right, &Rung::li);
+      move_region(a, b, &Rung::rec_l, M.right, &Rung::mi_right, L.right, &Rung::li);
       moved[k] = 1;
     } else if (need_r[k] && !need_l[k] && a.rec_r[kAbove] >= 0 && b.rec_r[kBelow] >= 0) {
-      move_region(a, b, &Rung::rec_r, M.left, left_slot_, R.left, &Rung::ri);
+      move_region(a, b, &Rung::rec_r, M.left, &Rung::mi_left, R.left, &Rung::ri);
       moved[k] = 1;
     }
   }
@@ -299,13 +311,13 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // Step 1, second half: join the pieces of each rung.
   const auto left_end = [&](Rung& r, int s) {
     if (r.left_real) return graph_.edge(r.edge).lo;
-    int& v = record(M.left[static_cast<size_t>(left_slot_[static_cast<size_t>(r.edge)])], s);
+    int& v = record(M.left[static_cast<size_t>(r.mi_left)], s);
     if (v < 0) v = new_infinite(-1, s == kAbove ? -1 : +1);
     return v;
   };
   const auto right_end = [&](Rung& r, int s) {
     if (r.right_real) return graph_.edge(r.edge).hi;
-    int& v = record(M.right[static_cast<size_t>(right_slot_[static_cast<size_t>(r.edge)])], s);
+    int& v = record(M.right[static_cast<size_t>(r.mi_right)], s);
     if (v < 0) v = new_infinite(+1, s == kAbove ? -1 : +1);
     return v;
   };
@@ -377,8 +389,6 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     zip(Edges::sym(a.side[kAbove]), b.end_l[kBelow], b.end_r[kBelow], mid);
   }
 
-  for (const Crossing& c : M.left) left_slot_[static_cast<size_t>(c.edge)] = -1;
-  for (const Crossing& c : M.right) right_slot_[static_cast<size_t>(c.edge)] = -1;
   return M;
 }
 

@@ -93,7 +93,6 @@ class StripBuilder {
   Sites sites_;  // the finite points of graph_, and this builder's infinite vertices
   Edges edges_;
   std::span<const int> below_of_, above_of_;
-  std::vector<int> left_slot_, right_slot_;  // per G-edge: index in a side list, or -1
   std::vector<int> scratch_;                 // reused by Edges::remove_all_but_g
 };
 
