@@ -243,8 +243,9 @@ def render(results: dict, info: dict, tools: list[str], names: list[str], reps: 
     out.append(
         "- **time**: wall time of the triangulation call only; loading the input, importing the tool "
         "and tool-specific preparation are outside the timed region.\n"
-        "- **breakline**: `breakline.triangulate(points, segments)` on the numpy arrays (the default, "
-        "incremental engine); **breakline `engine=\"chew\"`**: the same call with Chew's divide and conquer.\n"
+        "- **breakline**: `breakline.triangulate(points, segments)` on the numpy arrays (the default "
+        "engine, `\"auto\"`); **breakline `engine=\"incremental\"`** and **`engine=\"chew\"`**: the same "
+        "call with the incremental engine and with Chew's divide and conquer.\n"
         "- **Triangle**: `triangle.triangulate({'vertices', 'segments'}, 'pcQ')` (CDT of the convex hull; "
         "`cQ` when there are no segments); duplicate points merged beforehand.\n"
         "- **CGAL**: `Constrained_Delaunay_triangulation_2` from the `cgal` SWIG bindings: range `insert` "
