@@ -112,6 +112,30 @@ def non_crossing_general(draw, max_points: int = 150, max_segments: int = 15):
     return pts, _segs(chosen)
 
 
+@st.composite
+def stacked_breaklines(draw, max_points: int = 400, max_segments: int = 60):
+    """Horizontal segments at distinct heights with random (or nested,
+    longer further up) x-extents, over random points: regions between
+    consecutive segments that only one half of a strip merge has vertices in,
+    at every level of Chew's recursion. General position otherwise.
+    """
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    k = draw(st.integers(1, max_segments))
+    n = draw(st.integers(3, max_points))
+    ys = np.sort(rng.random(k)) * 10.0
+    x0 = rng.random(k) * 8.0
+    x1 = x0 + rng.random(k) * (10.0 - x0) + 1e-3
+    if draw(st.booleans()):  # nested: each segment longer than the one below
+        order = np.argsort(x1 - x0)
+        x0, x1 = x0[order], x1[order]
+    ends = np.empty((2 * k, 2))
+    ends[0::2, 0], ends[1::2, 0] = x0, x1
+    ends[0::2, 1] = ends[1::2, 1] = ys
+    pts = np.vstack([ends, rng.random((n, 2)) * 10.0])
+    return pts, _segs([(2 * j, 2 * j + 1) for j in range(k)])
+
+
 def _orient_f(p, q, r) -> int:
     from fractions import Fraction as F
 

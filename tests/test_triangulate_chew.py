@@ -44,6 +44,18 @@ def test_same_cdt_as_incremental_in_general_position(case):
 
 
 @FAST
+@given(S.stacked_breaklines())
+def test_stacked_breaklines_same_cdt_as_incremental(case):
+    # Most merges here keep a region one half alone has vertices in and move
+    # its two infinite vertices to the merged strip's side (chew_strips.hpp).
+    pts, segs = case
+    a = breakline.triangulate(pts, segs, engine="incremental")
+    b = chew(pts, segs)
+    C.check_cdt(pts, segs, b)
+    assert edge_set(a) == edge_set(b)
+
+
+@FAST
 @given(
     st.one_of(
         S.pslgs(),
