@@ -250,12 +250,6 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   need_l.assign(K, 0);
   need_r.assign(K, 0);
   moved.assign(K, 0);
-  for (size_t k = 0; k + 1 < K; ++k) {
-    const Rung& a = rungs[k];
-    const Rung& b = rungs[k + 1];
-    need_l[k] = a.left_real || b.left_real || a.rec_l[kAbove] >= 0 || b.rec_l[kBelow] >= 0;
-    need_r[k] = a.right_real || b.right_real || a.rec_r[kAbove] >= 0 || b.rec_r[kBelow] >= 0;
-  }
 
   // A region only one strip has vertices in is already triangulated there:
   // its infinite vertices on the shared boundary sit at the same corners as
@@ -280,9 +274,14 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     a.kept[kAbove] = true;
     b.kept[kBelow] = true;
   };
+  // One pass: a region's need reads records that the moves of the regions
+  // before it do not touch (a move clears the above side of its lower rung
+  // and the below side of its upper one).
   for (size_t k = 0; k + 1 < K; ++k) {
     Rung& a = rungs[k];
     Rung& b = rungs[k + 1];
+    need_l[k] = a.left_real || b.left_real || a.rec_l[kAbove] >= 0 || b.rec_l[kBelow] >= 0;
+    need_r[k] = a.right_real || b.right_real || a.rec_r[kAbove] >= 0 || b.rec_r[kBelow] >= 0;
     if (need_l[k] && !need_r[k] && a.rec_l[kAbove] >= 0 && b.rec_l[kBelow] >= 0) {
       move_region(a, b, &Rung::rec_l, M.right, &Rung::mi_right, L.right, &Rung::li);
       moved[k] = 1;
@@ -292,19 +291,20 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     }
   }
 
-  // Step 1, first half: the infinite vertices on the shared boundary keep
-  // only their G-edge pieces (so finding those below is one step).
-  for (std::vector<Crossing>* side : {&L.right, &R.left}) {
-    for (Crossing& c : *side) {
-      for (int v : {c.above, c.below}) {
-        if (v >= 0) edges_.remove_all_but_g(v, scratch_);
-      }
-    }
-  }
+  // Step 1, first half: the infinite vertices on the shared boundary (those
+  // not moved: every one is a record of exactly one rung) keep only their
+  // G-edge pieces, so finding the piece is one step. Stripping one never
+  // touches another's piece: only edges that are not G-edges go.
   for (Rung& r : rungs) {
     for (int s : {kAbove, kBelow}) {
-      if (r.rec_l[s] >= 0) r.piece_l[s] = g_edge_at(r.rec_l[s]);
-      if (r.rec_r[s] >= 0) r.piece_r[s] = g_edge_at(r.rec_r[s]);
+      if (r.rec_l[s] >= 0) {
+        edges_.remove_all_but_g(r.rec_l[s], scratch_);
+        r.piece_l[s] = g_edge_at(r.rec_l[s]);
+      }
+      if (r.rec_r[s] >= 0) {
+        edges_.remove_all_but_g(r.rec_r[s], scratch_);
+        r.piece_r[s] = g_edge_at(r.rec_r[s]);
+      }
     }
   }
 
@@ -321,10 +321,18 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     if (v < 0) v = new_infinite(+1, s == kAbove ? -1 : +1);
     return v;
   };
+  static thread_local std::vector<int> released;
+  released.clear();
   for (size_t k = 0; k < K; ++k) {
     Rung& r = rungs[k];
     const bool needed[2] = {k + 1 < K && (need_l[k] || need_r[k]),
                             k > 0 && (need_l[k - 1] || need_r[k - 1])};
+    const bool has_pieces = r.rec_l[kAbove] >= 0 || r.rec_l[kBelow] >= 0 ||
+                            r.rec_r[kAbove] >= 0 || r.rec_r[kBelow] >= 0;
+    // Nothing to join, remove or release (most rungs of moved regions).
+    if (!has_pieces && !(needed[kAbove] && !r.kept[kAbove]) && !(needed[kBelow] && !r.kept[kBelow])) {
+      continue;
+    }
     const bool single = r.left_real && r.right_real;  // one edge, both sides
     for (int s : {kAbove, kBelow}) {
       if (r.kept[s]) continue;  // its region was moved whole
@@ -358,15 +366,15 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
       r.end_l[1 - s] = r.end_l[s];
       r.end_r[1 - s] = r.end_r[s];
     }
-  }
-  for (std::vector<Crossing>* side : {&L.right, &R.left}) {
-    for (const Crossing& c : *side) {
-      for (int v : {c.above, c.below}) {
-        if (v < 0) continue;
-        if (edges_.out_of(v) >= 0) throw std::logic_error("chew: boundary vertex kept an edge");
-        sites_.release(v);
-      }
+    for (int v : {r.rec_l[kAbove], r.rec_l[kBelow], r.rec_r[kAbove], r.rec_r[kBelow]}) {
+      if (v >= 0) released.push_back(v);
     }
+  }
+  // Released once every rung is joined, so that no new infinite vertex of
+  // this merge reuses one.
+  for (int v : released) {
+    if (edges_.out_of(v) >= 0) throw std::logic_error("chew: boundary vertex kept an edge");
+    sites_.release(v);
   }
 
   // Step 2, region by region, bottom to top. Where one strip has no vertex
