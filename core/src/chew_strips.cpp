@@ -246,10 +246,11 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // A region between rungs k and k+1 needs the merge loop if either strip
   // has a vertex there; a strip has one iff one of the rungs has an end in
   // it or the strip's triangulation reaches the rung from that region.
-  static thread_local std::vector<char> need_l, need_r, moved;
+  static thread_local std::vector<char> need_l, need_r;
+  static thread_local std::vector<size_t> to_zip;  // regions for step 2, bottom to top
   need_l.assign(K, 0);
   need_r.assign(K, 0);
-  moved.assign(K, 0);
+  to_zip.clear();
 
   // A region only one strip has vertices in is already triangulated there:
   // its infinite vertices on the shared boundary sit at the same corners as
@@ -284,10 +285,10 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     need_r[k] = a.right_real || b.right_real || a.rec_r[kAbove] >= 0 || b.rec_r[kBelow] >= 0;
     if (need_l[k] && !need_r[k] && a.rec_l[kAbove] >= 0 && b.rec_l[kBelow] >= 0) {
       move_region(a, b, &Rung::rec_l, M.right, &Rung::mi_right, L.right, &Rung::li);
-      moved[k] = 1;
     } else if (need_r[k] && !need_l[k] && a.rec_r[kAbove] >= 0 && b.rec_r[kBelow] >= 0) {
       move_region(a, b, &Rung::rec_r, M.left, &Rung::mi_left, R.left, &Rung::ri);
-      moved[k] = 1;
+    } else if (need_l[k] || need_r[k]) {
+      to_zip.push_back(k);
     }
   }
 
@@ -380,8 +381,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // Step 2, region by region, bottom to top. Where one strip has no vertex
   // in the region, its side of the region is the strip side between the two
   // rungs' infinite vertices.
-  for (size_t k = 0; k + 1 < K; ++k) {
-    if ((!need_l[k] && !need_r[k]) || moved[k]) continue;
+  for (const size_t k : to_zip) {
     Rung& a = rungs[k];
     Rung& b = rungs[k + 1];
     if (!need_l[k]) {
