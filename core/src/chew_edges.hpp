@@ -54,15 +54,15 @@ class Edges {
     if (!free_.empty()) {
       e = free_.back();
       free_.pop_back();
+      half_[static_cast<size_t>(e)] = {a, e, e};
+      half_[static_cast<size_t>(e ^ 1)] = {b, e ^ 1, e ^ 1};
+      kind_[static_cast<size_t>(e >> 1)] = k;
     } else {
       e = size();
-      half_.push_back({-1, e, e});
-      half_.push_back({-1, e + 1, e + 1});
+      half_.push_back({a, e, e});
+      half_.push_back({b, e + 1, e + 1});
       kind_.push_back(k);
     }
-    half_[static_cast<size_t>(e)] = {a, e, e};
-    half_[static_cast<size_t>(e ^ 1)] = {b, e ^ 1, e ^ 1};
-    kind_[static_cast<size_t>(e >> 1)] = k;
     note_out(a, e);
     note_out(b, e ^ 1);
     return e;
