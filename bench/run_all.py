@@ -231,7 +231,8 @@ def render(results: dict, info: dict, tools: list[str], names: list[str], reps: 
         f"{reps} runs, each in a fresh Python process (`python -m bench.run_one TOOL INPUT`); "
         "a measurement whose first run took over a minute is run once, and one whose first run took under "
         f"{SHORT_RUN_S:g} s is run {SHORT_REPS} times, since this VM stalls every process for 10-80 ms about "
-        "twice a second (the `runs` column).\n"
+        "twice a second (the `runs` column). A tool's runs go round-robin over the inputs, one run of each "
+        "per round, so that a slow stretch of the VM is shared by all sizes of a series.\n"
     )
     out.append("## Machine\n")
     out.append("| | |\n| --- | --- |")
@@ -374,29 +375,40 @@ def main(argv: list[str] | None = None) -> int:
     subprocess.run([args.python, "-m", "bench.inputs", *args.inputs], cwd=REPO, check=True)
 
     load_at_start = _loadavg()
-    results: dict[str, dict[str, Any]] = {}
-    for name in args.inputs:
-        results[name] = {}
-        for tool in args.tools:
-            runs = []
-            rep = 0
-            while rep < (max(args.reps, SHORT_REPS) if args.reps > 1 and _short(runs) else args.reps):
+    results: dict[str, dict[str, Any]] = {name: {} for name in args.inputs}
+    for tool in args.tools:
+        # Round-robin over the inputs, one run of each per round: a stretch of
+        # the VM's stalls is then shared by every size of a series instead of
+        # landing on one size's block of runs (it did: 10 of the 15 runs at
+        # m = 8,000 came out 30-100% slow in one run of this benchmark, and
+        # the time per doubling with them).
+        runs: dict[str, list[dict[str, Any]]] = {name: [] for name in args.inputs}
+        open_inputs = list(args.inputs)
+        while open_inputs:
+            for name in list(open_inputs):
+                rs = runs[name]
+                wanted = max(args.reps, SHORT_REPS) if args.reps > 1 and _short(rs) else args.reps
+                if len(rs) >= wanted:
+                    open_inputs.remove(name)
+                    continue
                 res = run_process(args.python, tool, name, args.timeout)
-                runs.append(res)
+                rs.append(res)
                 if res.get("unavailable"):
+                    open_inputs = []  # the tool is missing: nothing else to run with it
                     break
                 if "error" in res:
-                    print(f"  {tool:10s} {name:18s} run {rep + 1}: ERROR {res['error']}", flush=True)
-                    break
+                    print(f"  {tool:10s} {name:18s} run {len(rs)}: ERROR {res['error']}", flush=True)
+                    open_inputs.remove(name)
+                    continue
                 print(
-                    f"  {tool:10s} {name:18s} run {rep + 1}: {res['seconds']:.3f} s, "
+                    f"  {tool:10s} {name:18s} run {len(rs)}: {res['seconds']:.3f} s, "
                     f"peak {res['peak_rss_kib'] / 1024:.0f} MiB",
                     flush=True,
                 )
                 if res["seconds"] > args.single_above:
-                    break  # too slow to repeat: report the single run
-                rep += 1
-            summary = summarize(runs)
+                    open_inputs.remove(name)  # too slow to repeat: report the single run
+        for name in args.inputs:
+            summary = summarize(runs[name])
             if summary["status"] == "n/a":
                 print(f"  {tool:10s} {name:18s} n/a: {summary['error']}", flush=True)
             results[name][tool] = summary
