@@ -210,32 +210,27 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
       return !(left ? r.left_real : r.right_real);
     };
     // Most often every crossing rung is tracked already: then the old side
-    // is the merged one.
-    size_t i = 0;
+    // is the merged one, and `out` is only started at the first rung new to
+    // it (with the old entries below, so the indices given so far hold).
+    std::vector<Crossing> out;
     bool adds = false;
+    size_t i = 0;
     for (Rung& r : rungs) {
       if (!crosses(r)) continue;
-      while (i < old.size() && graph_.below(old[i].edge, r.edge)) ++i;
-      if (i == old.size() || old[i].edge != r.edge) {
-        adds = true;
-        break;
+      for (; i < old.size() && graph_.below(old[i].edge, r.edge); ++i) {
+        if (adds) out.push_back(old[i]);
       }
-      r.*index = static_cast<int>(i++);
+      const bool tracked = i < old.size() && old[i].edge == r.edge;
+      if (!tracked && !adds) {
+        adds = true;
+        out.reserve(old.size() + rungs.size());
+        out.assign(old.begin(), old.begin() + static_cast<std::ptrdiff_t>(i));
+      }
+      if (adds) out.push_back(tracked ? old[i] : Crossing{r.edge});
+      r.*index = static_cast<int>(adds ? out.size() - 1 : i);
+      if (tracked) ++i;
     }
     if (!adds) return std::move(old);
-    std::vector<Crossing> out;
-    out.reserve(old.size() + rungs.size());
-    i = 0;
-    for (Rung& r : rungs) {
-      if (!crosses(r)) continue;
-      while (i < old.size() && graph_.below(old[i].edge, r.edge)) out.push_back(old[i++]);
-      if (i < old.size() && old[i].edge == r.edge) {
-        out.push_back(old[i++]);
-      } else {
-        out.push_back({r.edge});
-      }
-      r.*index = static_cast<int>(out.size() - 1);
-    }
     out.insert(out.end(), old.begin() + static_cast<std::ptrdiff_t>(i), old.end());
     return out;
   };
@@ -260,16 +255,14 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // same triangles. Those two infinite vertices move to the merged strip's
   // outer side with their edges, and the region is left as it is.
   const auto move_region = [&](Rung& a, Rung& b, int (Rung::*rec)[2], std::vector<Crossing>& outer,
-                               int Rung::*outer_index, std::vector<Crossing>& old_side,
-                               int Rung::*old_index) {
+                               int Rung::*outer_index) {
     int& up = outer[static_cast<size_t>(a.*outer_index)].above;
     int& down = outer[static_cast<size_t>(b.*outer_index)].below;
     if (up >= 0 || down >= 0) throw std::logic_error("chew: moved region's outer side is taken");
     up = (a.*rec)[kAbove];
     down = (b.*rec)[kBelow];
-    // Off the shared boundary: step 1 must neither strip nor release them.
-    old_side[static_cast<size_t>(a.*old_index)].above = -1;
-    old_side[static_cast<size_t>(b.*old_index)].below = -1;
+    // Off the shared boundary: step 1, which goes by the rungs' records,
+    // must neither strip nor release them.
     (a.*rec)[kAbove] = -1;
     (b.*rec)[kBelow] = -1;
     a.kept[kAbove] = true;
@@ -284,9 +277,9 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     need_l[k] = a.left_real || b.left_real || a.rec_l[kAbove] >= 0 || b.rec_l[kBelow] >= 0;
     need_r[k] = a.right_real || b.right_real || a.rec_r[kAbove] >= 0 || b.rec_r[kBelow] >= 0;
     if (need_l[k] && !need_r[k] && a.rec_l[kAbove] >= 0 && b.rec_l[kBelow] >= 0) {
-      move_region(a, b, &Rung::rec_l, M.right, &Rung::mi_right, L.right, &Rung::li);
+      move_region(a, b, &Rung::rec_l, M.right, &Rung::mi_right);
     } else if (need_r[k] && !need_l[k] && a.rec_r[kAbove] >= 0 && b.rec_r[kBelow] >= 0) {
-      move_region(a, b, &Rung::rec_r, M.left, &Rung::mi_left, R.left, &Rung::ri);
+      move_region(a, b, &Rung::rec_r, M.left, &Rung::mi_left);
     } else if (need_l[k] || need_r[k]) {
       to_zip.push_back(k);
     }

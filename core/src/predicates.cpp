@@ -396,8 +396,6 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
   constexpr double kB = (4.0 + 48.0 * u) * u;
   constexpr double kC = (44.0 + 576.0 * u) * u * u;
   constexpr double kR = (3.0 + 8.0 * u) * u;
-  // approx_b stands in for the exact stage-B value: its error dd_err joins
-  // both bounds.
   double approx = approx_b;
   if (std::fabs(approx) > kB * permanent + dd_err) return approx;
   approx += ((adx * adx + ady * ady) * ((bdx * cdyt + cdy * bdxt) - (bdy * cdxt + cdx * bdyt)) +
