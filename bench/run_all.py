@@ -380,7 +380,7 @@ def main(argv: list[str] | None = None) -> int:
         # Round-robin over the inputs, one run of each per round: a stretch of
         # the VM's stalls is then shared by every size of a series instead of
         # landing on one size's block of runs (it did: 10 of the 15 runs at
-        # m = 8,000 came out 30-100% slow in one run of this benchmark, and
+        # m = 8,000 came out 25-100% slow in one run of this benchmark, and
         # the time per doubling with them).
         runs: dict[str, list[dict[str, Any]]] = {name: [] for name in args.inputs}
         open_inputs = list(args.inputs)
