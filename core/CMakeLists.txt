@@ -94,7 +94,14 @@ target_include_directories(blcore
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_compile_features(blcore PUBLIC cxx_std_20)
 target_compile_options(blcore PRIVATE ${BLCORE_WARNING_FLAGS})
-set_target_properties(blcore PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# Hidden symbols: the library is linked into the Python module (and the
+# tests) statically, and nothing outside calls it by name. With default
+# visibility every call between its translation units went through the PLT
+# and could not be inlined (semantic interposition).
+set_target_properties(blcore PROPERTIES
+  POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
 if(BLCORE_SANITIZE)
   # PUBLIC so every consumer (the tests) is compiled and linked the same way.
   target_compile_options(blcore PUBLIC ${BLCORE_SANITIZE_FLAGS})

@@ -27,15 +27,60 @@ constexpr int kSplitMinVertices = 2048;
 
 }  // namespace
 
+// A G-edge crossing the shared boundary of a merge (a "rung"), with what
+// the merge learns of it on either side.
+struct Rung {
+  int edge;
+  int li = -1, ri = -1;           // index in L.right / R.left, or -1
+  bool left_real = false, right_real = false;
+  int piece_l[2] = {-1, -1};      // from L's infinite vertex to the left end
+  int piece_r[2] = {-1, -1};      // from R's infinite vertex to the right end
+  int end_l[2] = {-1, -1}, end_r[2] = {-1, -1};
+  int side[2] = {-1, -1};         // the joined edge, left end -> right end
+  int rec_l[2] = {-1, -1};        // L's infinite vertex on each side, or -1
+  int rec_r[2] = {-1, -1};        // R's infinite vertex on each side, or -1
+  bool kept[2] = {false, false};  // this side's infinite vertex moved to M
+  int mi_left = -1, mi_right = -1;  // index in M.left / M.right, if it crosses there
+};
+
+// An infinite vertex of a leaf, counter-clockwise around its vertex v, with
+// the kind of its edge from v and of the strip-side edge to the next one
+// (none across the slit between the two sides of one of v's G-edges).
+struct Spoke {
+  int vertex;
+  EdgeKind spoke;
+  bool joined;
+  EdgeKind join;
+};
+
+// Buffers leaf() and merge() reuse across calls (neither nests in itself).
+// Members, not thread_local statics: in the shared library every use of a
+// thread_local costs a __tls_get_addr call, 5% of the adversarial build.
+struct StripBuilder::Scratch {
+  std::vector<int> lefts, rights, spoke;   // leaf
+  std::vector<Spoke> ring;                 // leaf
+  std::vector<Rung> rungs;                 // merge
+  std::vector<char> need_l, need_r;        // merge
+  std::vector<size_t> to_zip;              // merge: regions for step 2, bottom to top
+  std::vector<int> released;               // merge
+  std::vector<int> removed;                // Edges::remove_all_but_g
+};
+
 StripBuilder::StripBuilder(const Graph& graph, std::span<const int> below_of,
                            std::span<const int> above_of, int lo, int hi)
-    : graph_(graph), sites_(graph.sites().finite()), below_of_(below_of), above_of_(above_of) {
+    : graph_(graph),
+      sites_(graph.sites().finite()),
+      below_of_(below_of),
+      above_of_(above_of),
+      scratch_(std::make_unique<Scratch>()) {
   // Sized for the share lo..hi of the whole graph's edges.
   const auto n = static_cast<size_t>(hi - lo);
   const auto m = static_cast<size_t>(graph_.edge_count()) * n /
                  static_cast<size_t>(std::max(1, graph_.vertex_count()));
   edges_.reserve(10 * n + 8 * m, 3 * n + 4 * m);
 }
+
+StripBuilder::~StripBuilder() = default;
 
 Strip StripBuilder::build_all() { return build_split(0, graph_.vertex_count(), kSplitDepth); }
 
@@ -81,8 +126,8 @@ Strip StripBuilder::build(int lo, int hi) {
 // the strip sides, plus the sides themselves between consecutive crossings.
 Strip StripBuilder::leaf(int v) {
   Strip s{v, v + 1, {}, {}};
-  // Scratch reused across calls (leaf and merge never nest in themselves).
-  static thread_local std::vector<int> lefts, rights;
+  std::vector<int>& lefts = scratch_->lefts;
+  std::vector<int>& rights = scratch_->rights;
   lefts.clear();
   rights.clear();
   for (int g : graph_.incident(v)) (graph_.edge(g).hi == v ? lefts : rights).push_back(g);
@@ -98,16 +143,8 @@ Strip StripBuilder::leaf(int v) {
   fill_side(s.left, -1, lefts);
   fill_side(s.right, +1, rights);
 
-  // The infinite vertices counter-clockwise around v, each with the kind of
-  // its edge from v and of the strip-side edge to the next one (none across
-  // the slit between the two sides of one of v's G-edges).
-  struct Spoke {
-    int vertex;
-    EdgeKind spoke;
-    bool joined;
-    EdgeKind join;
-  };
-  static thread_local std::vector<Spoke> ring;
+  // The infinite vertices counter-clockwise around v.
+  std::vector<Spoke>& ring = scratch_->ring;
   ring.clear();
   ring.push_back({s.right.front().above, EdgeKind::kDelaunay, true, EdgeKind::kBoundary});
   for (size_t i = 1; i + 1 < s.right.size(); ++i) {
@@ -123,7 +160,7 @@ Strip StripBuilder::leaf(int v) {
   ring.push_back({s.left.front().above, EdgeKind::kDelaunay, true, EdgeKind::kG});
 
   const size_t n = ring.size();
-  static thread_local std::vector<int> spoke;
+  std::vector<int>& spoke = scratch_->spoke;
   spoke.assign(n, -1);
   for (size_t i = 0; i < n; ++i) {
     spoke[i] = edges_.make(v, ring[i].vertex, ring[i].spoke);
@@ -158,20 +195,7 @@ int StripBuilder::g_edge_at(int vertex) const {
 Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   const int mid = R.lo;
 
-  struct Rung {
-    int edge;
-    int li = -1, ri = -1;           // index in L.right / R.left, or -1
-    bool left_real = false, right_real = false;
-    int piece_l[2] = {-1, -1};      // from L's infinite vertex to the left end
-    int piece_r[2] = {-1, -1};      // from R's infinite vertex to the right end
-    int end_l[2] = {-1, -1}, end_r[2] = {-1, -1};
-    int side[2] = {-1, -1};         // the joined edge, left end -> right end
-    int rec_l[2] = {-1, -1};        // L's infinite vertex on each side, or -1
-    int rec_r[2] = {-1, -1};        // R's infinite vertex on each side, or -1
-    bool kept[2] = {false, false};  // this side's infinite vertex moved to M
-    int mi_left = -1, mi_right = -1;  // index in M.left / M.right, if it crosses there
-  };
-  static thread_local std::vector<Rung> rungs;
+  std::vector<Rung>& rungs = scratch_->rungs;
   rungs.clear();
   {
     size_t i = 0, j = 0;
@@ -241,8 +265,9 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // A region between rungs k and k+1 needs the merge loop if either strip
   // has a vertex there; a strip has one iff one of the rungs has an end in
   // it or the strip's triangulation reaches the rung from that region.
-  static thread_local std::vector<char> need_l, need_r;
-  static thread_local std::vector<size_t> to_zip;  // regions for step 2, bottom to top
+  std::vector<char>& need_l = scratch_->need_l;
+  std::vector<char>& need_r = scratch_->need_r;
+  std::vector<size_t>& to_zip = scratch_->to_zip;  // regions for step 2, bottom to top
   need_l.assign(K, 0);
   need_r.assign(K, 0);
   to_zip.clear();
@@ -292,11 +317,11 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   for (Rung& r : rungs) {
     for (int s : {kAbove, kBelow}) {
       if (r.rec_l[s] >= 0) {
-        edges_.remove_all_but_g(r.rec_l[s], scratch_);
+        edges_.remove_all_but_g(r.rec_l[s], scratch_->removed);
         r.piece_l[s] = g_edge_at(r.rec_l[s]);
       }
       if (r.rec_r[s] >= 0) {
-        edges_.remove_all_but_g(r.rec_r[s], scratch_);
+        edges_.remove_all_but_g(r.rec_r[s], scratch_->removed);
         r.piece_r[s] = g_edge_at(r.rec_r[s]);
       }
     }
@@ -315,7 +340,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
     if (v < 0) v = new_infinite(+1, s == kAbove ? -1 : +1);
     return v;
   };
-  static thread_local std::vector<int> released;
+  std::vector<int>& released = scratch_->released;
   released.clear();
   for (size_t k = 0; k < K; ++k) {
     Rung& r = rungs[k];

@@ -34,6 +34,7 @@
 // time on the terrain benchmark.
 #pragma once
 
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -63,6 +64,7 @@ class StripBuilder {
   /// stores).
   StripBuilder(const Graph& graph, std::span<const int> below_of, std::span<const int> above_of,
                int lo, int hi);
+  ~StripBuilder();
 
   /// The CDT of the graph: the strip of all vertices. The top levels of the
   /// recursion are split between sub-builders that run on other cores when
@@ -93,7 +95,8 @@ class StripBuilder {
   Sites sites_;  // the finite points of graph_, and this builder's infinite vertices
   Edges edges_;
   std::span<const int> below_of_, above_of_;
-  std::vector<int> scratch_;                 // reused by Edges::remove_all_but_g
+  struct Scratch;  // buffers reused by leaf() and merge() (chew_strips.cpp)
+  std::unique_ptr<Scratch> scratch_;
 };
 
 }  // namespace blcore::detail::chew
