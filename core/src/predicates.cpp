@@ -18,12 +18,14 @@
 
 #include "blcore/predicates.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cassert>
 #include <cmath>
 #include <cstdint>
 
 #include "blcore/expansion.hpp"
+#include "wide_integer.hpp"
 
 // ---- Exactness domain of the exact stages ------------------------------------
 // Let M be the largest |coordinate| among the inputs of one call, E the
@@ -317,6 +319,70 @@ double incircle_double_double(double adx, double ady, double bdx, double bdy, do
 
 namespace detail {
 
+// Exact incircle in fixed point. Every nonzero double is m 2^e with m odd;
+// with lo the least such e over the eight coordinates and |v| < 2^hi for
+// all of them, every coordinate is an integer multiple of 2^lo below
+// 2^(hi - lo) in magnitude. When hi - lo <= 124 the coordinates, as
+// integers, are below 2^124, their differences below 2^125, the 2 x 2
+// minors and the lifts below 2^251, the three products below 2^502 and
+// their sum below 2^504: it fits in eight 64-bit limbs, and the
+// determinant of the differences is evaluated exactly in WideInt. That is
+// ~1,000 instructions; the expansion of the raw 4 x 4 determinant below
+// cost ~15,000 (the top merge of issue 3's nested constraints makes
+// thousands of such calls on nearly cocircular trapezoids). The span covers
+// surveys in any projected CRS (UTM to the micrometre: ~45 bits) and issue
+// 3's benchmark (~80 bits); a wider span (a coordinate 1e-30 next to 1e3)
+// returns false and the expansion decides. Scale-free, so it needs no
+// normalize() and has no underflow domain.
+bool incircle_fixed_point(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d,
+                          double& result) {
+  const double v[8] = {a.x, a.y, b.x, b.y, c.x, c.y, d.x, d.y};
+  std::uint64_t mant[8];
+  int expo[8];
+  int lo = 1 << 20, hi = -(1 << 20);
+  for (int i = 0; i < 8; ++i) {
+    const auto bits = std::bit_cast<std::uint64_t>(v[i]);
+    const int field = static_cast<int>((bits >> 52) & 0x7ff);
+    std::uint64_t m = bits & ((std::uint64_t{1} << 52) - 1);
+    int e = -1074;  // subnormal
+    if (field != 0) {
+      m |= std::uint64_t{1} << 52;
+      e = field - 1075;
+    }
+    mant[i] = m;
+    if (m == 0) continue;
+    const int tz = std::countr_zero(m);
+    mant[i] = m >> tz;
+    expo[i] = e + tz;
+    lo = std::min(lo, expo[i]);
+    hi = std::max(hi, expo[i] + static_cast<int>(std::bit_width(mant[i])));
+  }
+  if (hi < lo) {  // all zero
+    result = 0.0;
+    return true;
+  }
+  if (hi - lo > 124) return false;
+  Int128 q[8];
+  for (int i = 0; i < 8; ++i) {
+    const Int128 magnitude =
+        mant[i] == 0 ? 0 : static_cast<Int128>(static_cast<UInt128>(mant[i]) << (expo[i] - lo));
+    q[i] = v[i] < 0 ? -magnitude : magnitude;
+  }
+  using W2 = WideInt<2>;
+  const W2 adx = W2::from(q[0] - q[6]), ady = W2::from(q[1] - q[7]);
+  const W2 bdx = W2::from(q[2] - q[6]), bdy = W2::from(q[3] - q[7]);
+  const W2 cdx = W2::from(q[4] - q[6]), cdy = W2::from(q[5] - q[7]);
+  const auto lift = [](const W2& x, const W2& y) { return product(x, x) + product(y, y); };
+  const auto minor = [](const W2& p, const W2& q2, const W2& r, const W2& t) {
+    return product(p, q2) - product(r, t);
+  };
+  const WideInt<8> det = product(lift(adx, ady), minor(bdx, cdy, cdx, bdy)) +
+                         product(lift(bdx, bdy), minor(cdx, ady, adx, cdy)) +
+                         product(lift(cdx, cdy), minor(adx, bdy, bdx, ady));
+  result = static_cast<double>(det.sign());
+  return true;
+}
+
 double orient2d_exact(const Vec2& a, const Vec2& b, const Vec2& c) {
   // Three points on one horizontal or vertical line (rows and columns of
   // gridded surveys) are collinear; no expansion needed to see it.
@@ -376,6 +442,7 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
     if (std::fabs(approx_b) > dd_err) return approx_b;
     const double diffs[6] = {adx, ady, bdx, bdy, cdx, cdy};
     if (double r; incircle_small_integers(diffs, r)) return r;
+    if (double r; incircle_fixed_point(a, b, c, d, r)) return r;
     return det[rounded_difference_det() - 1];
   }
 
@@ -405,6 +472,7 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
             ((cdx * cdx + cdy * cdy) * ((adx * bdyt + bdy * adxt) - (ady * bdxt + bdx * adyt)) +
              2.0 * (cdx * cdxt + cdy * cdyt) * (adx * bdy - ady * bdx));
   if (std::fabs(approx) > kC * permanent + kR * std::fabs(approx) + dd_err) return approx;
+  if (double r; incircle_fixed_point(a, b, c, d, r)) return r;
 
   // General case, raw coordinates (4x4 determinant, Laplace along the lift
   // column):  det = |a|^2 O(b,c,d) - |b|^2 O(a,c,d) + |c|^2 O(a,b,d)

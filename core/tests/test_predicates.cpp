@@ -811,3 +811,81 @@ TEST_CASE(incircle_integer_path_matches_oracle) {
   CHECK_EQ(disagreements, 0L);
   CHECK_MSG(zeros > 100, "only " << zeros << " cocircular cases of " << cases);
 }
+
+// The fixed-point path called directly (the adaptive stages in front of it
+// decide most cases): spans from a few bits to the 124-bit limit, signs,
+// zeros, subnormals, exactly cocircular sets; and past the limit it declines.
+TEST_CASE(incircle_fixed_point_matches_oracle) {
+  std::mt19937_64 rng(53);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  long cases = 0, wrong = 0, zeros = 0, declined = 0;
+  const auto check = [&](const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+    double s = 7.0;
+    if (!blcore::detail::incircle_fixed_point(a, b, c, d, s)) {
+      ++declined;
+      CHECK_EQ(s, 7.0);  // left as it was
+      return;
+    }
+    const int truth = incircle_sign(a, b, c, d);
+    ++cases;
+    zeros += truth == 0;
+    wrong += static_cast<int>(s) != truth;
+    CHECK(s == -1.0 || s == 0.0 || s == 1.0);
+  };
+  // Issue 3's trapezoids (spans ~65-80 bits), at offsets, nudged.
+  for (int j = 0; j < 2000; ++j) {
+    const double x0 = j % 2 ? 500000.0 : 0.0, y0 = j % 3 ? 5000000.0 : 0.0;
+    const double d = 0.01 * (1 + j % 7), e = 1e-5 * (1 + j % 5);
+    const int k = j % 1000;
+    const Vec2 a{x0 - 1.0 - k * d, y0 + k * e}, b{x0 + 1001.0 + k * d, y0 + k * e};
+    const Vec2 c{x0 + 1001.0 + (k + 1) * d, y0 + (k + 1) * e};
+    const Vec2 q{x0 - 1.0 - (k + 1) * d, y0 + (k + 1) * e};
+    check(a, b, c, q);
+    check(a, b, c, Vec2{nudge(q.x, static_cast<int>(rng() % 5) - 2), nudge(q.y, 1)});
+  }
+  // Exactly cocircular rectangles on a dyadic grid, centre far off, and
+  // one corner nudged by one grid step.
+  for (int t = 0; t < 2000; ++t) {
+    const double grid = std::ldexp(1.0, -static_cast<int>(rng() % 60));
+    const double cx = std::round(3e5 * unit(rng) / grid) * grid, cy = std::round(4e6 * unit(rng) / grid) * grid;
+    const double hx = std::round((1 + 1e3 * unit(rng)) / grid) * grid, hy = std::round((1 + 1e3 * unit(rng)) / grid) * grid;
+    const Vec2 a{cx - hx, cy - hy}, b{cx + hx, cy - hy}, c{cx + hx, cy + hy};
+    check(a, b, c, Vec2{cx - hx, cy + hy + grid * static_cast<double>(t % 3 - 1)});
+  }
+  // The extremes of the span: mantissas of 53 ones at the top, single bits
+  // at the bottom, any signs; the top exponent picked so the span is 124 or
+  // 125 bits (declined).
+  for (int t = 0; t < 4000; ++t) {
+    const int top = t % 2 ? 124 - 53 : 125 - 53;
+    Vec2 p[4];
+    double* coords = &p[0].x;
+    for (int i = 0; i < 8; ++i) {
+      const int kind = static_cast<int>(rng() % 4);
+      double v = kind == 0 ? 0.0 : kind == 1 ? 1.0 : std::ldexp(0x1.fffffffffffffp52, top) ;
+      if (kind == 3) v = std::ldexp(static_cast<double>(rng() >> 11), top);
+      coords[i] = rng() % 2 ? -v : v;
+    }
+    coords[static_cast<int>(rng() % 8)] = 1.0;                                 // the low bit
+    coords[static_cast<int>(rng() % 8)] = std::ldexp(0x1.fffffffffffffp52, top);  // the top
+    if (coords[0] == coords[2] && coords[1] == coords[3]) continue;
+    check(p[0], p[1], p[2], p[3]);
+  }
+  // Subnormal and tiny coordinates: a narrow span at any magnitude.
+  for (int t = 0; t < 1000; ++t) {
+    Vec2 p[4];
+    for (auto& q : p) {
+      q = {std::ldexp(static_cast<double>(rng() % 4096) - 2048, -1074),
+           std::ldexp(static_cast<double>(rng() % 4096) - 2048, -1074)};
+    }
+    check(p[0], p[1], p[2], p[3]);
+  }
+  // A span far beyond the limit is declined.
+  double s = 7.0;
+  CHECK(!blcore::detail::incircle_fixed_point({1e-30, 0}, {1e3, 0}, {0, 1e3}, {5, 5}, s));
+  std::printf("  incircle fixed point: %ld decided (%ld cocircular), %ld declined, %ld wrong\n", cases,
+              zeros, declined, wrong);
+  CHECK_EQ(wrong, 0L);
+  CHECK(zeros > 500);
+  CHECK(declined > 1000);
+  CHECK(cases > 9000);
+}

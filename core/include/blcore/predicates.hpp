@@ -41,6 +41,11 @@ namespace detail {
 // Exact fallbacks (predicates.cpp).  Only the sign of the result is meaningful.
 double orient2d_exact(const Vec2& a, const Vec2& b, const Vec2& c);
 double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d);
+// The exact incircle sign (-1, 0, +1 in `sign`) by fixed-point integers, when
+// the eight coordinates span at most 124 bits (from the lowest set bit of
+// any to the highest of any); returns false, and leaves `sign`, otherwise.
+bool incircle_fixed_point(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d,
+                          double& sign);
 
 inline constexpr double kU = 0x1p-53;  // unit roundoff
 
