@@ -3,12 +3,21 @@
 // intersection test that shares the sweep).
 #include "chew_graph.hpp"
 
+#include <algorithm>
 #include <iterator>
 #include <set>
 #include <stdexcept>
 #include <utility>
 
+#include "chew_threads.hpp"
+
 namespace blcore::detail::chew {
+
+namespace {
+// Below this many vertices the second half of the sweep is not worth a
+// thread (~0.1 ms to start one).
+constexpr int kParallelSweepVertices = 1 << 14;
+}  // namespace
 
 Graph::Graph(std::span<const Vec2> sorted_points, std::vector<GEdge> edges)
     : sites_(sorted_points), edges_(std::move(edges)) {
@@ -62,10 +71,35 @@ bool Graph::conflict(int g, int h) const {
          (o3 == 0 && inside(a.lo, b)) || (o4 == 0 && inside(a.hi, b));
 }
 
+// Section 3's sweep, in two halves at once: left to right over ranks
+// 0..mid-1 and right to left over mid..n-1. Each vertex's neighbours come
+// from the status at its own vertical line, which both directions build
+// alike (the edges passing it, ordered by below_where_both_pass). Shamos and
+// Hoey's test stays complete: a sweep from -inf finds the leftmost conflict
+// (crossing, overlap, vertex inside an edge) when it is in its range, since
+// the two edges are neighbours at the last event before it; a sweep from
+// +inf finds the rightmost one likewise; if the leftmost conflict lies past
+// the left half's last event, so does the rightmost. The pairs both halves
+// record are ranked together.
 bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) {
   const int n = vertex_count();
   below_of.assign(static_cast<size_t>(n), bottom());
   above_of.assign(static_cast<size_t>(n), top());
+  const int mid = n / 2;
+  std::vector<std::pair<int, int>> lower_upper, right_pairs;  // status neighbours, for rank_heights()
+  bool left_clean = true, right_clean = true;
+  run_both([&] { right_clean = sweep_range(mid, n, true, below_of, above_of, right_pairs); },
+           [&] { left_clean = sweep_range(0, mid, false, below_of, above_of, lower_upper); },
+           n >= kParallelSweepVertices);
+  if (!left_clean || !right_clean) return false;
+  lower_upper.insert(lower_upper.end(), right_pairs.begin(), right_pairs.end());
+  rank_heights(lower_upper);
+  return true;
+}
+
+bool Graph::sweep_range(int first, int last, bool leftward, std::vector<int>& below_of,
+                        std::vector<int>& above_of,
+                        std::vector<std::pair<int, int>>& lower_upper) const {
   struct Probe {
     int v;
   };
@@ -84,28 +118,33 @@ bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) {
   };
   using Status = std::set<int, Order>;
   Status status(Order{this});
-  std::vector<std::pair<int, int>> lower_upper;  // status neighbours, for rank_heights()
-  lower_upper.reserve(3 * static_cast<size_t>(bottom()));
+  lower_upper.reserve(3 * static_cast<size_t>(bottom()) * static_cast<size_t>(last - first) /
+                      static_cast<size_t>(std::max(1, vertex_count())));
   std::vector<Status::iterator> where(edges_.size());
   const auto check_pair = [&](Status::iterator lower) {
     if (lower == status.end()) return true;
     const auto upper = std::next(lower);
     return upper == status.end() || !conflict(*lower, *upper);
   };
+  // An edge leaves the status at its end in the sweep's direction and
+  // enters it at its start.
+  const auto leaves_at = [&](int g, int v) { return (leftward ? edge(g).lo : edge(g).hi) == v; };
   // Consecutive vertices often fall in the same gap of the status (points
-  // along a breakline, rows of a survey): the last two gaps found are tried
-  // before a search. A gap is named by the edge above it (end() for none);
-  // checking both of its edges is the search's own test, so a hit is the
-  // search's answer.
+  // along a breakline, rows of a survey) or just below the edges the last
+  // one started (the ends of stacked breaklines): the last two gaps found,
+  // or made, are tried before a search. A gap is named by the edge above it
+  // (end() for none); checking both of its edges is the search's own test,
+  // so a hit is the search's answer.
   Status::iterator recent[2] = {status.end(), status.end()};
   const auto in_gap = [&](Status::iterator above, int v) {
     const Order order{this};
     return (above == status.end() || !order(*above, Probe{v})) &&
            (above == status.begin() || order(*std::prev(above), Probe{v}));
   };
-  for (int v = 0; v < n; ++v) {
+  const int step = leftward ? -1 : 1;
+  for (int v = leftward ? last - 1 : first; leftward ? v >= first : v < last; v += step) {
     for (int g : incident(v)) {  // edges ending here leave the status
-      if (edge(g).hi != v) continue;
+      if (!leaves_at(g, v)) continue;
       const auto it = where[static_cast<size_t>(g)];
       for (auto& r : recent) {
         if (r == it) r = std::next(it);  // the gap below the edge joins the one above
@@ -133,14 +172,16 @@ bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) {
       above_of[static_cast<size_t>(v)] = *above;
     }
     if (above != status.begin()) below_of[static_cast<size_t>(v)] = *std::prev(above);
+    Status::iterator lowest = status.end();  // of the edges entering here
     for (int g : incident(v)) {  // edges starting here enter it
-      if (edge(g).lo != v) continue;
+      if (leaves_at(g, v)) continue;
       // An edge from v enters v's gap: just before `above`, unless another
       // edge from v went in there first (then the hint is ignored).
       const size_t before = status.size();
       const auto it = status.insert(above, g);
       if (status.size() == before) return false;  // overlaps an edge from the same vertex
       where[static_cast<size_t>(g)] = it;
+      if (lowest == status.end() || status.key_comp()(g, *lowest)) lowest = it;
       if (it != status.begin()) {
         if (!check_pair(std::prev(it))) return false;
         lower_upper.emplace_back(*std::prev(it), g);
@@ -148,8 +189,11 @@ bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) {
       if (!check_pair(it)) return false;
       if (std::next(it) != status.end()) lower_upper.emplace_back(g, *std::next(it));
     }
+    if (lowest != status.end() && lowest != recent[0]) {  // the gap below them
+      recent[1] = recent[0];
+      recent[0] = lowest;
+    }
   }
-  rank_heights(lower_upper);
   return true;
 }
 

@@ -52,6 +52,10 @@ class Graph {
   bool sweep(std::vector<int>& below_of, std::vector<int>& above_of);
 
  private:
+  // One half of sweep(): the vertices of ranks first..last-1, from the left
+  // or from the right; appends the status neighbours it sees.
+  bool sweep_range(int first, int last, bool leftward, std::vector<int>& below_of,
+                   std::vector<int>& above_of, std::vector<std::pair<int, int>>& lower_upper) const;
   bool below_where_both_pass(int g, int h) const;  // the geometric test behind below()
   bool conflict(int g, int h) const;  // do g and h meet other than at a shared end?
   // Ranks consistent with every below relation the sweep saw between

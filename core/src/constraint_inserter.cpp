@@ -67,6 +67,15 @@ bool ConstraintInserter::on_input_segment(const Piece& piece, Index x) const {
   return (lo < c && c < hi) || (hi < c && c < lo);
 }
 
+int ConstraintInserter::place_between(Index segment, const Vec2& p, Index u, Index w) const {
+  const Vec2& A = mesh_.point(endpoint(segment, 0));
+  const Vec2& B = mesh_.point(endpoint(segment, 1));
+  const int forward = dot_sign(mesh_.point(u), mesh_.point(w), A, B);  // u -> w along A -> B?
+  if (dot_sign(mesh_.point(u), p, A, B) != forward) return -1;
+  if (dot_sign(p, mesh_.point(w), A, B) != forward) return 1;
+  return 0;
+}
+
 Index ConstraintInserter::segment_of(Index a, Index b) const {
   const auto it = segment_of_edge_.find(key(a, b));
   return it == segment_of_edge_.end() ? -1 : it->second;
@@ -337,6 +346,34 @@ void ConstraintInserter::split_at_crossing(const Piece& piece, Index u, Index w,
     }
   }
 
+  // Lower segment id first, so the record does not depend on which of the
+  // two was inserted first.
+  const auto record_crossing = [&](Index v) {
+    crossings_.push_back(s < other ? ConstraintCrossing{v, {s, other}, {zs, zo}}
+                                   : ConstraintCrossing{v, {other, s}, {zo, zs}});
+  };
+  // The pieces of a segment progress along it. Two crossings within an ulp
+  // of each other along one segment can round out of order: the new vertex
+  // would then lie at or beyond an end of the piece it splits, and the
+  // chain would step back. Route through that end instead (it is as close
+  // to the crossing as the rounding).
+  if (const int at = place_between(other, x.point, u, w); at != 0) {
+    const Index c = at < 0 ? u : w;
+    if (proper) record_crossing(c);
+    work_.push_back({c, piece.b, s});
+    work_.push_back({piece.a, c, s});
+    return;
+  }
+  if (const int at = place_between(s, x.point, piece.a, piece.b); at != 0) {
+    const Index c = at < 0 ? piece.a : piece.b;
+    if (proper) record_crossing(c);
+    unmark(u, w);
+    work_.push_back({u, c, other});
+    work_.push_back({c, w, other});
+    work_.push_back(piece);
+    return;
+  }
+
   const Location loc = mesh_.locate(x.point, hint);
   Index v;
   if (loc.kind == LocateKind::kVertex) {
@@ -365,10 +402,7 @@ void ConstraintInserter::split_at_crossing(const Piece& piece, Index u, Index w,
       segment_of_edge_[key(v, split_b)] = split_segment;
     }
   }
-  // Lower segment id first, so the record does not depend on which of the
-  // two was inserted first.
-  crossings_.push_back(s < other ? ConstraintCrossing{v, {s, other}, {zs, zo}}
-                                 : ConstraintCrossing{v, {other, s}, {zo, zs}});
+  record_crossing(v);
   // Unless the new vertex landed exactly on u-w (the usual case), reroute
   // that constraint through it.
   if (v != u && v != w && mesh_.find_edge(u, w).first != kNone) {

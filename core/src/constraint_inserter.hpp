@@ -59,6 +59,9 @@ class ConstraintInserter {
   }
   void insert_piece(const Piece& piece);
   bool on_input_segment(const Piece& piece, Index x) const;
+  // -1, 0 or +1: where p lies between vertices u and w along input segment
+  // `segment` (0: strictly between; -1: at or behind u; +1: at or beyond w).
+  int place_between(Index segment, const Vec2& p, Index u, Index w) const;
   void mark(Index t, int i, Index segment);
   void unmark(Index a, Index b);
   Index remove_crossed_edges(Index a, Index target,

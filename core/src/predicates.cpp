@@ -394,6 +394,30 @@ double orient2d_exact(const Vec2& a, const Vec2& b, const Vec2& c) {
   return h[n - 1];
 }
 
+int dot_sign(const Vec2& p, const Vec2& q, const Vec2& a, const Vec2& b) {
+  // The filter is orient2d's with the subtraction an addition: two rounded
+  // differences per product, one product, one sum (the bound in
+  // predicates.hpp counts exactly that).
+  const double px = q.x - p.x, py = q.y - p.y, dx = b.x - a.x, dy = b.y - a.y;
+  const double l = px * dx, r = py * dy;
+  const double dot = l + r;
+  if (std::fabs(dot) > kOrientErrA * (std::fabs(l) + std::fabs(r)) + kUnderflowGuard) {
+    return (dot > 0) - (dot < 0);
+  }
+  double v[8] = {p.x, p.y, q.x, q.y, a.x, a.y, b.x, b.y};
+  if (!normalize(v, 8)) return 0;
+  double ex[2], ey[2], fx[2], fy[2];
+  X::two_diff(v[2], v[0], ex[1], ex[0]);
+  X::two_diff(v[3], v[1], ey[1], ey[0]);
+  X::two_diff(v[6], v[4], fx[1], fx[0]);
+  X::two_diff(v[7], v[5], fy[1], fy[0]);
+  double tmp[8], sc[4], xs[8], ys[8], total[16];
+  const int nx = multiply(2, ex, 2, fx, xs, tmp, sc);
+  const int ny = multiply(2, ey, 2, fy, ys, tmp, sc);
+  const int n = X::sum(nx, xs, ny, ys, total);
+  return X::sign(n, total);
+}
+
 double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
   double v[8] = {a.x, a.y, b.x, b.y, c.x, c.y, d.x, d.y};
   if (!normalize(v, 8)) return 0.0;

@@ -283,3 +283,71 @@ TEST_CASE(sweep_heights_agree_with_the_geometric_order) {
   CHECK(pairs > 2000);
   CHECK_EQ(wrong, 0);
 }
+
+TEST_CASE(sweep_finds_a_conflict_in_either_half) {
+  // The sweep runs in two halves (left to right up to the middle rank, right
+  // to left down to it); a crossing, a vertex inside an edge or an overlap
+  // must be found wherever it lies, also next to the middle. Conflicts are
+  // placed above banded, non-crossing polylines at 41 positions across.
+  std::mt19937 rng(37);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Vec2> base;
+  for (int i = 0; i < 600; ++i) base.push_back({u(rng), u(rng)});
+  // The graph borrows its points: `sorted` must outlive it.
+  const auto graph_of = [&](const std::vector<Vec2>& extra, const std::vector<std::array<int, 2>>& extra_edges,
+                            std::vector<Vec2>& sorted) {
+    std::vector<Vec2> pts = base;
+    pts.insert(pts.end(), extra.begin(), extra.end());
+    std::vector<int> order(pts.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      const Vec2 &p = pts[static_cast<size_t>(a)], &q = pts[static_cast<size_t>(b)];
+      return p.x != q.x ? p.x < q.x : p.y < q.y;
+    });
+    std::vector<int> rank(pts.size());
+    sorted.clear();
+    for (size_t k = 0; k < order.size(); ++k) {
+      rank[static_cast<size_t>(order[k])] = static_cast<int>(k);
+      sorted.push_back(pts[static_cast<size_t>(order[k])]);
+    }
+    std::vector<blcore::detail::chew::GEdge> edges;
+    std::vector<int> last(12, -1);
+    for (int r = 0; r < static_cast<int>(sorted.size()); ++r) {
+      if (sorted[static_cast<size_t>(r)].y > 1.0) continue;
+      const int band = std::min(11, static_cast<int>(sorted[static_cast<size_t>(r)].y * 12));
+      if (last[static_cast<size_t>(band)] >= 0) edges.push_back({last[static_cast<size_t>(band)], r});
+      last[static_cast<size_t>(band)] = r;
+    }
+    for (const auto& [a, b] : extra_edges) {
+      const int ra = rank[base.size() + static_cast<size_t>(a)], rb = rank[base.size() + static_cast<size_t>(b)];
+      edges.push_back({std::min(ra, rb), std::max(ra, rb)});
+    }
+    std::sort(edges.begin(), edges.end(), [](const auto& p, const auto& q) {
+      return p.lo != q.lo ? p.lo < q.lo : p.hi < q.hi;
+    });
+    return blcore::detail::chew::Graph(sorted, std::move(edges));
+  };
+  std::vector<int> below_of, above_of;
+  {
+    std::vector<Vec2> sorted;
+    auto clean = graph_of({}, {}, sorted);
+    CHECK(clean.sweep(below_of, above_of));
+  }
+  int found = 0, placed = 0;
+  const double d = 0.004;
+  for (int k = 0; k <= 40; ++k) {
+    const double x = 0.01 + 0.98 * k / 40.0, y = 1.5;
+    const std::vector<std::pair<std::vector<Vec2>, std::vector<std::array<int, 2>>>> conflicts = {
+        {{{x - d, y - d}, {x + d, y + d}, {x - d, y + d}, {x + d, y - d}}, {{0, 1}, {2, 3}}},  // crossing
+        {{{x - d, y}, {x + d, y}, {x, y}}, {{0, 1}}},                                           // vertex inside
+        {{{x - d, y}, {x + d, y}, {x, y}, {x + 2 * d, y}}, {{0, 1}, {2, 3}}},                   // overlap
+    };
+    for (const auto& [pts, edges] : conflicts) {
+      std::vector<Vec2> sorted;
+      auto graph = graph_of(pts, edges, sorted);
+      ++placed;
+      found += !graph.sweep(below_of, above_of);
+    }
+  }
+  CHECK_EQ(found, placed);
+}

@@ -889,3 +889,39 @@ TEST_CASE(incircle_fixed_point_matches_oracle) {
   CHECK(declined > 1000);
   CHECK(cases > 9000);
 }
+
+TEST_CASE(dot_sign_matches_oracle_near_perpendicular) {
+  // (q - p) . (b - a) for q - p nearly perpendicular to b - a, at UTM
+  // offsets, nudged by ulps: the filter fails and the expansion decides.
+  std::mt19937_64 rng(61);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int cases = 0, wrong = 0, zeros = 0, naive_wrong = 0;
+  for (int t = 0; t < 6000; ++t) {
+    const double x0 = t % 2 ? 5e5 : 0.0, y0 = t % 3 ? 5e6 : 0.0;
+    const double ang = 6.28 * unit(rng), len = 1e-3 + 10 * unit(rng);
+    const Vec2 a{x0 + unit(rng), y0 + unit(rng)};
+    const Vec2 b{a.x + len * std::cos(ang), a.y + len * std::sin(ang)};
+    const Vec2 p{x0 + unit(rng), y0 + unit(rng)};
+    // q = p + s * perp(b - a), then nudged; exactly perpendicular when the
+    // direction is axis-aligned.
+    const double s = 0.1 + unit(rng);
+    Vec2 q{p.x - s * (b.y - a.y), p.y + s * (b.x - a.x)};
+    if (t % 5 == 0) q = {p.x, p.y + s};  // with b - a horizontal below
+    const Vec2 bb = t % 5 == 0 ? Vec2{a.x + len, a.y} : b;
+    q.x = nudge(q.x, static_cast<int>(rng() % 5) - 2);
+    const Dy dot = add(mul(sub(D(q.x), D(p.x)), sub(D(bb.x), D(a.x))),
+                       mul(sub(D(q.y), D(p.y)), sub(D(bb.y), D(a.y))));
+    const int truth = sgn(dot);
+    const int got = blcore::detail::dot_sign(p, q, a, bb);
+    const double naive = (q.x - p.x) * (bb.x - a.x) + (q.y - p.y) * (bb.y - a.y);
+    ++cases;
+    zeros += truth == 0;
+    wrong += got != truth;
+    naive_wrong += sign_of(naive) != truth;
+  }
+  std::printf("  dot_sign: %d cases, %d zero, %d naive signs wrong, %d wrong\n", cases, zeros, naive_wrong,
+              wrong);
+  CHECK(naive_wrong > 100);
+  CHECK(zeros > 100);
+  CHECK_EQ(wrong, 0);
+}

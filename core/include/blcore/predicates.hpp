@@ -41,6 +41,9 @@ namespace detail {
 // Exact fallbacks (predicates.cpp).  Only the sign of the result is meaningful.
 double orient2d_exact(const Vec2& a, const Vec2& b, const Vec2& c);
 double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d);
+// Sign (-1, 0, +1) of the dot product (q - p) . (b - a), exactly: whether q
+// lies ahead of p in the direction a -> b.
+int dot_sign(const Vec2& p, const Vec2& q, const Vec2& a, const Vec2& b);
 // The exact incircle sign (-1, 0, +1 in `sign`) by fixed-point integers, when
 // the eight coordinates span at most 124 bits (from the lowest set bit of
 // any to the highest of any); returns false, and leaves `sign`, otherwise.
