@@ -593,7 +593,11 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
         col.add("constrained-edges", [f"constrained edge {i} {ce[i].tolist()} is not an edge of the triangulation" for i in notedge[:5]], len(notedge))
         constrained_keys = set(int(v) for v in ck)
     ces = tri.get("constrained_edge_segment") if isinstance(tri, dict) else getattr(tri, "constrained_edge_segment", None)
-    _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, None if ces is None else np.asarray(ces))
+    # Some crossing was rounded: a Steiner vertex exists, or a crossing is
+    # recorded at an input vertex (its correctly rounded point is that vertex).
+    cv = tri.get("crossing_vertex") if isinstance(tri, dict) else getattr(tri, "crossing_vertex", None)
+    rounded = N > n or (cv is not None and len(cv) > 0)
+    _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, None if ces is None else np.asarray(ces), rounded)
 
     # --- 9. local Delaunay --------------------------------------------------
     # each interior undirected edge once: the copy with src < dst
@@ -624,7 +628,9 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
     return col.msgs
 
 
-def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segment=None):
+def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segment=None, rounded=None):
+    if rounded is None:
+        rounded = N > n
     adj: dict[int, list[int]] = {}
     for a, b in ce.tolist():
         if a == b:
@@ -653,7 +659,7 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segme
             cr = dx * (wy - Py) - dy * (wx - Px)
             if cr == 0:
                 return True, 0
-            if w < n and N == n:
+            if w < n and not rounded:
                 # no crossing was rounded, so every piece is exact
                 return False, 0
             # Within tolerance: a rounded intersection vertex, or (once some

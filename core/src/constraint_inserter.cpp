@@ -51,8 +51,9 @@ double ConstraintInserter::z_along(Index segment, double t) const {
 bool ConstraintInserter::on_input_segment(const Piece& piece, Index x) const {
   // Pieces of a segment that was split at a rounded crossing are not exactly
   // on the input segment, but every vertex that is must still be on the
-  // constraint (and is where it gets split). "Between" is measured along
-  // the segment's dominant axis, strictly inside the current piece.
+  // constraint (and is where it gets split). "Between" is strictly inside
+  // the current piece in the segment's direction, the measure every split
+  // uses (place_between), so the chain keeps progressing.
   if (x == piece.a || x == piece.b || x == kInfinite) return false;
   const Index s0 = endpoint(piece.segment, 0), s1 = endpoint(piece.segment, 1);
   if (piece.a == s0 && piece.b == s1) return false;  // the walk itself sees these
@@ -60,11 +61,7 @@ bool ConstraintInserter::on_input_segment(const Piece& piece, Index x) const {
   const Vec2& B = mesh_.point(s1);
   const Vec2& p = mesh_.point(x);
   if (orient2d(A, B, p) != 0) return false;
-  const bool along_x = std::abs(B.x - A.x) >= std::abs(B.y - A.y);
-  const double lo = along_x ? mesh_.point(piece.a).x : mesh_.point(piece.a).y;
-  const double hi = along_x ? mesh_.point(piece.b).x : mesh_.point(piece.b).y;
-  const double c = along_x ? p.x : p.y;
-  return (lo < c && c < hi) || (hi < c && c < lo);
+  return place_between(piece.segment, p, piece.a, piece.b) == 0;
 }
 
 int ConstraintInserter::place_between(Index segment, const Vec2& p, Index u, Index w) const {
@@ -313,29 +310,10 @@ void ConstraintInserter::split_at_crossing(const Piece& piece, Index u, Index w,
   } else {
     // The input segments do not cross: the pieces do only because earlier
     // crossings were rounded, within an ulp or so of both input segments.
-    // Route through a piece endpoint if one is that close (no sliver vertex);
-    // otherwise split both at the pieces' crossing, which is as close to
-    // both input segments as the rounding allows.
+    // Split both at the pieces' crossing, which is as close to both input
+    // segments as the rounding allows (or route through a vertex, below).
     x = segment_intersection(mesh_.point(piece.a), mesh_.point(piece.b), mesh_.point(u),
                              mesh_.point(w));
-    const double m = std::max(std::abs(x.point.x), std::abs(x.point.y));
-    const double snap_distance = std::ldexp(m, -51);
-    for (const Index c : {u, w, piece.a, piece.b}) {
-      const Vec2& p = mesh_.point(c);
-      if (std::abs(p.x - x.point.x) > snap_distance || std::abs(p.y - x.point.y) > snap_distance) {
-        continue;
-      }
-      if (c == u || c == w) {
-        work_.push_back({c, piece.b, s});
-        work_.push_back({piece.a, c, s});
-      } else {
-        unmark(u, w);
-        work_.push_back({u, c, other});
-        work_.push_back({c, w, other});
-        work_.push_back(piece);
-      }
-      return;
-    }
     if (!z_.empty()) {
       const auto lerp = [&](Index p, Index q, double t) {
         const double zp = z_[static_cast<size_t>(p)];
@@ -352,25 +330,59 @@ void ConstraintInserter::split_at_crossing(const Piece& piece, Index u, Index w,
     crossings_.push_back(s < other ? ConstraintCrossing{v, {s, other}, {zs, zo}}
                                    : ConstraintCrossing{v, {other, s}, {zo, zs}});
   };
+  // Through an end c of either piece instead of a new vertex: s's piece
+  // through u or w, or the other segment's piece through piece.a or b;
+  // only if c lies strictly inside the piece it would split, so that both
+  // chains still progress along their segments.
+  const auto can_route_through = [&](Index c) {
+    return c == u || c == w ? place_between(s, mesh_.point(c), piece.a, piece.b) == 0
+                            : place_between(other, mesh_.point(c), u, w) == 0;
+  };
+  const auto route_through = [&](Index c) {
+    if (proper) record_crossing(c);
+    if (c == u || c == w) {
+      work_.push_back({c, piece.b, s});
+      work_.push_back({piece.a, c, s});
+    } else {
+      unmark(u, w);
+      work_.push_back({u, c, other});
+      work_.push_back({c, w, other});
+      work_.push_back(piece);
+    }
+  };
+  // An end of either piece within two ulps of the crossing takes it: a new
+  // vertex there would be a sliver, and when several segments cross within
+  // an ulp of one point (nearly concurrent segments, ends shared near a
+  // crossing) separate rounded crossings cascade: the pieces of one segment
+  // cross those of another again, and a vertex made for one pair is left on
+  // one chain only when a later split reroutes the other segment.
+  // When the input segments do cross, only crossing vertices take it: an
+  // input point off a segment stays off it (a new vertex, however close, is
+  // the correctly rounded crossing).
+  const double m = std::max(std::abs(x.point.x), std::abs(x.point.y));
+  const double snap_distance = std::ldexp(m, -51);
+  const auto first_crossing_vertex = static_cast<Index>(vertex_map_.size());
+  for (const Index c : {u, w, piece.a, piece.b}) {
+    if (proper && c < first_crossing_vertex) continue;
+    const Vec2& p = mesh_.point(c);
+    if (std::abs(p.x - x.point.x) <= snap_distance && std::abs(p.y - x.point.y) <= snap_distance &&
+        can_route_through(c)) {
+      route_through(c);
+      return;
+    }
+  }
   // The pieces of a segment progress along it. Two crossings within an ulp
   // of each other along one segment can round out of order: the new vertex
   // would then lie at or beyond an end of the piece it splits, and the
   // chain would step back. Route through that end instead (it is as close
   // to the crossing as the rounding).
-  if (const int at = place_between(other, x.point, u, w); at != 0) {
-    const Index c = at < 0 ? u : w;
-    if (proper) record_crossing(c);
-    work_.push_back({c, piece.b, s});
-    work_.push_back({piece.a, c, s});
+  if (const int at = place_between(other, x.point, u, w); at != 0 && can_route_through(at < 0 ? u : w)) {
+    route_through(at < 0 ? u : w);
     return;
   }
-  if (const int at = place_between(s, x.point, piece.a, piece.b); at != 0) {
-    const Index c = at < 0 ? piece.a : piece.b;
-    if (proper) record_crossing(c);
-    unmark(u, w);
-    work_.push_back({u, c, other});
-    work_.push_back({c, w, other});
-    work_.push_back(piece);
+  if (const int at = place_between(s, x.point, piece.a, piece.b);
+      at != 0 && can_route_through(at < 0 ? piece.a : piece.b)) {
+    route_through(at < 0 ? piece.a : piece.b);
     return;
   }
 
