@@ -38,7 +38,9 @@ What is checked (``cdt_violations`` returns messages, ``check_cdt`` raises
     vertex_map; zero-length ones are skipped) there is a chain of constrained
     edges from one endpoint to the other, each step moving strictly forward and
     every intermediate vertex on the open segment.  Input vertices must be
-    EXACTLY on it.  Steiner vertices (index >= n) may be off it by the rounding
+    EXACTLY on it, unless some crossing was rounded (a Steiner vertex exists,
+    or a crossing is recorded at an input vertex): then, like Steiner
+    vertices, within the tolerance below.  Steiner vertices (index >= n) may be off it by the rounding
     of an intersection point: their distance to the segment's line must be
     <= ``STEINER_REL_TOL * max(|x|, |y|)`` (the exact intersection is rounded to
     nearest per coordinate, i.e. <= 0.5 ulp each, which is < 2**-52 * max|coord|
