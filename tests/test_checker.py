@@ -12,6 +12,7 @@ import itertools
 from fractions import Fraction
 
 import numpy as np
+from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -92,15 +93,16 @@ def test_crossings_closer_than_the_tolerance():
     # Crossings 1x3 and 2x3 of these four UTM segments are 5e-12 apart, so the
     # tolerant chain search may route a segment through its neighbour's
     # crossing; the Steiner check must still accept the engine's correct
-    # vertices, and reject a vertex its edges claim for the wrong pair.
+    # vertices, and reject a vertex its edges claim for the wrong pair. The
+    # triangulation is the one the engine built before it snapped crossings
+    # this close into one vertex (session 6), kept as data
+    # (tests/data/checker-crossings-5e-12-apart.npz): it is still a valid CDT.
     import breakline
 
-    pts = np.array(
-        [[500000.0011, 5000000.0006], [500000.0001, 5000000.0019], [500000.0012, 5000000.0006],
-         [500000.0012, 5000000.0007], [500000.0006, 5000000.0019], [500000.0014, 5000000.0009]]
-    )
-    segs = np.array([[4, 2], [0, 3], [5, 0], [1, 2]])
-    res = breakline.triangulate(pts, segs)
+    data = np.load(Path(__file__).resolve().parent / "data" / "checker-crossings-5e-12-apart.npz")
+    pts, segs = data["points"], data["segments"]
+    fields = {f.name for f in dataclasses.fields(breakline.Triangulation)}
+    res = breakline.Triangulation(**{k: (str(data[k]) if k == "engine" else data[k]) for k in fields})
     assert len(res.vertices) == 10  # four crossings
     C.check_cdt(pts, segs, res)
     # Edges around vertex 8 (the 2x3 crossing) claimed for segments 1 and 3
@@ -110,6 +112,10 @@ def test_crossings_closer_than_the_tolerance():
     ces[at8 & (ces == 2)] = 1
     bad = dataclasses.replace(res, constrained_edge_segment=ces)
     assert "steiner" in _kinds(C.cdt_violations(pts, segs, bad))
+    # The engine now merges the two crossings: fewer vertices, still valid.
+    now = breakline.triangulate(pts, segs)
+    assert len(now.vertices) < 10
+    C.check_cdt(pts, segs, now)
 
 
 def test_exact_steiner_accepts_correctly_rounded_point():

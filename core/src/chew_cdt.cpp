@@ -71,37 +71,49 @@ bool triangulate_clean(std::span<const Vec2> points,
 
   // Export the faces with three finite vertices, each found at its lowest
   // half-edge, so the two halves of the edge range can be scanned at once
-  // and their faces concatenated in the order one scan would give.
+  // and their faces concatenated in the order one scan would give. The
+  // scan stops at the first half-edge of a face below the current one
+  // (5.5 ring loads a face on average instead of 9, which made the scan
+  // the export's cost: 577k half-edges, 8.7 ms); each scan also labels its
+  // faces' half-edges (the upper scan's labels are encoded below -1 until
+  // the lower scan's face count is known).
   const Edges& E = builder.edges();
   const Sites& S = builder.sites();
   const auto ext = [&](int v) { return external[static_cast<size_t>(v)]; };
-  const auto faces_in = [&](int from, int to, std::vector<std::array<int, 3>>& found) {
+  std::vector<Index> face(static_cast<size_t>(E.size()), kNoNeighbor);
+  const auto faces_in = [&](int from, int to, bool upper_half, std::vector<std::array<int, 3>>& found) {
     for (int e = from; e < to; ++e) {
-      if (!E.alive(e)) continue;
-      const int e1 = E.lnext(e), e2 = E.lnext(e1);
-      if (E.lnext(e2) != e || e1 < e || e2 < e) continue;
+      if (!E.alive(e) || S.is_infinite(E.org(e))) continue;
+      const int e1 = E.lnext(e);
+      if (e1 < e) continue;
+      const int e2 = E.lnext(e1);
+      if (e2 < e || E.lnext(e2) != e) continue;
       const int a = E.org(e), b = E.org(e1), c = E.org(e2);
-      if (S.is_infinite(a) || S.is_infinite(b) || S.is_infinite(c)) continue;
+      if (S.is_infinite(b) || S.is_infinite(c)) continue;
       if (orient2d(sorted[static_cast<size_t>(a)], sorted[static_cast<size_t>(b)],
                    sorted[static_cast<size_t>(c)]) <= 0) {
         throw std::logic_error("chew: a finite face is not counter-clockwise");
       }
+      const auto id = static_cast<Index>(found.size());
+      const Index label = upper_half ? -2 - id : id;
+      for (int h : {e, e1, e2}) face[static_cast<size_t>(h)] = label;
       found.push_back({e, e1, e2});
     }
   };
   std::vector<std::array<int, 3>> face_edges, upper;
   const int half = E.size() / 2;
   const bool big = E.size() >= kParallelExportEdges;
-  run_both([&] { faces_in(half, E.size(), upper); }, [&] { faces_in(0, half, face_edges); }, big);
+  run_both([&] { faces_in(half, E.size(), true, upper); }, [&] { faces_in(0, half, false, face_edges); },
+           big);
+  const auto lower_count = static_cast<Index>(face_edges.size());
   face_edges.insert(face_edges.end(), upper.begin(), upper.end());
-  std::vector<Index> face(static_cast<size_t>(E.size()), kNoNeighbor);
-  for (size_t id = 0; id < face_edges.size(); ++id) {
-    for (int h : face_edges[id]) face[static_cast<size_t>(h)] = static_cast<Index>(id);
-  }
   out.triangles.resize(face_edges.size());
   out.neighbors.resize(face_edges.size());
   const auto fill = [&](size_t from, size_t to) {
-    const auto across = [&](int h) { return face[static_cast<size_t>(Edges::sym(h))]; };
+    const auto across = [&](int h) {
+      const Index label = face[static_cast<size_t>(Edges::sym(h))];
+      return label >= kNoNeighbor ? label : lower_count + (-2 - label);
+    };
     for (size_t id = from; id < to; ++id) {
       const auto& [e, e1, e2] = face_edges[id];
       out.triangles[id] = {ext(E.org(e)), ext(E.org(e1)), ext(E.org(e2))};
