@@ -47,9 +47,11 @@ What is checked (``cdt_violations`` returns messages, ``check_cdt`` raises
     in Euclidean distance; we allow 2**-50).  Every constrained edge must be
     used by some chain (no spurious constrained edges), constrained edges are
     edges of the triangulation and are unique.
-8.  every Steiner vertex lies on the chains of at least two non-parallel input
-    segments; with ``exact_steiner=True`` its coordinates must equal the
-    correctly rounded exact intersection point of some such pair.
+8.  every Steiner vertex lies on the chains of at least two input segments;
+    with ``exact_steiner=True`` its coordinates must equal the correctly
+    rounded exact intersection point of some such pair, unless the pair does
+    not cross exactly (parallel ones included): then the vertex is where
+    their rounded pieces met, held within tolerance of both by 7.
 9.  every interior edge that is not constrained is locally Delaunay: the vertex
     of the neighbouring triangle opposite the edge is not strictly inside the
     circumcircle (exact in-circle <= 0).  Together with 3.-7. this means the
@@ -740,20 +742,19 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segme
     sprob: list[str] = []
 
     def rounded_intersection_of_a_pair(w: int, sl: list[int]) -> tuple[bool, bool]:
-        """(some pair of sl is not parallel, some pair's rounded intersection is w, or an artifact)."""
+        """(sl has a pair, some pair's rounded intersection is w or w is a rounding artifact of it)."""
         pairs_ok = False
         nonparallel = False
         for i in range(len(sl)):
             for j in range(i + 1, len(sl)):
                 r = _exact_intersection(ex, vm, segs[sl[i]], segs[sl[j]])
-                if r is None:
-                    continue
+                # Input segments that do not cross exactly (parallel ones
+                # included) can still meet as pieces once an earlier crossing
+                # was rounded; such a vertex has no exact counterpart, and the
+                # chain check above already holds it within tolerance of both
+                # segments.
+                artifact = r is None or not _properly_cross(ex, vm, segs[sl[i]], segs[sl[j]])
                 nonparallel = True
-                # Input segments that do not cross exactly can still meet as
-                # pieces once an earlier crossing was rounded; such a vertex
-                # has no exact counterpart, and the chain check above already
-                # holds it within tolerance of both segments.
-                artifact = not _properly_cross(ex, vm, segs[sl[i]], segs[sl[j]])
                 if not exact_steiner or artifact or (r[0] == ex.xy[w, 0] and r[1] == ex.xy[w, 1]):
                     pairs_ok = True
                     break

@@ -100,6 +100,11 @@ void ConstraintInserter::unmark(Index a, Index b) {
 void ConstraintInserter::insert(Index s) {
   const Index a = endpoint(s, 0), b = endpoint(s, 1);
   if (a == b) return;  // both ends merged into one vertex
+  // A segment with the same ends as one inserted before (either way round)
+  // is the same constraint, and its chain is that one's: walking it again
+  // would cross its twin's rounded pieces and make crossings between the
+  // two. The divide-and-conquer engine drops such duplicates too.
+  if (!inserted_.insert(key(a, b)).second) return;
   work_.push_back({a, b, s});
   while (!work_.empty()) {
     const Piece piece = work_.back();
@@ -356,14 +361,11 @@ void ConstraintInserter::split_at_crossing(const Piece& piece, Index u, Index w,
   // crossing) separate rounded crossings cascade: the pieces of one segment
   // cross those of another again, and a vertex made for one pair is left on
   // one chain only when a later split reroutes the other segment.
-  // When the input segments do cross, only crossing vertices take it: an
-  // input point off a segment stays off it (a new vertex, however close, is
-  // the correctly rounded crossing).
+  // Input points too: one this close lies within rounding of both segments
+  // (the crossing is then recorded there).
   const double m = std::max(std::abs(x.point.x), std::abs(x.point.y));
   const double snap_distance = std::ldexp(m, -51);
-  const auto first_crossing_vertex = static_cast<Index>(vertex_map_.size());
   for (const Index c : {u, w, piece.a, piece.b}) {
-    if (proper && c < first_crossing_vertex) continue;
     const Vec2& p = mesh_.point(c);
     if (std::abs(p.x - x.point.x) <= snap_distance && std::abs(p.y - x.point.y) <= snap_distance &&
         can_route_through(c)) {
@@ -414,7 +416,9 @@ void ConstraintInserter::split_at_crossing(const Piece& piece, Index u, Index w,
       segment_of_edge_[key(v, split_b)] = split_segment;
     }
   }
-  record_crossing(v);
+  // Pieces that meet only because of earlier rounding are no crossing of
+  // their segments: the vertex is a rounding artifact, not reported.
+  if (proper) record_crossing(v);
   // Unless the new vertex landed exactly on u-w (the usual case), reroute
   // that constraint through it.
   if (v != u && v != w && mesh_.find_edge(u, w).first != kNone) {

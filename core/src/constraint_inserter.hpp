@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <span>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "mesh.hpp"
@@ -75,6 +76,7 @@ class ConstraintInserter {
   std::span<const std::array<Index, 2>> segments_;
   std::span<const Index> vertex_map_;
   std::unordered_map<std::uint64_t, Index> segment_of_edge_;
+  std::unordered_set<std::uint64_t> inserted_;  // key(a, b) of every segment inserted
   std::vector<Piece> work_;
   std::vector<ConstraintCrossing> crossings_;
   size_t budget_;
