@@ -56,6 +56,9 @@ What is checked (``cdt_violations`` returns messages, ``check_cdt`` raises
     of the neighbouring triangle opposite the edge is not strictly inside the
     circumcircle (exact in-circle <= 0).  Together with 3.-7. this means the
     result is the CDT of the (split) input.
+10. every recorded crossing (``crossing_segments``, when the result has
+    them) names two input segments that cross exactly at a point interior
+    to both.
 
 When the result has 0 triangles the input must be degenerate (fewer than 3
 distinct points or all collinear), no Steiner vertex may exist, and the
@@ -602,6 +605,13 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
     cv = tri.get("crossing_vertex") if isinstance(tri, dict) else getattr(tri, "crossing_vertex", None)
     rounded = N > n or (cv is not None and len(cv) > 0)
     _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, None if ces is None else np.asarray(ces), rounded)
+    # --- 10. crossing records: each names two segments that cross exactly
+    cs = tri.get("crossing_segments") if isinstance(tri, dict) else getattr(tri, "crossing_segments", None)
+    if cs is not None and len(cs):
+        cs = np.asarray(cs).reshape(-1, 2)
+        wrong = [(int(a), int(b)) for a, b in cs.tolist()
+                 if not (0 <= a < len(segs) and 0 <= b < len(segs)) or not _properly_cross(ex, vm, segs[a], segs[b])]
+        col.add("crossing-records", [f"crossing recorded between segments {a} and {b}, which do not cross" for a, b in wrong[:5]], len(wrong))
 
     # --- 9. local Delaunay --------------------------------------------------
     # each interior undirected edge once: the copy with src < dst
