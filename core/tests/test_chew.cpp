@@ -194,10 +194,12 @@ TEST_CASE(auto_stays_incremental_on_short_segments) {
 
 TEST_CASE(auto_census_decides_before_any_flip) {
   // kAuto first walks (a sample of) the segments through the Delaunay
-  // triangulation without flipping. Ten copies of one long segment: the
-  // insertion crosses its ~1000 edges once (the copies find the edge made),
-  // under the limit of 2 (n + m) = 2020; the census counts all ten walks,
-  // ~10,000, and so switches to divide and conquer.
+  // triangulation without flipping. One long segment between two rows of
+  // 499 points crosses ~1000 edges, under the limit of 2 (n + m); ten
+  // stacked ones, ~10,000, over the limit of 2 (n + m) = 2056, and the
+  // census switches to divide and conquer before the first flip. (Ten
+  // copies of one segment no longer do: both the census and the insertion
+  // skip a segment whose ends match an earlier one.)
   std::vector<Vec2> pts{{-1.0, 0.0}, {1001.0, 0.0}};
   std::mt19937 rng(8);
   std::uniform_real_distribution<double> x(0.0, 1000.0);
@@ -207,10 +209,19 @@ TEST_CASE(auto_census_decides_before_any_flip) {
   const std::vector<std::array<Index, 2>> one{{0, 1}};
   const auto [single, used_single] = run_auto(pts, one);
   CHECK(used_single == blcore::Engine::kIncremental);
-  const std::vector<std::array<Index, 2>> copies(10, {0, 1});
-  const auto [au, used] = run_auto(pts, copies);
+  std::vector<std::array<Index, 2>> stacked{{0, 1}};
+  for (int j = 1; j < 10; ++j) {
+    stacked.push_back({static_cast<Index>(pts.size()), static_cast<Index>(pts.size() + 1)});
+    pts.push_back({-1.0 - j, 0.01 * j});
+    pts.push_back({1001.0 + j, 0.01 * j});
+  }
+  const auto [au, used] = run_auto(pts, stacked);
   CHECK(used == blcore::Engine::kChew);
-  CHECK(edges_of(au) == edges_of(single));
+  const auto inc = blcore::triangulate(pts, {}, stacked, blcore::Engine::kIncremental);
+  CHECK(edges_of(au) == edges_of(inc));
+  const auto [again, used_again] = run_auto(pts, {stacked.begin(), stacked.begin() + 1});
+  CHECK(used_again == blcore::Engine::kIncremental);
+  (void)again;
 }
 
 TEST_CASE(split_builders_give_the_same_cdt_as_incremental) {
