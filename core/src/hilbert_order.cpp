@@ -77,12 +77,20 @@ std::vector<Index> hilbert_order(std::span<const Vec2> points) {
 }
 
 std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
-  std::vector<Index> order(points.size());
-  std::iota(order.begin(), order.end(), 0);
-  const auto before = [&](Index a, Index b) {
-    const Vec2& p = points[static_cast<size_t>(a)];
-    const Vec2& q = points[static_cast<size_t>(b)];
-    return p.x != q.x ? p.x < q.x : p.y != q.y ? p.y < q.y : a < b;
+  // Sorted as (x, y, index) records rather than as indices compared through
+  // the points: the comparisons then read contiguous memory instead of two
+  // random points each (the indirect sort was 5% of the divide-and-conquer
+  // engine on terrain_1e6).
+  struct Keyed {
+    double x, y;
+    Index i;
+  };
+  std::vector<Keyed> keyed(points.size());
+  for (size_t k = 0; k < points.size(); ++k) {
+    keyed[k] = {points[k].x, points[k].y, static_cast<Index>(k)};
+  }
+  const auto before = [](const Keyed& p, const Keyed& q) {
+    return p.x != q.x ? p.x < q.x : p.y != q.y ? p.y < q.y : p.i < q.i;
   };
   // The halves sort at once when a core is spare, then merge. This sort is
   // the serial start of the divide-and-conquer engine, when the other core
@@ -90,11 +98,13 @@ std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
   // critical path lost 10 M of 808 M instructions). The order is total, so
   // the result is the same either way.
   constexpr size_t kParallelSortPoints = size_t{1} << 14;
-  const auto mid = order.begin() + static_cast<std::ptrdiff_t>(order.size() / 2);
-  chew::run_both([&] { std::sort(mid, order.end(), before); },
-                 [&] { std::sort(order.begin(), mid, before); },
-                 order.size() >= kParallelSortPoints);
-  std::inplace_merge(order.begin(), mid, order.end(), before);
+  const auto mid = keyed.begin() + static_cast<std::ptrdiff_t>(keyed.size() / 2);
+  chew::run_both([&] { std::sort(mid, keyed.end(), before); },
+                 [&] { std::sort(keyed.begin(), mid, before); },
+                 keyed.size() >= kParallelSortPoints);
+  std::inplace_merge(keyed.begin(), mid, keyed.end(), before);
+  std::vector<Index> order(points.size());
+  for (size_t k = 0; k < keyed.size(); ++k) order[k] = keyed[k].i;
   return order;
 }
 
