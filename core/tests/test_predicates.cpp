@@ -362,6 +362,17 @@ TEST_CASE(incircle_naive_fails_exact_right) {
   CHECK_EQ(exact_wrong, 0);
 }
 
+// The j-th of issue 3's isosceles trapezoids (nested constraints' ends,
+// nearly cocircular), at UTM offsets for some j: a, b, c and the fourth
+// corner, which lies on the circle of the other three in exact arithmetic.
+std::array<Vec2, 4> nested_trapezoid(int j) {
+  const double x0 = j % 2 ? 500000.0 : 0.0, y0 = j % 3 ? 5000000.0 : 0.0;
+  const double d = 0.01 * (1 + j % 7), e = 1e-5 * (1 + j % 5);
+  const int k = j % 1000;
+  return {Vec2{x0 - 1.0 - k * d, y0 + k * e}, Vec2{x0 + 1001.0 + k * d, y0 + k * e},
+          Vec2{x0 + 1001.0 + (k + 1) * d, y0 + (k + 1) * e}, Vec2{x0 - 1.0 - (k + 1) * d, y0 + (k + 1) * e}};
+}
+
 TEST_CASE(incircle_inexact_differences_adaptive_stages_agree_with_the_oracle) {
   // Nearly cocircular points whose differences are not exact doubles, so
   // that the adaptive stages B and C (and the full expansion after them)
@@ -371,12 +382,7 @@ TEST_CASE(incircle_inexact_differences_adaptive_stages_agree_with_the_oracle) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   int total = 0, wrong = 0, zeros = 0;
   for (int j = 0; j < 3000; ++j) {
-    const double x0 = j % 2 ? 500000.0 : 0.0, y0 = j % 3 ? 5000000.0 : 0.0;
-    const double d = 0.01 * (1 + j % 7), e = 1e-5 * (1 + j % 5);
-    const int k = j % 1000;
-    const Vec2 a{x0 - 1.0 - k * d, y0 + k * e}, b{x0 + 1001.0 + k * d, y0 + k * e};
-    const Vec2 c{x0 + 1001.0 + (k + 1) * d, y0 + (k + 1) * e};
-    const Vec2 dd{x0 - 1.0 - (k + 1) * d, y0 + (k + 1) * e};
+    const auto [a, b, c, dd] = nested_trapezoid(j);
     for (const Vec2& q : {dd, Vec2{nudge(dd.x, 1), dd.y}, Vec2{dd.x, nudge(dd.y, -1)}}) {
       const int truth = incircle_sign(a, b, c, q);
       zeros += truth == 0;
@@ -834,12 +840,7 @@ TEST_CASE(incircle_fixed_point_matches_oracle) {
   };
   // Issue 3's trapezoids (spans ~65-80 bits), at offsets, nudged.
   for (int j = 0; j < 2000; ++j) {
-    const double x0 = j % 2 ? 500000.0 : 0.0, y0 = j % 3 ? 5000000.0 : 0.0;
-    const double d = 0.01 * (1 + j % 7), e = 1e-5 * (1 + j % 5);
-    const int k = j % 1000;
-    const Vec2 a{x0 - 1.0 - k * d, y0 + k * e}, b{x0 + 1001.0 + k * d, y0 + k * e};
-    const Vec2 c{x0 + 1001.0 + (k + 1) * d, y0 + (k + 1) * e};
-    const Vec2 q{x0 - 1.0 - (k + 1) * d, y0 + (k + 1) * e};
+    const auto [a, b, c, q] = nested_trapezoid(j);
     check(a, b, c, q);
     check(a, b, c, Vec2{nudge(q.x, static_cast<int>(rng() % 5) - 2), nudge(q.y, 1)});
   }
