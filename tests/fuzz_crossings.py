@@ -13,9 +13,10 @@ minimizing.
 
 This is how the session 6 crossing fixes were found: before them about one
 case in 170 failed; after them none of 24,000 (seeds 1-8; the cases are in
-``tests/regression/README.md``). The
-property tests keep to inputs that pass every time, so that CI does not
-flake; run this by hand after changing ``constraint_inserter.cpp``.
+``tests/regression/README.md``). A fixed
+slice (one seed, 1,000 cases) runs in every test run
+(``tests/test_crossing_fuzz.py``); run longer ones by hand after changing
+``constraint_inserter.cpp``.
 """
 
 from __future__ import annotations
