@@ -355,14 +355,14 @@ void ConstraintInserter::split_at_crossing(const Piece& piece, Index u, Index w,
       work_.push_back(piece);
     }
   };
-  // An end of either piece within two ulps of the crossing takes it: a new
-  // vertex there would be a sliver, and when several segments cross within
-  // an ulp of one point (nearly concurrent segments, ends shared near a
-  // crossing) separate rounded crossings cascade: the pieces of one segment
-  // cross those of another again, and a vertex made for one pair is left on
-  // one chain only when a later split reroutes the other segment.
-  // Input points too: one this close lies within rounding of both segments
-  // (the crossing is then recorded there).
+  // An end of either piece within two ulps of the crossing takes it, be it
+  // an earlier crossing or an input point (either lies within rounding of
+  // both segments; the crossing is recorded there). A new vertex there
+  // would be a sliver, and when several segments cross within an ulp of one
+  // point (nearly concurrent segments, ends shared near a crossing)
+  // separate rounded crossings cascade: the pieces of one segment cross
+  // those of another again, and a vertex made for one pair is left on one
+  // chain only when a later split reroutes the other segment.
   const double m = std::max(std::abs(x.point.x), std::abs(x.point.y));
   const double snap_distance = std::ldexp(m, -51);
   for (const Index c : {u, w, piece.a, piece.b}) {

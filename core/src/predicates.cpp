@@ -343,14 +343,17 @@ bool incircle_fixed_point(const Vec2& a, const Vec2& b, const Vec2& c, const Vec
   for (int i = 0; i < 8; ++i) {
     const auto bits = std::bit_cast<std::uint64_t>(v[i]);
     const int field = static_cast<int>((bits >> 52) & 0x7ff);
+    if (field == 0x7ff) return false;  // not finite: not this path's to decide
     std::uint64_t m = bits & ((std::uint64_t{1} << 52) - 1);
     int e = -1074;  // subnormal
     if (field != 0) {
       m |= std::uint64_t{1} << 52;
       e = field - 1075;
     }
-    mant[i] = m;
-    if (m == 0) continue;
+    if (m == 0) {
+      mant[i] = 0;
+      continue;
+    }
     const int tz = std::countr_zero(m);
     mant[i] = m >> tz;
     expo[i] = e + tz;

@@ -3,9 +3,8 @@
 // doubles is, over a span of bits; see incircle_fixed_point in
 // predicates.cpp). Two's complement, least significant limb first; every
 // operation is exact as long as its result fits in N limbs, which the
-// caller guarantees by bounding its inputs. No allocation, no loops beyond
-// N, so the compiler unrolls them: a 4 x 4-limb product() is 16 64-bit
-// multiplications.
+// caller guarantees by bounding its inputs. No allocation; a 4 x 4-limb
+// product() is 16 64-bit multiplications.
 #pragma once
 
 #include <cstdint>
@@ -82,15 +81,6 @@ WideInt<NA + NB> product(const WideInt<NA>& a, const WideInt<NB>& b) {
     r.limb[i + NB] = carry;
   }
   return neg_a != neg_b ? -r : r;
-}
-
-/// a widened to M >= N limbs (sign-extended).
-template <int M, int N>
-WideInt<M> widen(const WideInt<N>& a) {
-  WideInt<M> r;
-  const std::uint64_t fill = a.negative() ? ~std::uint64_t{0} : 0;
-  for (int i = 0; i < M; ++i) r.limb[i] = i < N ? a.limb[i] : fill;
-  return r;
 }
 
 }  // namespace blcore::detail

@@ -219,9 +219,7 @@ TEST_CASE(auto_census_decides_before_any_flip) {
   CHECK(used == blcore::Engine::kChew);
   const auto inc = blcore::triangulate(pts, {}, stacked, blcore::Engine::kIncremental);
   CHECK(edges_of(au) == edges_of(inc));
-  const auto [again, used_again] = run_auto(pts, {stacked.begin(), stacked.begin() + 1});
-  CHECK(used_again == blcore::Engine::kIncremental);
-  (void)again;
+  CHECK(run_auto(pts, {stacked.front()}).second == blcore::Engine::kIncremental);  // one is not enough
 }
 
 TEST_CASE(split_builders_give_the_same_cdt_as_incremental) {

@@ -883,6 +883,11 @@ TEST_CASE(incircle_fixed_point_matches_oracle) {
   // A span far beyond the limit is declined.
   double s = 7.0;
   CHECK(!blcore::detail::incircle_fixed_point({1e-30, 0}, {1e3, 0}, {0, 1e3}, {5, 5}, s));
+  // So is a non-finite coordinate, also next to huge finite ones (read as a
+  // number, an infinity would be 2^1024, within the span of 2^1000).
+  const double big = 0x1p1000;
+  CHECK(!blcore::detail::incircle_fixed_point({INFINITY, big}, {big, 0}, {0, big}, {big, big}, s));
+  CHECK_EQ(s, 7.0);
   std::printf("  incircle fixed point: %ld decided (%ld cocircular), %ld declined, %ld wrong\n", cases,
               zeros, declined, wrong);
   CHECK_EQ(wrong, 0L);
