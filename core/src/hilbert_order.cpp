@@ -1,10 +1,10 @@
 #include "hilbert_order.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
-
-#include "chew_threads.hpp"
+#include <utility>
 
 namespace blcore::detail {
 
@@ -32,6 +32,41 @@ std::uint64_t hilbert_key(std::uint64_t x, std::uint64_t y, int bits) {
   return d;
 }
 
+// An unsigned key with the order of the (finite) double v: -0 and +0 are
+// one coordinate, as == says; a negative number's bits are flipped, a
+// positive one's sign bit is set (the IEEE 754 layout is sign-magnitude).
+std::uint64_t ordered_bits(double v) {
+  const auto u = std::bit_cast<std::uint64_t>(v == 0 ? 0.0 : v);
+  return (u >> 63) != 0 ? ~u : u | (std::uint64_t{1} << 63);
+}
+
+using KeyedIndex = std::pair<std::uint64_t, Index>;
+
+// LSD radix sort by the low `bits` bits of the keys, 11 bits a pass. It is
+// stable, so equal keys stay in index order (duplicates: lowest first).
+// The counts of every pass come from one read of the keys, and a pass in
+// which every key has the same digit moves nothing, so it is skipped
+// (coordinates in a survey share their sign, exponent and leading bits).
+void radix_sort(std::vector<KeyedIndex>& keyed, int bits) {
+  constexpr int kDigit = 11;
+  constexpr size_t kBuckets = size_t{1} << kDigit;
+  const int passes = (bits + kDigit - 1) / kDigit;
+  std::vector<size_t> count(static_cast<size_t>(passes) * kBuckets, 0);
+  for (const KeyedIndex& kv : keyed) {
+    for (int p = 0; p < passes; ++p) ++count[static_cast<size_t>(p) * kBuckets + ((kv.first >> (p * kDigit)) & (kBuckets - 1))];
+  }
+  std::vector<KeyedIndex> buffer;
+  for (int p = 0; p < passes; ++p) {
+    size_t* c = count.data() + static_cast<size_t>(p) * kBuckets;
+    if (std::find(c, c + kBuckets, keyed.size()) != c + kBuckets) continue;  // one digit for all
+    size_t start = 0;
+    for (size_t d = 0; d < kBuckets; ++d) start += std::exchange(c[d], start);
+    buffer.resize(keyed.size());
+    for (const KeyedIndex& kv : keyed) buffer[c[(kv.first >> (p * kDigit)) & (kBuckets - 1)]++] = kv;
+    keyed.swap(buffer);
+  }
+}
+
 }  // namespace
 
 std::vector<Index> hilbert_order(std::span<const Vec2> points) {
@@ -53,57 +88,43 @@ std::vector<Index> hilbert_order(std::span<const Vec2> points) {
   while (bits < kMaxBits && (std::uint64_t{1} << (2 * (bits - 6))) < points.size()) ++bits;
   const double cells = static_cast<double>((std::uint64_t{1} << bits) - 1);
   const double scale = extent > 0 ? cells / extent : 0.0;
-  std::vector<std::pair<std::uint64_t, Index>> keyed(points.size());
+  std::vector<KeyedIndex> keyed(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
     const double qx = std::clamp((points[i].x * 0.5 - xmin * 0.5) * scale, 0.0, cells);
     const double qy = std::clamp((points[i].y * 0.5 - ymin * 0.5) * scale, 0.0, cells);
     keyed[i] = {hilbert_key(static_cast<std::uint64_t>(qx), static_cast<std::uint64_t>(qy), bits),
                 static_cast<Index>(i)};
   }
-  // LSD radix sort, 11 bits a pass, as many passes as the key has bits. It
-  // is stable, so equal keys stay in index order (duplicates: lowest first).
-  std::vector<std::pair<std::uint64_t, Index>> buffer(keyed.size());
-  constexpr int kDigit = 11;
-  for (int shift = 0; shift < 2 * bits; shift += kDigit) {
-    std::vector<size_t> count((size_t{1} << kDigit) + 1, 0);
-    for (const auto& kv : keyed) ++count[((kv.first >> shift) & ((1u << kDigit) - 1)) + 1];
-    for (size_t d = 1; d < count.size(); ++d) count[d] += count[d - 1];
-    for (const auto& kv : keyed) buffer[count[(kv.first >> shift) & ((1u << kDigit) - 1)]++] = kv;
-    keyed.swap(buffer);
-  }
+  radix_sort(keyed, 2 * bits);
   for (size_t i = 0; i < keyed.size(); ++i) order[i] = keyed[i].second;
   return order;
 }
 
 std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
-  // Sorted as (x, y, index) records rather than as indices compared through
-  // the points: the comparisons then read contiguous memory instead of two
-  // random points each (the indirect sort was 5% of the divide-and-conquer
-  // engine on terrain_1e6).
-  struct Keyed {
-    double x, y;
-    Index i;
-  };
-  std::vector<Keyed> keyed(points.size());
-  for (size_t k = 0; k < points.size(); ++k) {
-    keyed[k] = {points[k].x, points[k].y, static_cast<Index>(k)};
+  // A radix sort by x, then each run of equal x by (y, index). Best of 7,
+  // against the comparison sort of (x, y, index) records on two cores it
+  // replaces: 1.25 against 2.73 ms on the adversarial benchmark (m =
+  // 16,000), where it is the engine's serial start; 31 against 60 ms on
+  // uniform_1e6, 39 against 58 on lattice_1000 (a run per column). Sorting
+  // the 10^6 keys by their top 16 varying bits and then each bucket by
+  // comparison was slower (46, 82 ms).
+  std::vector<KeyedIndex> keyed(points.size());
+  for (size_t k = 0; k < points.size(); ++k) keyed[k] = {ordered_bits(points[k].x), static_cast<Index>(k)};
+  radix_sort(keyed, 64);
+  std::vector<KeyedIndex> run;
+  for (size_t lo = 0, hi; lo < keyed.size(); lo = hi) {
+    for (hi = lo + 1; hi < keyed.size() && keyed[hi].first == keyed[lo].first; ++hi) {
+    }
+    if (hi - lo < 2) continue;
+    run.clear();
+    for (size_t k = lo; k < hi; ++k) {
+      run.push_back({ordered_bits(points[static_cast<size_t>(keyed[k].second)].y), keyed[k].second});
+    }
+    std::sort(run.begin(), run.end());  // by y's bits, then index
+    for (size_t k = lo; k < hi; ++k) keyed[k].second = run[k - lo].second;
   }
-  const auto before = [](const Keyed& p, const Keyed& q) {
-    return p.x != q.x ? p.x < q.x : p.y != q.y ? p.y < q.y : p.i < q.i;
-  };
-  // The halves sort at once when a core is spare, then merge. This sort is
-  // the serial start of the divide-and-conquer engine, when the other core
-  // has nothing to do yet (on the adversarial benchmark, m = 16,000, its
-  // critical path lost 10 M of 808 M instructions). The order is total, so
-  // the result is the same either way.
-  constexpr size_t kParallelSortPoints = size_t{1} << 14;
-  const auto mid = keyed.begin() + static_cast<std::ptrdiff_t>(keyed.size() / 2);
-  chew::run_both([&] { std::sort(mid, keyed.end(), before); },
-                 [&] { std::sort(keyed.begin(), mid, before); },
-                 keyed.size() >= kParallelSortPoints);
-  std::inplace_merge(keyed.begin(), mid, keyed.end(), before);
   std::vector<Index> order(points.size());
-  for (size_t k = 0; k < keyed.size(); ++k) order[k] = keyed[k].i;
+  for (size_t k = 0; k < keyed.size(); ++k) order[k] = keyed[k].second;
   return order;
 }
 

@@ -11,6 +11,7 @@
 #include "check.hpp"
 #include "chew_graph.hpp"
 #include "chew_sites.hpp"
+#include "hilbert_order.hpp"
 
 using blcore::Index;
 using blcore::Vec2;
@@ -359,4 +360,31 @@ TEST_CASE(sweep_finds_a_conflict_in_either_half) {
     }
   }
   CHECK_EQ(found, placed);
+}
+
+// The radix sort against the comparison it replaced, on coordinates chosen
+// to tie: few distinct values (runs of equal x and equal (x, y)), both
+// zeros, both signs, and magnitudes from subnormal to 1e300, so that some
+// digit passes are skipped and others are not, random values and values
+// that differ only in their lowest bits.
+TEST_CASE(lexicographic_order_is_x_then_y_then_index) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> any(-1e3, 1e3);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.5, 3e-310, -3e-310, 1e300, -1e300,
+                                  500000.25, 500000.5, 5e6, -2.0};
+    for (int k = 0; k < 4; ++k) values.push_back(any(rng));
+    // Values that differ only in their lowest digits (bits 0-10, 11-21).
+    for (int k = 1; k < 4; ++k) values.insert(values.end(), {1000 + k * 0x1p-31, 1000 + k * 0x1p-43});
+    std::uniform_int_distribution<size_t> pick(0, trial % 2 == 0 ? 3 : values.size() - 1);
+    std::vector<Vec2> pts(1 + trial * 7 % 300);
+    for (Vec2& p : pts) p = {values[pick(rng)], values[pick(rng)]};
+    std::vector<Index> expected(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) expected[i] = static_cast<Index>(i);
+    std::sort(expected.begin(), expected.end(), [&](Index a, Index b) {
+      const Vec2 &p = pts[static_cast<size_t>(a)], &q = pts[static_cast<size_t>(b)];
+      return p.x != q.x ? p.x < q.x : p.y != q.y ? p.y < q.y : a < b;
+    });
+    CHECK(blcore::detail::lexicographic_order(pts) == expected);
+  }
 }
