@@ -153,6 +153,11 @@ class Edges {
     return eo;
   }
 
+  /// Overwrites onext(h), for an export that needs an int per half-edge
+  /// once the build is over. The rings are broken afterwards: nothing may
+  /// step by onext or splice; org, oprev and lnext still hold.
+  void overwrite_onext(int h, int value) { half_[static_cast<size_t>(h)].onext = value; }
+
   /// Guibas-Stolfi Connect: a new edge from dest(a) to org(b) such that
   /// the left faces of a, the new edge and b are the same face.
   int connect(int a, int b, EdgeKind k) {

@@ -73,6 +73,7 @@ class StripBuilder {
   Strip build_all();
 
   const Edges& edges() const { return edges_; }
+  Edges& edges() { return edges_; }  // for the export, which may overwrite onext
   const Sites& sites() const { return sites_; }
 
  private:
