@@ -2,7 +2,9 @@
 #include "chew_cdt.hpp"
 
 #include <algorithm>
+#include <memory>
 #include <stdexcept>
+#include <utility>
 
 #include "chew_graph.hpp"
 #include "hilbert_order.hpp"
@@ -17,7 +19,8 @@ constexpr int kParallelExportEdges = 1 << 15;
 }  // namespace
 
 bool triangulate_clean(std::span<const Vec2> points,
-                       std::span<const std::array<Index, 2>> segments, CdtResult& out) {
+                       std::span<const std::array<Index, 2>> segments, CdtResult& out,
+                       double initial_slack) {
   const size_t n = points.size();
   const std::vector<Index> order = lexicographic_order(points);
   const auto P = [&](Index i) -> const Vec2& { return points[static_cast<size_t>(i)]; };
@@ -66,53 +69,86 @@ bool triangulate_clean(std::span<const Vec2> points,
   Graph graph(sorted, std::move(gedges));
   std::vector<int> below_of, above_of;
   if (!graph.sweep(below_of, above_of)) return false;
-  StripBuilder builder(graph, below_of, above_of, 0, graph.vertex_count());
-  builder.build_all();
+  // Each builder's ids are reserved up front (chew_arena.hpp); on the
+  // benchmarks the first plan holds with room to spare. If a builder runs
+  // out, the build starts over with four times the room.
+  std::unique_ptr<StripBuilder> built;
+  for (double slack = initial_slack;; slack *= 4) {
+    try {
+      built = std::make_unique<StripBuilder>(graph, below_of, above_of, slack);
+      built->build_all();
+      break;
+    } catch (const IdsExhausted&) {
+      if (slack > 1000) throw std::logic_error("chew: ids exhausted with 1000 times the estimate");
+    }
+  }
+  StripBuilder& builder = *built;
 
   // Export the faces with three finite vertices, each found at its lowest
-  // half-edge, so the two halves of the edge range can be scanned at once
-  // and their faces concatenated in the order one scan would give. The
-  // scan stops at the first half-edge of a face below the current one
-  // (5.5 ring loads a face on average instead of 9, which made the scan
-  // the export's cost: 577k half-edges, 8.7 ms); each scan also labels its
-  // faces' half-edges (the upper scan's labels are encoded below -1 until
-  // the lower scan's face count is known).
-  const Edges& E = builder.edges();
+  // half-edge, so the half-edges can be scanned in two parts at once and
+  // their faces concatenated in the order one scan would give. The scan
+  // stops at the first half-edge of a face below the current one (5.5 ring
+  // loads a face on average instead of 9, which made the scan the export's
+  // cost: 577k half-edges, 8.7 ms). Each scan labels its faces' half-edges
+  // in their onext fields, which the scan does not read (it steps by lnext,
+  // which is oprev) and the build no longer needs: a separate label array
+  // was 2.3 MB to fault in and fill, serially. An alive half-edge's onext
+  // is an edge id (>= 0), so a label is stored negative: -2 - id for the
+  // lower scan's faces, -2 - kUpper - id for the upper scan's, whose ids
+  // are known once the lower scan's count is.
+  Edges& E = builder.edges();
   const Sites& S = builder.sites();
   const auto ext = [&](int v) { return external[static_cast<size_t>(v)]; };
-  std::vector<Index> face(static_cast<size_t>(E.size()), kNoNeighbor);
-  const auto faces_in = [&](int from, int to, bool upper_half, std::vector<std::array<int, 3>>& found) {
-    for (int e = from; e < to; ++e) {
-      if (!E.alive(e) || S.is_infinite(E.org(e))) continue;
-      const int e1 = E.lnext(e);
-      if (e1 < e) continue;
-      const int e2 = E.lnext(e1);
-      if (e2 < e || E.lnext(e2) != e) continue;
-      const int a = E.org(e), b = E.org(e1), c = E.org(e2);
-      if (S.is_infinite(b) || S.is_infinite(c)) continue;
-      if (orient2d(sorted[static_cast<size_t>(a)], sorted[static_cast<size_t>(b)],
-                   sorted[static_cast<size_t>(c)]) <= 0) {
-        throw std::logic_error("chew: a finite face is not counter-clockwise");
+  constexpr Index kUpper = Index{1} << 29;  // > the faces: < 2^31 / 3 half-edges, 3 a face
+  // The half-edge ids handed out, as [from, to) ranges, split into two
+  // lists of as many half-edges each for the two scans.
+  std::vector<std::pair<int, int>> lower_ids, upper_ids;
+  size_t total = 0;
+  for (const IdPool::Range& r : E.id_ranges()) total += 2 * static_cast<size_t>(r.next - r.first);
+  for (size_t seen = 0; const IdPool::Range& r : E.id_ranges()) {
+    const int from = 2 * r.first, to = 2 * r.next;
+    const auto cut = static_cast<int>(std::min<size_t>(total / 2 - std::min(total / 2, seen), to - from));
+    if (cut > 0) lower_ids.push_back({from, from + cut});
+    if (from + cut < to) upper_ids.push_back({from + cut, to});
+    seen += static_cast<size_t>(to - from);
+  }
+  const auto faces_in = [&](const std::vector<std::pair<int, int>>& ids, bool upper_half,
+                            std::vector<std::array<int, 3>>& found) {
+    // Faces whose lowest half-edge is among `ids`: at most a third of all
+    // half-edges (the lower list's room is for the concatenation too);
+    // capacity not written to is never faulted in.
+    found.reserve(total / 3 + 1);
+    for (const auto& [from, to] : ids) {
+      for (int e = from; e < to; ++e) {
+        if (!E.alive(e) || S.is_infinite(E.org(e))) continue;
+        const int e1 = E.lnext(e);
+        if (e1 < e) continue;
+        const int e2 = E.lnext(e1);
+        if (e2 < e || E.lnext(e2) != e) continue;
+        const int a = E.org(e), b = E.org(e1), c = E.org(e2);
+        if (S.is_infinite(b) || S.is_infinite(c)) continue;
+        if (orient2d(sorted[static_cast<size_t>(a)], sorted[static_cast<size_t>(b)],
+                     sorted[static_cast<size_t>(c)]) <= 0) {
+          throw std::logic_error("chew: a finite face is not counter-clockwise");
+        }
+        const auto id = static_cast<Index>(found.size());
+        const Index label = -2 - (upper_half ? kUpper + id : id);
+        for (int h : {e, e1, e2}) E.overwrite_onext(h, label);
+        found.push_back({e, e1, e2});
       }
-      const auto id = static_cast<Index>(found.size());
-      const Index label = upper_half ? -2 - id : id;
-      for (int h : {e, e1, e2}) face[static_cast<size_t>(h)] = label;
-      found.push_back({e, e1, e2});
     }
   };
   std::vector<std::array<int, 3>> face_edges, upper;
-  const int half = E.size() / 2;
-  const bool big = E.size() >= kParallelExportEdges;
-  run_both([&] { faces_in(half, E.size(), true, upper); }, [&] { faces_in(0, half, false, face_edges); },
-           big);
+  const bool big = total >= kParallelExportEdges;
+  run_both([&] { faces_in(upper_ids, true, upper); }, [&] { faces_in(lower_ids, false, face_edges); }, big);
   const auto lower_count = static_cast<Index>(face_edges.size());
   face_edges.insert(face_edges.end(), upper.begin(), upper.end());
   out.triangles.resize(face_edges.size());
   out.neighbors.resize(face_edges.size());
   const auto fill = [&](size_t from, size_t to) {
     const auto across = [&](int h) {
-      const Index label = face[static_cast<size_t>(Edges::sym(h))];
-      return label >= kNoNeighbor ? label : lower_count + (-2 - label);
+      const Index label = -2 - E.onext(Edges::sym(h));  // < 0: an edge id, no face
+      return label < 0 ? kNoNeighbor : label < kUpper ? label : lower_count + (label - kUpper);
     };
     for (size_t id = from; id < to; ++id) {
       const auto& [e, e1, e2] = face_edges[id];

@@ -8,7 +8,10 @@
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
+
+#include "chew_arena.hpp"
 
 namespace blcore::detail::chew {
 using std::size_t;
@@ -22,13 +25,26 @@ enum class EdgeKind : std::uint8_t {
 
 class Edges {
  public:
-  /// Room for `half_edges` half-edges and `vertices` vertices (avoids
-  /// regrowth; page faults on growth were a tenth of the run time).
-  void reserve(size_t half_edges, size_t vertices) {
-    half_.reserve(half_edges);
-    kind_.reserve(half_edges / 2);
-    out_.reserve(vertices);
-  }
+  // One record per half-edge, so that a splice or a ring step touches one
+  // cache line instead of three.
+  struct Half {
+    int org, onext, oprev;
+  };
+  /// The arrays every builder's Edges share (chew_arena.hpp): two Half
+  /// records per edge id, its kind, and per vertex id the edge out of it
+  /// plus one (0: none, so that fresh zero pages mean no edge).
+  struct Store {
+    Store(size_t edge_ids, size_t vertex_ids) : half(2 * edge_ids), kind(edge_ids), out(vertex_ids) {}
+    LazyArray<Half> half;
+    LazyArray<EdgeKind> kind;
+    LazyArray<int> out;
+  };
+
+  /// Edges of the ids in `ids`, over `store`. Builders that share a store
+  /// must hold edges of disjoint sets of vertices, and disjoint id ranges.
+  Edges(Store& store, IdPool ids)
+      : half_(store.half.data()), kind_(store.kind.data()), out_(store.out.data()), ids_(std::move(ids)) {}
+
   static int sym(int e) { return e ^ 1; }
   int org(int e) const { return half_[static_cast<size_t>(e)].org; }
   int dest(int e) const { return half_[static_cast<size_t>(e ^ 1)].org; }
@@ -39,30 +55,24 @@ class Edges {
   EdgeKind kind(int e) const { return kind_[static_cast<size_t>(e >> 1)]; }
   void set_kind(int e, EdgeKind k) { kind_[static_cast<size_t>(e >> 1)] = k; }
   bool alive(int e) const { return half_[static_cast<size_t>(e)].org >= 0; }
-  int size() const { return static_cast<int>(half_.size()); }
+
+  /// The edge ids this store has handed out, as ranges (half-edges 2 id and
+  /// 2 id + 1); removed edges among them are not alive().
+  const std::vector<IdPool::Range>& id_ranges() const { return ids_.ranges(); }
 
   /// Some half-edge leaving v, or -1.
   int out_of(int v) const {
-    const int e = static_cast<size_t>(v) < out_.size() ? out_[static_cast<size_t>(v)] : -1;
+    const int e = out_[static_cast<size_t>(v)] - 1;
     assert(e < 0 || org(e) == v);
     return e;
   }
 
   /// A new isolated edge a->b.
   int make(int a, int b, EdgeKind k) {
-    int e;
-    if (!free_.empty()) {
-      e = free_.back();
-      free_.pop_back();
-      half_[static_cast<size_t>(e)] = {a, e, e};
-      half_[static_cast<size_t>(e ^ 1)] = {b, e ^ 1, e ^ 1};
-      kind_[static_cast<size_t>(e >> 1)] = k;
-    } else {
-      e = size();
-      half_.push_back({a, e, e});
-      half_.push_back({b, e + 1, e + 1});
-      kind_.push_back(k);
-    }
+    const int e = 2 * ids_.take();
+    half_[static_cast<size_t>(e)] = {a, e, e};
+    half_[static_cast<size_t>(e ^ 1)] = {b, e ^ 1, e ^ 1};
+    kind_[static_cast<size_t>(e >> 1)] = k;
     note_out(a, e);
     note_out(b, e ^ 1);
     return e;
@@ -84,7 +94,7 @@ class Edges {
   /// Takes half-edge h out of its origin's ring (h stays alive, alone).
   void detach(int h) {
     const int v = org(h);
-    if (out_of(v) == h) out_[static_cast<size_t>(v)] = onext(h) == h ? -1 : onext(h);
+    if (out_of(v) == h) out_[static_cast<size_t>(v)] = onext(h) == h ? 0 : onext(h) + 1;
     if (onext(h) != h) splice(h, oprev(h));
   }
 
@@ -99,7 +109,7 @@ class Edges {
     detach(e ^ 1);
     half_[static_cast<size_t>(e)].org = -1;
     half_[static_cast<size_t>(e ^ 1)].org = -1;
-    free_.push_back(e & ~1);
+    ids_.release(e >> 1);
   }
 
   /// Removes every edge at v but those of kind kG, and leaves those in v's
@@ -120,7 +130,7 @@ class Edges {
         detach(e ^ 1);
         half_[static_cast<size_t>(e)].org = -1;
         half_[static_cast<size_t>(e ^ 1)].org = -1;
-        free_.push_back(e & ~1);
+        ids_.release(e >> 1);
       }
       e = next;
     } while (e != first);
@@ -129,29 +139,12 @@ class Edges {
       half_[static_cast<size_t>(a)].onext = b;
       half_[static_cast<size_t>(b)].oprev = a;
     }
-    out_[static_cast<size_t>(v)] = kept.empty() ? -1 : kept.front();
+    out_[static_cast<size_t>(v)] = kept.empty() ? 0 : kept.front() + 1;
   }
 
-  /// Appends the edges of `other`: its half-edge h is h + the returned
-  /// (even) offset here, and its vertex ids at or above first_infinite move
-  /// up by vertex_offset (see Sites::absorb). Finite vertices keep their ids:
-  /// the two stores must hold edges of disjoint sets of finite vertices.
-  int absorb(const Edges& other, int first_infinite, int vertex_offset) {
-    const int eo = size();
-    const auto vertex = [&](int v) { return v >= first_infinite ? v + vertex_offset : v; };
-    for (const Half& h : other.half_) {
-      half_.push_back({vertex(h.org), h.onext + eo, h.oprev + eo});  // a dead edge's -1 stays -1
-    }
-    kind_.insert(kind_.end(), other.kind_.begin(), other.kind_.end());
-    for (int f : other.free_) free_.push_back(f + eo);
-    for (size_t v = 0; v < other.out_.size(); ++v) {
-      if (other.out_[v] < 0) continue;
-      const auto w = static_cast<size_t>(vertex(static_cast<int>(v)));
-      if (w >= out_.size()) out_.resize(w + 1, -1);
-      out_[w] = other.out_[v] + eo;
-    }
-    return eo;
-  }
+  /// Takes over the edges of `other` (over the same store): its ids stay
+  /// what they are, and its free ids and unused ranges become this one's.
+  void absorb(Edges&& other) { ids_.absorb(std::move(other.ids_)); }
 
   /// Overwrites onext(h), for an export that needs an int per half-edge
   /// once the build is over. The rings are broken afterwards: nothing may
@@ -171,21 +164,15 @@ class Edges {
   // out_[v] is exact: detach, remove and remove_all_but_g update it, so a
   // vertex that has an edge keeps the one it has (no load of that edge).
   void note_out(int v, int h) {
-    if (static_cast<size_t>(v) >= out_.size()) out_.resize(static_cast<size_t>(v) + 1, -1);
-    const int had = out_[static_cast<size_t>(v)];
+    const int had = out_of(v);
     assert(had < 0 || org(had) == v);  // the invariant (checked in the test builds)
-    if (had < 0) out_[static_cast<size_t>(v)] = h;
+    if (had < 0) out_[static_cast<size_t>(v)] = h + 1;
   }
 
-  // One record per half-edge, so that a splice or a ring step touches one
-  // cache line instead of three.
-  struct Half {
-    int org, onext, oprev;
-  };
-  std::vector<Half> half_;
-  std::vector<EdgeKind> kind_;
-  std::vector<int> out_;
-  std::vector<int> free_;
+  Half* half_;
+  EdgeKind* kind_;
+  int* out_;
+  IdPool ids_;  // edge ids: half-edges 2 id and 2 id + 1
 };
 
 }  // namespace blcore::detail::chew

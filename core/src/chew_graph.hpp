@@ -31,6 +31,10 @@ class Graph {
   int bottom() const { return static_cast<int>(edges_.size()) - 2; }
   int top() const { return static_cast<int>(edges_.size()) - 1; }
   int edge_count() const { return static_cast<int>(edges_.size()); }  // with sentinels
+  /// G-edge ends at the vertices of ranks lo..hi-1.
+  int ends_in(int lo, int hi) const {
+    return first_[static_cast<size_t>(hi)] - first_[static_cast<size_t>(lo)];
+  }
   std::span<const int> incident(int v) const {
     return {incident_.data() + first_[static_cast<size_t>(v)],
             incident_.data() + first_[static_cast<size_t>(v) + 1]};

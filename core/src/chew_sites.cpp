@@ -165,15 +165,9 @@ int fpoly_sign(const FPoly& p) {
 
 }  // namespace
 
-int Sites::add_infinite(Corner c) {
-  if (!free_.empty()) {
-    const int v = free_.back();
-    free_.pop_back();
-    corners_[static_cast<size_t>(v - real_count())] = c;
-    return v;
-  }
-  corners_.push_back(c);
-  return capacity() - 1;
+Sites::Sites(std::span<const Vec2> finite)
+    : finite_(finite), own_(std::make_shared<LazyArray<Corner>>(kOwnInfinite)), corners_(own_->data()) {
+  ids_.add_range(real_count(), real_count() + kOwnInfinite);
 }
 
 // r = (sx W, sy W^2): (q - p) x (r - p) = (qx - px) sy W^2 - (qy - py) sx W + O(1).

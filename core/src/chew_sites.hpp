@@ -29,10 +29,13 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "blcore/predicates.hpp"
+#include "chew_arena.hpp"
 
 namespace blcore::detail::chew {
 
@@ -46,27 +49,36 @@ struct Corner {
 /// larger ids are infinite vertices, each at a fixed Corner.
 class Sites {
  public:
-  explicit Sites(std::span<const Vec2> finite) : finite_(finite) {}
+  /// Room for kOwnInfinite infinite vertices of its own (the orientation
+  /// tests of the sweep use none; the predicate tests a few).
+  explicit Sites(std::span<const Vec2> finite);
+  /// Infinite vertices with the ids of `ids` (all >= finite.size()), their
+  /// corners in corners[id - finite.size()], shared with other Sites whose
+  /// ids are disjoint.
+  Sites(std::span<const Vec2> finite, Corner* corners, IdPool ids)
+      : finite_(finite), corners_(corners), ids_(std::move(ids)) {}
+  static constexpr int kOwnInfinite = 4096;
 
   int real_count() const { return static_cast<int>(finite_.size()); }
   bool is_infinite(int v) const { return v >= real_count(); }
   const Vec2& point(int v) const { return finite_[static_cast<size_t>(v)]; }
   Corner corner(int v) const { return corners_[static_cast<size_t>(v - real_count())]; }
 
-  /// A new infinite vertex (ids of released ones are reused).
-  int add_infinite(Corner c);
-  void release(int v) { free_.push_back(v); }
-  int capacity() const { return real_count() + static_cast<int>(corners_.size()); }
+  /// A new infinite vertex (ids of released ones are reused). THROWS
+  /// IdsExhausted.
+  int add_infinite(Corner c) {
+    const int v = ids_.take();
+    corners_[static_cast<size_t>(v - real_count())] = c;
+    return v;
+  }
+  void release(int v) { ids_.release(v); }
+  /// The infinite vertex ids handed out, as ranges.
+  const std::vector<IdPool::Range>& id_ranges() const { return ids_.ranges(); }
   std::span<const Vec2> finite() const { return finite_; }
 
-  /// Appends the infinite vertices of `other` (over the same finite
-  /// points); an infinite id v of `other` is v + the returned offset here.
-  int absorb(const Sites& other) {
-    const int offset = capacity() - real_count();
-    corners_.insert(corners_.end(), other.corners_.begin(), other.corners_.end());
-    for (int v : other.free_) free_.push_back(v + offset);
-    return offset;
-  }
+  /// Takes over the infinite vertices of `other` (over the same corners):
+  /// their ids stay what they are.
+  void absorb(Sites&& other) { ids_.absorb(std::move(other.ids_)); }
 
   /// Sign (-1, 0, +1) of the orientation of p, q, r in the limit.
   int orient(int p, int q, int r) const {
@@ -95,8 +107,9 @@ class Sites {
   bool circle_with_two_infinite(int p, int q, int r, int d) const;  // q, r infinite
 
   std::span<const Vec2> finite_;
-  std::vector<Corner> corners_;
-  std::vector<int> free_;
+  std::shared_ptr<LazyArray<Corner>> own_;  // the standalone constructor's corners
+  Corner* corners_;
+  IdPool ids_;
 };
 
 }  // namespace blcore::detail::chew

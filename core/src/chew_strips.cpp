@@ -2,7 +2,9 @@
 #include "chew_strips.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <iterator>
+#include <memory>
 #include <stdexcept>
 
 #include "chew_threads.hpp"
@@ -66,49 +68,118 @@ struct StripBuilder::Scratch {
   std::vector<int> removed;                // Edges::remove_all_but_g
 };
 
+// The id ranges of every builder of one recursion, planned before any
+// runs (so they depend on the input only, not on the timing of threads),
+// and the arrays they index.
+struct StripBuilder::Arena {
+  struct Ranges {
+    int lo;  // the first rank of the builder (0: the top one)
+    int edge_first, edge_last, infinite_first, infinite_last;
+  };
+  std::vector<Ranges> plan;
+  std::unique_ptr<Edges::Store> edges;
+  std::unique_ptr<LazyArray<Corner>> corners;  // corners[v - n] of infinite vertex v
+
+  const Ranges& of(int lo) const {
+    for (const Ranges& r : plan) {
+      if (r.lo == lo) return r;
+    }
+    throw std::logic_error("chew: no id ranges planned for a builder");
+  }
+  IdPool edge_ids(int lo) const {
+    IdPool pool;
+    pool.add_range(of(lo).edge_first, of(lo).edge_last);
+    return pool;
+  }
+  IdPool infinite_ids(int lo) const {
+    IdPool pool;
+    pool.add_range(of(lo).infinite_first, of(lo).infinite_last);
+    return pool;
+  }
+
+  static std::shared_ptr<Arena> plan_for(const Graph& graph, double slack);
+};
+
+std::shared_ptr<StripBuilder::Arena> StripBuilder::Arena::plan_for(const Graph& graph, double slack) {
+  // Estimated ids for ranks lo..hi-1 (k ranks, e G-edge ends): 5k + 2e edge
+  // ids and 2k + 2e infinite vertices (an earlier store's reserve, 10k + 4e
+  // half-edges, held 1.3 times what was used).
+  const int n = graph.vertex_count();
+  auto arena = std::make_shared<Arena>();
+  size_t edge_ids = 0, infinite_ids = 0;
+  const auto plan = [&](int lo, int own_hi) {
+    const double k = own_hi - lo, e = graph.ends_in(lo, own_hi);
+    const auto edges = static_cast<size_t>(slack * (5 * k + 2 * e)) + 16;
+    const auto infinite = static_cast<size_t>(slack * (2 * k + 2 * e)) + 16;
+    if (2 * (edge_ids + edges) > INT32_MAX || n + infinite_ids + infinite > INT32_MAX) {
+      throw std::length_error("chew: too many edges for 32-bit ids");
+    }
+    arena->plan.push_back({lo, static_cast<int>(edge_ids), static_cast<int>(edge_ids + edges),
+                           n + static_cast<int>(infinite_ids), n + static_cast<int>(infinite_ids + infinite)});
+    edge_ids += edges;
+    infinite_ids += infinite;
+  };
+  // The top builder, then one sub-builder for each right half build_split
+  // hands to another. Each is sized for the ranks it builds leaf by leaf
+  // (the left end of its range): the merges above them reuse the ids the
+  // merges free (on the benchmarks none needed a fresh one).
+  const auto own_end = [&](int lo, int hi, int depth) {
+    for (; depth > 0 && hi - lo >= kSplitMinVertices; --depth) hi = lo + (hi - lo) / 2;
+    return hi;
+  };
+  const auto plan_split = [&](auto& self, int lo, int hi, int depth) -> void {
+    if (depth == 0 || hi - lo < kSplitMinVertices) return;
+    const int mid = lo + (hi - lo) / 2;
+    plan(mid, own_end(mid, hi, depth - 1));
+    self(self, mid, hi, depth - 1);
+    self(self, lo, mid, depth - 1);
+  };
+  plan(0, own_end(0, n, kSplitDepth));
+  plan_split(plan_split, 0, n, kSplitDepth);
+  arena->edges = std::make_unique<Edges::Store>(edge_ids, static_cast<size_t>(n) + infinite_ids);
+  arena->corners = std::make_unique<LazyArray<Corner>>(infinite_ids);
+  return arena;
+}
+
 StripBuilder::StripBuilder(const Graph& graph, std::span<const int> below_of,
-                           std::span<const int> above_of, int lo, int hi)
+                           std::span<const int> above_of, double slack)
+    : StripBuilder(graph, below_of, above_of, Arena::plan_for(graph, slack), 0) {}
+
+StripBuilder::StripBuilder(const StripBuilder& parent, int lo)
+    : StripBuilder(parent.graph_, parent.below_of_, parent.above_of_, parent.arena_, lo) {}
+
+StripBuilder::StripBuilder(const Graph& graph, std::span<const int> below_of,
+                           std::span<const int> above_of, std::shared_ptr<Arena> arena, int lo)
     : graph_(graph),
-      sites_(graph.sites().finite()),
+      arena_(std::move(arena)),
+      sites_(graph.sites().finite(), arena_->corners->data(), arena_->infinite_ids(lo)),
+      edges_(*arena_->edges, arena_->edge_ids(lo)),
       below_of_(below_of),
       above_of_(above_of),
-      scratch_(std::make_unique<Scratch>()) {
-  // Sized for the share lo..hi of the whole graph's edges.
-  const auto n = static_cast<size_t>(hi - lo);
-  const auto m = static_cast<size_t>(graph_.edge_count()) * n /
-                 static_cast<size_t>(std::max(1, graph_.vertex_count()));
-  edges_.reserve(10 * n + 8 * m, 3 * n + 4 * m);
-}
+      scratch_(std::make_unique<Scratch>()) {}
 
 StripBuilder::~StripBuilder() = default;
 
 Strip StripBuilder::build_all() { return build_split(0, graph_.vertex_count(), kSplitDepth); }
 
 // The same recursion as build(), with the right half of the top levels made
-// by a sub-builder (its own edge store and infinite vertices, so the halves
-// share nothing mutable), on another thread when one is spare. Its edges
-// are then appended to this builder's store and the halves merged as usual.
+// by a sub-builder (its own ids, in ranges of the same arrays, so the halves
+// share nothing mutable), on another thread when one is spare. The halves
+// are then merged as usual.
 Strip StripBuilder::build_split(int lo, int hi, int depth) {
   if (depth == 0 || hi - lo < kSplitMinVertices) return build(lo, hi);
   const int mid = lo + (hi - lo) / 2;
-  StripBuilder right(graph_, below_of_, above_of_, mid, hi);
+  StripBuilder right(*this, mid);
   Strip L{}, R{};
   run_both([&] { R = right.build_split(mid, hi, depth - 1); },
            [&] { L = build_split(lo, mid, depth - 1); });
-  absorb(right, R);
+  absorb(std::move(right));
   return merge(std::move(L), std::move(R));
 }
 
-void StripBuilder::absorb(const StripBuilder& other, Strip& s) {
-  const int first_infinite = sites_.real_count();
-  const int vertex_offset = sites_.absorb(other.sites_);
-  edges_.absorb(other.edges_, first_infinite, vertex_offset);
-  for (std::vector<Crossing>* side : {&s.left, &s.right}) {
-    for (Crossing& c : *side) {
-      if (c.above >= 0) c.above += vertex_offset;
-      if (c.below >= 0) c.below += vertex_offset;
-    }
-  }
+void StripBuilder::absorb(StripBuilder&& other) {
+  sites_.absorb(std::move(other.sites_));
+  edges_.absorb(std::move(other.edges_));
 }
 
 // Section 2: strips of one vertex each, merged pairwise.

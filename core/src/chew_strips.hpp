@@ -2,7 +2,8 @@
 //
 // A strip holds the vertices of a range of x ranks and the CDT of its
 // vertex-containing regions, in the Edges store of its builder (one for the
-// whole recursion, but for the sub-builders of build_split). G-edges
+// whole recursion, but for the sub-builders of build_split, which share its
+// arrays). G-edges
 // that leave a strip end at infinite vertices on its sides (section 4); each
 // side keeps, bottom to top, the G-edges crossing it that the strip tracks:
 // those with an endpoint inside (half-edges) and the cross edges bounding a
@@ -60,10 +61,12 @@ struct Strip {
 class StripBuilder {
  public:
   /// below_of / above_of: Graph::sweep's output (borrowed: they must outlive
-  /// the builder). lo..hi-1: the ranks this builder will build (sizes its
-  /// stores).
+  /// the builder). Each builder of the recursion gets `slack` times the
+  /// edge and infinite vertex ids it is estimated to need, in ranges of
+  /// shared arrays (chew_arena.hpp); if that is too few, build_all throws
+  /// IdsExhausted, and a builder with more slack must start over.
   StripBuilder(const Graph& graph, std::span<const int> below_of, std::span<const int> above_of,
-               int lo, int hi);
+               double slack);
   ~StripBuilder();
 
   /// The CDT of the graph: the strip of all vertices. The top levels of the
@@ -72,16 +75,20 @@ class StripBuilder {
   /// neither does the result.
   Strip build_all();
 
+  /// The edges; their ids are those of edges().id_ranges().
   const Edges& edges() const { return edges_; }
   Edges& edges() { return edges_; }  // for the export, which may overwrite onext
   const Sites& sites() const { return sites_; }
 
  private:
+  struct Arena;  // the shared arrays and every builder's id ranges (chew_strips.cpp)
+  StripBuilder(const StripBuilder& parent, int lo);  // the sub-builder of ranks lo..
+  StripBuilder(const Graph& graph, std::span<const int> below_of, std::span<const int> above_of,
+               std::shared_ptr<Arena> arena, int lo);
   Strip build(int lo, int hi);
   Strip build_split(int lo, int hi, int depth);
-  // Takes over the edges and infinite vertices of `other`, and renumbers
-  // the infinite vertices of its strip `s` to match.
-  void absorb(const StripBuilder& other, Strip& s);
+  // Takes over the edges and infinite vertices of `other` (ids unchanged).
+  void absorb(StripBuilder&& other);
   Strip leaf(int v);
   Strip merge(Strip&& L, Strip&& R);
 
@@ -93,6 +100,7 @@ class StripBuilder {
   bool clip_pocket(int start, bool right_side, int mid);
 
   const Graph& graph_;
+  std::shared_ptr<Arena> arena_;
   Sites sites_;  // the finite points of graph_, and this builder's infinite vertices
   Edges edges_;
   std::span<const int> below_of_, above_of_;

@@ -9,6 +9,7 @@
 
 #include "blcore/cdt.hpp"
 #include "check.hpp"
+#include "chew_cdt.hpp"
 #include "chew_graph.hpp"
 #include "chew_sites.hpp"
 #include "hilbert_order.hpp"
@@ -387,4 +388,31 @@ TEST_CASE(lexicographic_order_is_x_then_y_then_index) {
     });
     CHECK(blcore::detail::lexicographic_order(pts) == expected);
   }
+}
+
+// A comb: every point alone in the region between two long segments whose
+// ends are far off, so the middle strips track two crossings a point and
+// need more infinite vertices than the estimate (2k + 2e) suggests for a
+// range without ends. Built from a reserve of 1/1000 of the estimate, the
+// engine runs out of ids and starts over (six times) with four times more:
+// the result must not depend on that.
+TEST_CASE(running_out_of_ids_starts_over_with_the_same_cdt) {
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<double> u(0.0, 1000.0);
+  std::vector<Vec2> pts;
+  std::vector<std::array<Index, 2>> segs;
+  const int m = 1500;
+  for (int j = 0; j < m; ++j) {
+    pts.push_back({-1.0 - 0.001 * j, static_cast<double>(j)});
+    pts.push_back({1001.0 + 0.001 * j, static_cast<double>(j)});
+    segs.push_back({2 * j, 2 * j + 1});
+  }
+  for (int j = 0; j + 1 < m; ++j) pts.push_back({u(rng), j + 0.5});
+  blcore::CdtResult planned, restarted;
+  REQUIRE(blcore::detail::chew::triangulate_clean(pts, segs, planned));
+  REQUIRE(blcore::detail::chew::triangulate_clean(pts, segs, restarted, 1e-3));
+  CHECK(!planned.triangles.empty());
+  CHECK(edges_of(planned) == edges_of(restarted));
+  const auto inc = blcore::triangulate(pts, {}, segs, blcore::Engine::kIncremental);
+  CHECK(edges_of(inc) == edges_of(planned));
 }
