@@ -416,3 +416,32 @@ TEST_CASE(running_out_of_ids_starts_over_with_the_same_cdt) {
   const auto inc = blcore::triangulate(pts, {}, segs, blcore::Engine::kIncremental);
   CHECK(edges_of(inc) == edges_of(planned));
 }
+
+// Issue 3's adversarial input at m = 1200 (big enough for the split
+// builders), once as it is and once with the segments in pairs that share
+// their left end: every vertex there has two G-edges crossing each merge.
+TEST_CASE(nested_constraints_with_shared_ends_give_the_same_cdt_as_incremental) {
+  for (const bool pairs : {false, true}) {
+    const int m = 1200;
+    std::vector<Vec2> pts;
+    std::vector<std::array<Index, 2>> segs;
+    Index left = -1;
+    for (int j = 0; j < m; ++j) {
+      if (!pairs || j % 2 == 0) {  // else: segment j - 1's left end
+        left = static_cast<Index>(pts.size());
+        pts.push_back({-1.0 - j * 0.01, j * 1e-5});
+      }
+      pts.push_back({1001.0 + j * 0.01, j * 1e-5});
+      segs.push_back({left, static_cast<Index>(pts.size() - 1)});
+    }
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> x(0.0, 1000.0);
+    for (double y : {1.0, -1.0}) {
+      for (int i = 0; i < m; ++i) pts.push_back({x(rng), y});
+    }
+    const auto inc = blcore::triangulate(pts, {}, segs, blcore::Engine::kIncremental);
+    const auto dc = blcore::triangulate(pts, {}, segs, blcore::Engine::kChew);
+    CHECK_EQ(dc.triangles.size(), inc.triangles.size());
+    CHECK_MSG(edges_of(inc) == edges_of(dc), "pairs " << pairs);
+  }
+}
