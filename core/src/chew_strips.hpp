@@ -90,6 +90,8 @@ class StripBuilder {
   // Takes over the edges and infinite vertices of `other` (ids unchanged).
   void absorb(StripBuilder&& other);
   Strip leaf(int v);
+  bool pairs_up(int v) const;
+  Strip pair(int v);
   Strip merge(Strip&& L, Strip&& R);
 
   int new_infinite(int sx, int sy) {
