@@ -100,6 +100,7 @@ bool triangulate_clean(std::span<const Vec2> points,
   const Sites& S = builder.sites();
   const auto ext = [&](int v) { return external[static_cast<size_t>(v)]; };
   constexpr Index kUpper = Index{1} << 29;  // > the faces: < 2^31 / 3 half-edges, 3 a face
+  constexpr size_t kAhead = 16;               // prefetch distance of the fill, in faces
   // The half-edge ids handed out, as [from, to) ranges, split into two
   // lists of as many half-edges each for the two scans.
   std::vector<std::pair<int, int>> lower_ids, upper_ids;
@@ -151,6 +152,9 @@ bool triangulate_clean(std::span<const Vec2> points,
       return label < 0 ? kNoNeighbor : label < kUpper ? label : lower_count + (label - kUpper);
     };
     for (size_t id = from; id < to; ++id) {
+      if (id + kAhead < to) {  // the face's loads are random: start them early
+        for (int h : face_edges[id + kAhead]) E.prefetch(h);
+      }
       const auto& [e, e1, e2] = face_edges[id];
       out.triangles[id] = {ext(E.org(e)), ext(E.org(e1)), ext(E.org(e2))};
       out.neighbors[id] = {across(e1), across(e2), across(e)};

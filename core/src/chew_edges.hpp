@@ -56,6 +56,16 @@ class Edges {
   void set_kind(int e, EdgeKind k) { kind_[static_cast<size_t>(e >> 1)] = k; }
   bool alive(int e) const { return half_[static_cast<size_t>(e)].org >= 0; }
 
+  /// A hint that half-edge e will be read soon (a scan that would otherwise
+  /// wait for each random load in turn).
+  void prefetch(int e) const {
+#if defined(__GNUC__) || defined(__clang__)
+    __builtin_prefetch(&half_[static_cast<size_t>(e)]);
+#else
+    (void)e;
+#endif
+  }
+
   /// The edge ids this store has handed out, as ranges (half-edges 2 id and
   /// 2 id + 1); removed edges among them are not alive().
   const std::vector<IdPool::Range>& id_ranges() const { return ids_.ranges(); }
