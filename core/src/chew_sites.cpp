@@ -165,9 +165,8 @@ int fpoly_sign(const FPoly& p) {
 
 }  // namespace
 
-Sites::Sites(std::span<const Vec2> finite)
-    : finite_(finite), own_(std::make_shared<LazyArray<Corner>>(kOwnInfinite)), corners_(own_->data()) {
-  ids_.add_range(real_count(), real_count() + kOwnInfinite);
+Sites::Sites(std::span<const Vec2> finite) : finite_(finite) {
+  for (IdPool& pool : slots_) pool.add_range(first_slot(real_count()), first_slot(real_count()) + kOwnInfinite);
 }
 
 // r = (sx W, sy W^2): (q - p) x (r - p) = (qx - px) sy W^2 - (qy - py) sx W + O(1).

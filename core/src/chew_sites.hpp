@@ -29,7 +29,6 @@
 #pragma once
 
 #include <cstdint>
-#include <memory>
 #include <span>
 #include <utility>
 #include <vector>
@@ -49,36 +48,41 @@ struct Corner {
 /// larger ids are infinite vertices, each at a fixed Corner.
 class Sites {
  public:
-  /// Room for kOwnInfinite infinite vertices of its own (the orientation
-  /// tests of the sweep use none; the predicate tests a few).
+  /// Room for kOwnInfinite infinite vertices of each corner of its own (the
+  /// orientation tests of the sweep use none; the predicate tests a few).
   explicit Sites(std::span<const Vec2> finite);
-  /// Infinite vertices with the ids of `ids` (all >= finite.size()), their
-  /// corners in corners[id - finite.size()], shared with other Sites whose
-  /// ids are disjoint.
-  Sites(std::span<const Vec2> finite, Corner* corners, IdPool ids)
-      : finite_(finite), corners_(corners), ids_(std::move(ids)) {}
-  static constexpr int kOwnInfinite = 4096;
+  /// Infinite vertices 4 s + c for the slots s of `slots`, a pool for each
+  /// corner c (see corner()); ids must be disjoint from other Sites' and
+  /// above the finite ones: slots at least first_slot(finite.size()).
+  Sites(std::span<const Vec2> finite, const IdPool& slots)
+      : finite_(finite), slots_{slots, slots, slots, slots} {}
+  static constexpr int kOwnInfinite = 1024;
+  /// The first slot whose ids are all above n finite ones.
+  static int first_slot(int n) { return (n + 3) / 4; }
 
   int real_count() const { return static_cast<int>(finite_.size()); }
   bool is_infinite(int v) const { return v >= real_count(); }
   const Vec2& point(int v) const { return finite_[static_cast<size_t>(v)]; }
-  Corner corner(int v) const { return corners_[static_cast<size_t>(v - real_count())]; }
+  /// An infinite vertex's corner is in the low bits of its id (bit 0: right
+  /// side, bit 1: seen from below), so that no test loads it: the lookups
+  /// of a corner array drew ~4% of the adversarial benchmark's samples.
+  static Corner corner(int v) {
+    return {static_cast<std::int8_t>((v & 1) != 0 ? 1 : -1), static_cast<std::int8_t>((v & 2) != 0 ? 1 : -1)};
+  }
 
   /// A new infinite vertex (ids of released ones are reused). THROWS
   /// IdsExhausted.
   int add_infinite(Corner c) {
-    const int v = ids_.take();
-    corners_[static_cast<size_t>(v - real_count())] = c;
-    return v;
+    const int kind = (c.sx > 0 ? 1 : 0) | (c.sy > 0 ? 2 : 0);
+    return 4 * slots_[kind].take() + kind;
   }
-  void release(int v) { ids_.release(v); }
-  /// The infinite vertex ids handed out, as ranges.
-  const std::vector<IdPool::Range>& id_ranges() const { return ids_.ranges(); }
+  void release(int v) { slots_[v & 3].release(v >> 2); }
   std::span<const Vec2> finite() const { return finite_; }
 
-  /// Takes over the infinite vertices of `other` (over the same corners):
-  /// their ids stay what they are.
-  void absorb(Sites&& other) { ids_.absorb(std::move(other.ids_)); }
+  /// Takes over the infinite vertices of `other`: their ids stay what they are.
+  void absorb(Sites&& other) {
+    for (int k = 0; k < 4; ++k) slots_[k].absorb(std::move(other.slots_[k]));
+  }
 
   /// Sign (-1, 0, +1) of the orientation of p, q, r in the limit.
   int orient(int p, int q, int r) const {
@@ -107,9 +111,7 @@ class Sites {
   bool circle_with_two_infinite(int p, int q, int r, int d) const;  // q, r infinite
 
   std::span<const Vec2> finite_;
-  std::shared_ptr<LazyArray<Corner>> own_;  // the standalone constructor's corners
-  Corner* corners_;
-  IdPool ids_;
+  IdPool slots_[4];  // by corner: (v & 3) of the ids 4 s + (v & 3) they give
 };
 
 }  // namespace blcore::detail::chew

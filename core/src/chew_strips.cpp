@@ -75,11 +75,10 @@ struct StripBuilder::Scratch {
 struct StripBuilder::Arena {
   struct Ranges {
     int lo;  // the first rank of the builder (0: the top one)
-    int edge_first, edge_last, infinite_first, infinite_last;
+    int edge_first, edge_last, slot_first, slot_last;  // slots: see Sites
   };
   std::vector<Ranges> plan;
   std::unique_ptr<Edges::Store> edges;
-  std::unique_ptr<LazyArray<Corner>> corners;  // corners[v - n] of infinite vertex v
 
   const Ranges& of(int lo) const {
     for (const Ranges& r : plan) {
@@ -92,9 +91,9 @@ struct StripBuilder::Arena {
     pool.add_range(of(lo).edge_first, of(lo).edge_last);
     return pool;
   }
-  IdPool infinite_ids(int lo) const {
+  IdPool infinite_slots(int lo) const {
     IdPool pool;
-    pool.add_range(of(lo).infinite_first, of(lo).infinite_last);
+    pool.add_range(of(lo).slot_first, of(lo).slot_last);
     return pool;
   }
 
@@ -104,21 +103,24 @@ struct StripBuilder::Arena {
 std::shared_ptr<StripBuilder::Arena> StripBuilder::Arena::plan_for(const Graph& graph, double slack) {
   // Estimated ids for ranks lo..hi-1 (k ranks, e G-edge ends): 5k + 2e edge
   // ids and 2k + 2e infinite vertices (an earlier store's reserve, 10k + 4e
-  // half-edges, held 1.3 times what was used).
+  // half-edges, held 1.3 times what was used), as slots, each of which
+  // holds an infinite vertex of each corner (Sites), so that one corner may
+  // take all of them.
   const int n = graph.vertex_count();
   auto arena = std::make_shared<Arena>();
-  size_t edge_ids = 0, infinite_ids = 0;
+  size_t edge_ids = 0, slots = static_cast<size_t>(Sites::first_slot(n));
   const auto plan = [&](int lo, int own_hi) {
-    const double k = own_hi - lo, e = graph.ends_in(lo, own_hi);
+    const double k = own_hi - lo;
+    const double e = lo >= 0 ? graph.ends_in(lo, own_hi) : graph.ends_in(0, n) / 2.0;
     const auto edges = static_cast<size_t>(slack * (5 * k + 2 * e)) + 16;
     const auto infinite = static_cast<size_t>(slack * (2 * k + 2 * e)) + 16;
-    if (2 * (edge_ids + edges) > INT32_MAX || n + infinite_ids + infinite > INT32_MAX) {
+    if (2 * (edge_ids + edges) > INT32_MAX || 4 * (slots + infinite) > INT32_MAX) {
       throw std::length_error("chew: too many edges for 32-bit ids");
     }
     arena->plan.push_back({lo, static_cast<int>(edge_ids), static_cast<int>(edge_ids + edges),
-                           n + static_cast<int>(infinite_ids), n + static_cast<int>(infinite_ids + infinite)});
+                           static_cast<int>(slots), static_cast<int>(slots + infinite)});
     edge_ids += edges;
-    infinite_ids += infinite;
+    slots += infinite;
   };
   // The top builder, then one sub-builder for each right half build_split
   // hands to another. Each is sized for the ranks it builds leaf by leaf
@@ -137,8 +139,7 @@ std::shared_ptr<StripBuilder::Arena> StripBuilder::Arena::plan_for(const Graph& 
   };
   plan(0, own_end(0, n, kSplitDepth));
   plan_split(plan_split, 0, n, kSplitDepth);
-  arena->edges = std::make_unique<Edges::Store>(edge_ids, static_cast<size_t>(n) + infinite_ids);
-  arena->corners = std::make_unique<LazyArray<Corner>>(infinite_ids);
+  arena->edges = std::make_unique<Edges::Store>(edge_ids, 4 * slots);
   return arena;
 }
 
@@ -153,7 +154,7 @@ StripBuilder::StripBuilder(const Graph& graph, std::span<const int> below_of,
                            std::span<const int> above_of, std::shared_ptr<Arena> arena, int lo)
     : graph_(graph),
       arena_(std::move(arena)),
-      sites_(graph.sites().finite(), arena_->corners->data(), arena_->infinite_ids(lo)),
+      sites_(graph.sites().finite(), arena_->infinite_slots(lo)),
       edges_(*arena_->edges, arena_->edge_ids(lo)),
       below_of_(below_of),
       above_of_(above_of),
