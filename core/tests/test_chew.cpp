@@ -9,6 +9,7 @@
 
 #include "blcore/cdt.hpp"
 #include "check.hpp"
+#include "chew_arena.hpp"
 #include "chew_cdt.hpp"
 #include "chew_graph.hpp"
 #include "chew_sites.hpp"
@@ -444,4 +445,43 @@ TEST_CASE(nested_constraints_with_shared_ends_give_the_same_cdt_as_incremental) 
     CHECK_EQ(dc.triangles.size(), inc.triangles.size());
     CHECK_MSG(edges_of(inc) == edges_of(dc), "pairs " << pairs);
   }
+}
+
+// The id pools of the builders: freed ids first (last freed first), then
+// fresh ones range by range; a pool absorbed keeps its ids; running out
+// throws, and every id handed out is in exactly one of the ranges reported.
+TEST_CASE(id_pool_hands_out_each_id_once) {
+  using blcore::detail::chew::IdPool;
+  using blcore::detail::chew::IdsExhausted;
+  IdPool a, b;
+  a.add_range(0, 3);
+  b.add_range(10, 12);
+  CHECK_EQ(a.take(), 0);
+  CHECK_EQ(a.take(), 1);
+  a.release(0);
+  CHECK_EQ(a.take(), 0);  // the freed one before a fresh one
+  CHECK_EQ(b.take(), 10);
+  b.release(10);
+  a.absorb(std::move(b));
+  CHECK_EQ(a.take(), 10);  // b's freed id
+  CHECK_EQ(a.take(), 2);   // a's own range before b's
+  CHECK_EQ(a.take(), 11);
+  bool threw = false;
+  try {
+    a.take();
+  } catch (const IdsExhausted&) {
+    threw = true;
+  }
+  CHECK(threw);
+  int handed = 0;
+  for (const IdPool::Range& r : a.ranges()) handed += r.next - r.first;
+  CHECK_EQ(handed, 5);  // 0, 1, 2 and 10, 11
+  IdPool empty;
+  threw = false;
+  try {
+    empty.take();
+  } catch (const IdsExhausted&) {
+    threw = true;
+  }
+  CHECK(threw);
 }
