@@ -33,6 +33,10 @@
 // of long breaklines) cost a zip at every level; on the adversarial
 // benchmark, m = 16,000, it removed 22% of the instructions, and 36% of the
 // time on the terrain benchmark.
+//
+// Also not in the paper: two consecutive vertices without G-edges of their
+// own in one region are not built as two leaves and merged; the state step
+// 1 of that merge would leave is made directly, and zipped (pair()).
 #pragma once
 
 #include <memory>
