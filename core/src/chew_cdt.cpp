@@ -99,7 +99,7 @@ bool triangulate_clean(std::span<const Vec2> points,
   Edges& E = builder.edges();
   const Sites& S = builder.sites();
   const auto ext = [&](int v) { return external[static_cast<size_t>(v)]; };
-  constexpr Index kUpper = Index{1} << 29;  // > the faces: < 2^31 / 3 half-edges, 3 a face
+  constexpr Index kUpper = Index{1} << 30;  // > any face count: < 2^31 half-edges, 3 a face
   constexpr size_t kAhead = 16;               // prefetch distance of the fill, in faces
   // The half-edge ids handed out, as [from, to) ranges, split into two
   // lists of as many half-edges each for the two scans.

@@ -110,8 +110,7 @@ std::shared_ptr<StripBuilder::Arena> StripBuilder::Arena::plan_for(const Graph& 
   auto arena = std::make_shared<Arena>();
   size_t edge_ids = 0, slots = static_cast<size_t>(Sites::first_slot(n));
   const auto plan = [&](int lo, int own_hi) {
-    const double k = own_hi - lo;
-    const double e = lo >= 0 ? graph.ends_in(lo, own_hi) : graph.ends_in(0, n) / 2.0;
+    const double k = own_hi - lo, e = graph.ends_in(lo, own_hi);
     const auto edges = static_cast<size_t>(slack * (5 * k + 2 * e)) + 16;
     const auto infinite = static_cast<size_t>(slack * (2 * k + 2 * e)) + 16;
     if (2 * (edge_ids + edges) > INT32_MAX || 4 * (slots + infinite) > INT32_MAX) {
