@@ -6,9 +6,9 @@
 // its parent's store when the halves were merged, and faulted in twice; on
 // the adversarial benchmark (m = 16,000) the copies were ~3.7 ms of the
 // critical path, and this change took its page faults from 9,395 to 6,045
-// (13 MB). Here each builder hands out ids
-// from its own ranges of the shared arrays, so the stores never move and a
-// parent takes over a child's edges by taking over its ranges.
+// (13 MB). Here each builder hands out ids from its own ranges of the
+// shared arrays, so the stores never move and a parent takes over a
+// child's edges by taking over its ranges.
 //
 // The arrays are reserved, not filled: the pages of an anonymous mapping
 // are faulted in (as zeros) when first written, so the slack of every range
@@ -41,13 +41,11 @@ struct IdsExhausted : std::runtime_error {
 template <class T>
 class LazyArray {
  public:
-  LazyArray() = default;
   explicit LazyArray(size_t count);
   ~LazyArray();
   LazyArray(const LazyArray&) = delete;
   LazyArray& operator=(const LazyArray&) = delete;
   T* data() const { return data_; }
-  size_t size() const { return count_; }
 
  private:
   T* data_ = nullptr;

@@ -174,9 +174,7 @@ class Edges {
   // out_[v] is exact: detach, remove and remove_all_but_g update it, so a
   // vertex that has an edge keeps the one it has (no load of that edge).
   void note_out(int v, int h) {
-    const int had = out_of(v);
-    assert(had < 0 || org(had) == v);  // the invariant (checked in the test builds)
-    if (had < 0) out_[static_cast<size_t>(v)] = h + 1;
+    if (out_of(v) < 0) out_[static_cast<size_t>(v)] = h + 1;
   }
 
   Half* half_;

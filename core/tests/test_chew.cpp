@@ -392,11 +392,11 @@ TEST_CASE(lexicographic_order_is_x_then_y_then_index) {
 }
 
 // A comb: every point alone in the region between two long segments whose
-// ends are far off, so the middle strips track two crossings a point and
-// need more infinite vertices than the estimate (2k + 2e) suggests for a
-// range without ends. Built from a reserve of 1/1000 of the estimate, the
-// engine runs out of ids and starts over (six times) with four times more:
-// the result must not depend on that.
+// ends are far off, so the middle strips track two crossings a point.
+// Built from a reserve of 1/1000 of the estimate, the engine runs out of
+// ids and starts over with four times more, six times (it still ran out
+// at 1.024 times the estimate; at 2, the default, it does not): the result
+// must not depend on that.
 TEST_CASE(running_out_of_ids_starts_over_with_the_same_cdt) {
   std::mt19937 rng(29);
   std::uniform_real_distribution<double> u(0.0, 1000.0);
@@ -420,7 +420,8 @@ TEST_CASE(running_out_of_ids_starts_over_with_the_same_cdt) {
 
 // Issue 3's adversarial input at m = 1200 (big enough for the split
 // builders), once as it is and once with the segments in pairs that share
-// their left end: every vertex there has two G-edges crossing each merge.
+// their left end: every left end there has two G-edges crossing the merges
+// above it.
 TEST_CASE(nested_constraints_with_shared_ends_give_the_same_cdt_as_incremental) {
   for (const bool pairs : {false, true}) {
     const int m = 1200;
