@@ -144,24 +144,37 @@ bool triangulate_clean(std::span<const Vec2> points,
   run_both([&] { faces_in(upper_ids, true, upper); }, [&] { faces_in(lower_ids, false, face_edges); }, big);
   const auto lower_count = static_cast<Index>(face_edges.size());
   face_edges.insert(face_edges.end(), upper.begin(), upper.end());
-  out.triangles.resize(face_edges.size());
-  out.neighbors.resize(face_edges.size());
-  const auto fill = [&](size_t from, size_t to) {
-    const auto across = [&](int h) {
-      const Index label = -2 - E.onext(Edges::sym(h));  // < 0: an edge id, no face
-      return label < 0 ? kNoNeighbor : label < kUpper ? label : lower_count + (label - kUpper);
-    };
-    for (size_t id = from; id < to; ++id) {
-      if (id + kAhead < to) {  // the face's loads are random: start them early
+  // One thread writes the triangles, the other the neighbours, each over
+  // all faces: each output array is then allocated, and its fresh pages
+  // faulted in, by the thread that fills it. (Split by face range instead,
+  // the two resizes ran first on one thread: 650 page faults, serial, on
+  // adversarial_16000.)
+  const size_t faces = face_edges.size();
+  const auto fill_triangles = [&] {
+    out.triangles.resize(faces);
+    for (size_t id = 0; id < faces; ++id) {
+      if (id + kAhead < faces) {  // the face's loads are random: start them early
         for (int h : face_edges[id + kAhead]) E.prefetch(h);
       }
       const auto& [e, e1, e2] = face_edges[id];
       out.triangles[id] = {ext(E.org(e)), ext(E.org(e1)), ext(E.org(e2))};
+    }
+  };
+  const auto fill_neighbors = [&] {
+    out.neighbors.resize(faces);
+    const auto across = [&](int h) {
+      const Index label = -2 - E.onext(Edges::sym(h));  // < 0: an edge id, no face
+      return label < 0 ? kNoNeighbor : label < kUpper ? label : lower_count + (label - kUpper);
+    };
+    for (size_t id = 0; id < faces; ++id) {
+      if (id + kAhead < faces) {
+        for (int h : face_edges[id + kAhead]) E.prefetch(Edges::sym(h));
+      }
+      const auto& [e, e1, e2] = face_edges[id];
       out.neighbors[id] = {across(e1), across(e2), across(e)};
     }
   };
-  const size_t mid_face = face_edges.size() / 2;
-  run_both([&] { fill(mid_face, face_edges.size()); }, [&] { fill(0, mid_face); }, big);
+  run_both(fill_neighbors, fill_triangles, big);
   out.constrained_edges.clear();
   out.constrained_edge_segment.clear();
   for (const Keyed& k : keyed) {

@@ -77,6 +77,15 @@ class Edges {
     return e;
   }
 
+  /// Records that v, a new vertex, has no edge yet (so it must have none).
+  /// Why a store where the entry is zero already: out_ is a lazy mapping,
+  /// and the first access to one of its pages was note_out's load, which
+  /// maps the kernel's shared zero page; the store after it then faults
+  /// again to copy that page, and flushes the other core's TLB (an IPI,
+  /// a VM exit here). On adversarial_16000 those copies were about 4% of
+  /// the call's samples (perf). A store first faults the page in once.
+  void note_new_vertex(int v) { out_[static_cast<size_t>(v)] = 0; }
+
   /// A new isolated edge a->b.
   int make(int a, int b, EdgeKind k) {
     const int e = 2 * ids_.take();

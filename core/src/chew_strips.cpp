@@ -199,6 +199,7 @@ Strip StripBuilder::build(int lo, int hi) {
 // the strip sides, plus the sides themselves between consecutive crossings.
 Strip StripBuilder::leaf(int v) {
   Strip s{v, v + 1, {}, {}};
+  edges_.note_new_vertex(v);
   std::vector<int>& lefts = scratch_->lefts;
   std::vector<int>& rights = scratch_->rights;
   lefts.clear();
@@ -278,6 +279,8 @@ bool StripBuilder::pairs_up(int v) const {
 // leaves and their merge (timed per call): 81 ms of each thread's 860.
 Strip StripBuilder::pair(int v) {
   const int w = v + 1;
+  edges_.note_new_vertex(v);
+  edges_.note_new_vertex(w);
   const int below = below_of_[static_cast<size_t>(v)], above = above_of_[static_cast<size_t>(v)];
   const int LB = new_infinite(-1, -1), LA = new_infinite(-1, +1);
   const int RB = new_infinite(+1, -1), RA = new_infinite(+1, +1);

@@ -99,7 +99,9 @@ class StripBuilder {
   Strip merge(Strip&& L, Strip&& R);
 
   int new_infinite(int sx, int sy) {
-    return sites_.add_infinite({static_cast<std::int8_t>(sx), static_cast<std::int8_t>(sy)});
+    const int v = sites_.add_infinite({static_cast<std::int8_t>(sx), static_cast<std::int8_t>(sy)});
+    edges_.note_new_vertex(v);
+    return v;
   }
   int g_edge_at(int record) const;  // the G-edge side ending at an infinite vertex
   void zip(int base, int top_left, int top_right, int mid);
