@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <iterator>
+#include <memory_resource>
 #include <set>
 #include <stdexcept>
 #include <utility>
@@ -116,8 +117,13 @@ bool Graph::sweep_range(int first, int last, bool leftward, std::vector<int>& be
       return graph->sites_.orient(e.lo, e.hi, p.v) < 0;
     }
   };
-  using Status = std::set<int, Order>;
-  Status status(Order{this});
+  // The status's nodes come from one growing buffer and are freed all at
+  // once at the end (at most a node per edge). A malloc and a free per node
+  // were a quarter of the sweep's instructions on adversarial_16000
+  // (callgrind, the calling thread's half: 23.7M before, 17.6M after).
+  std::pmr::monotonic_buffer_resource nodes;
+  using Status = std::pmr::set<int, Order>;
+  Status status(Order{this}, &nodes);
   lower_upper.reserve(3 * static_cast<size_t>(bottom()) * static_cast<size_t>(last - first) /
                       static_cast<size_t>(std::max(1, vertex_count())));
   std::vector<Status::iterator> where(edges_.size());
