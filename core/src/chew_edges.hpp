@@ -56,13 +56,6 @@ class Edges {
   void set_kind(int e, EdgeKind k) { kind_[static_cast<size_t>(e >> 1)] = k; }
   bool alive(int e) const { return half_[static_cast<size_t>(e)].org >= 0; }
 
-  /// A hint that v's ring will be walked soon: loads v's entry, prefetches
-  /// the half-edge it names.
-  void prefetch_ring(int v) const {
-    const int e = out_[static_cast<size_t>(v)] - 1;
-    if (e >= 0) prefetch(e);
-  }
-
   /// A hint that half-edge e will be read soon (a scan that would otherwise
   /// wait for each random load in turn).
   void prefetch(int e) const {

@@ -438,17 +438,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // not moved: every one is a record of exactly one rung) keep only their
   // G-edge pieces, so finding the piece is one step. Stripping one never
   // touches another's piece: only edges that are not G-edges go.
-  // The rings are random loads: those of the rung kAhead up are started
-  // early (rungs are walked bottom to top, a region's records after another's).
-  constexpr size_t kAhead = 8;
-  for (size_t k = 0; k < K; ++k) {
-    if (k + kAhead < K) {
-      for (int v : {rungs[k + kAhead].rec_l[kAbove], rungs[k + kAhead].rec_l[kBelow],
-                    rungs[k + kAhead].rec_r[kAbove], rungs[k + kAhead].rec_r[kBelow]}) {
-        if (v >= 0) edges_.prefetch_ring(v);
-      }
-    }
-    Rung& r = rungs[k];
+  for (Rung& r : rungs) {
     for (int s : {kAbove, kBelow}) {
       if (r.rec_l[s] >= 0) {
         edges_.remove_all_but_g(r.rec_l[s], scratch_->removed);
@@ -477,12 +467,6 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   std::vector<int>& released = scratch_->released;
   released.clear();
   for (size_t k = 0; k < K; ++k) {
-    if (k + kAhead < K) {
-      const Rung& next = rungs[k + kAhead];
-      for (int h : {next.piece_l[kAbove], next.piece_l[kBelow], next.piece_r[kAbove], next.piece_r[kBelow]}) {
-        if (h >= 0) edges_.prefetch(h);
-      }
-    }
     Rung& r = rungs[k];
     const bool needed[2] = {k + 1 < K && (need_l[k] || need_r[k]),
                             k > 0 && (need_l[k - 1] || need_r[k - 1])};
@@ -539,12 +523,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // Step 2, region by region, bottom to top. Where one strip has no vertex
   // in the region, its side of the region is the strip side between the two
   // rungs' infinite vertices.
-  for (size_t z = 0; z < to_zip.size(); ++z) {
-    if (z + kAhead < to_zip.size()) {
-      const Rung& next = rungs[to_zip[z + kAhead]];
-      if (next.side[kAbove] >= 0) edges_.prefetch(next.side[kAbove]);
-    }
-    const size_t k = to_zip[z];
+  for (const size_t k : to_zip) {
     Rung& a = rungs[k];
     Rung& b = rungs[k + 1];
     if (!need_l[k]) {
