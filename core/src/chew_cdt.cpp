@@ -150,15 +150,20 @@ bool triangulate_clean(std::span<const Vec2> points,
   // the two resizes ran first on one thread: 650 page faults, serial, on
   // adversarial_16000.)
   const size_t faces = face_edges.size();
+  // The face's loads are random: those of the face kAhead on are started early.
+  const auto over_faces = [&](auto&& prefetch, auto&& write) {
+    for (size_t id = 0; id < faces; ++id) {
+      if (id + kAhead < faces) {
+        for (int h : face_edges[id + kAhead]) prefetch(h);
+      }
+      write(id, face_edges[id]);
+    }
+  };
   const auto fill_triangles = [&] {
     out.triangles.resize(faces);
-    for (size_t id = 0; id < faces; ++id) {
-      if (id + kAhead < faces) {  // the face's loads are random: start them early
-        for (int h : face_edges[id + kAhead]) E.prefetch(h);
-      }
-      const auto& [e, e1, e2] = face_edges[id];
-      out.triangles[id] = {ext(E.org(e)), ext(E.org(e1)), ext(E.org(e2))};
-    }
+    over_faces([&](int h) { E.prefetch(h); }, [&](size_t id, const std::array<int, 3>& f) {
+      out.triangles[id] = {ext(E.org(f[0])), ext(E.org(f[1])), ext(E.org(f[2]))};
+    });
   };
   const auto fill_neighbors = [&] {
     out.neighbors.resize(faces);
@@ -166,13 +171,9 @@ bool triangulate_clean(std::span<const Vec2> points,
       const Index label = -2 - E.onext(Edges::sym(h));  // < 0: an edge id, no face
       return label < 0 ? kNoNeighbor : label < kUpper ? label : lower_count + (label - kUpper);
     };
-    for (size_t id = 0; id < faces; ++id) {
-      if (id + kAhead < faces) {
-        for (int h : face_edges[id + kAhead]) E.prefetch(Edges::sym(h));
-      }
-      const auto& [e, e1, e2] = face_edges[id];
-      out.neighbors[id] = {across(e1), across(e2), across(e)};
-    }
+    over_faces([&](int h) { E.prefetch(Edges::sym(h)); }, [&](size_t id, const std::array<int, 3>& f) {
+      out.neighbors[id] = {across(f[1]), across(f[2]), across(f[0])};
+    });
   };
   run_both(fill_neighbors, fill_triangles, big);
   out.constrained_edges.clear();

@@ -118,9 +118,9 @@ bool Graph::sweep_range(int first, int last, bool leftward, std::vector<int>& be
     }
   };
   // The status's nodes come from one growing buffer and are freed all at
-  // once at the end (at most a node per edge). A malloc and a free per node
-  // were a quarter of the sweep's instructions on adversarial_16000
-  // (callgrind, the calling thread's half: 23.7M before, 17.6M after).
+  // once at the end (at most a node per edge). Instead of a malloc and a
+  // free per node, that cut the sweep's instructions on adversarial_16000
+  // by a quarter (callgrind, the calling thread's part: 23.7M to 17.6M).
   std::pmr::monotonic_buffer_resource nodes;
   using Status = std::pmr::set<int, Order>;
   Status status(Order{this}, &nodes);

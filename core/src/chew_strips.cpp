@@ -593,9 +593,10 @@ bool StripBuilder::clip_pocket(int start, bool right_side, int mid) {
 // of ~1.0G). Its steps per point are 14 on
 // uniform_1e6 (vertical strips only: thin strips share long boundaries)
 // and 7.5 on terrain_1e6. adversarial_16000 takes 710k steps for 64k
-// points, 482k of them for the two point rows. A horizontal row is all
-// hull, fanned to its region's infinite corners, and each merge rebuilds
-// one child's fans to the merged strip's corners. Steps whose new edge
+// points, 482k of them for the two point rows. Why, as section 4's limits
+// give it (derived, not traced): a horizontal row is all hull, fanned to
+// its region's infinite corners, and each merge rebuilds one child's fans
+// to the merged strip's corners. Steps whose new edge
 // ends at an infinite vertex of the enclosing rectangle's sentinels: 28%
 // of the adversarial steps, 22% on uniform, 2.5% on terrain.
 void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
