@@ -275,7 +275,6 @@ CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
   }
   CdtResult out;
   if (detail::chew::triangulate_clean(points, segments, out)) {
-    out.vertices.assign(points.begin(), points.end());
     out.z.assign(z.begin(), z.end());
     return out;
   }

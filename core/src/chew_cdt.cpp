@@ -160,6 +160,9 @@ bool triangulate_clean(std::span<const Vec2> points,
     }
   };
   const auto fill_triangles = [&] {
+    // The copy of the points rides along (1 MB at 64k points, with its
+    // page faults): it was serial, after the fill.
+    out.vertices.assign(points.begin(), points.end());
     out.triangles.resize(faces);
     over_faces([&](int h) { E.prefetch(h); }, [&](size_t id, const std::array<int, 3>& f) {
       out.triangles[id] = {ext(E.org(f[0])), ext(E.org(f[1])), ext(E.org(f[2]))};

@@ -8,7 +8,8 @@
 
 namespace blcore::detail::chew {
 
-/// Triangulates a clean planar straight-line graph: fills out.triangles,
+/// Triangulates a clean planar straight-line graph: fills out.vertices (the
+/// points as given), out.triangles,
 /// out.neighbors, out.constrained_edges(+_segment) and out.vertex_map
 /// (duplicates merged into the lowest index, segments between duplicates
 /// dropped). Returns false, leaving `out` untouched, when the graph is not

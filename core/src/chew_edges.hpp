@@ -66,6 +66,20 @@ class Edges {
 #endif
   }
 
+  /// Hints that v's entry in the out array, or (once that is loaded) the
+  /// half-edge it names, will be read soon.
+  void prefetch_out(int v) const {
+#if defined(__GNUC__) || defined(__clang__)
+    __builtin_prefetch(&out_[static_cast<size_t>(v)]);
+#else
+    (void)v;
+#endif
+  }
+  void prefetch_ring(int v) const {
+    const int e = out_[static_cast<size_t>(v)] - 1;
+    if (e >= 0) prefetch(e);
+  }
+
   /// The edge ids this store has handed out, as ranges (half-edges 2 id and
   /// 2 id + 1); removed edges among them are not alive().
   const std::vector<IdPool::Range>& id_ranges() const { return ids_.ranges(); }

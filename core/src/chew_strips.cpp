@@ -27,6 +27,12 @@ int& record(Crossing& c, int side) { return side == kAbove ? c.above : c.below; 
 // from 12.3 to 5.4 ms and from 26.2 to 14.7 ms (best of 30).
 constexpr int kSplitDepth = 2;
 constexpr int kSplitMinVertices = 2048;
+// The id ranges of the top merge's helper (merge's `aside`) are planned
+// under this key, which no builder's first rank can be. It only frees ids.
+constexpr int kAsideLo = -1;
+// Below this many rungs the top merge strips both sides on one thread
+// (~60 ns an infinite vertex, up to 4 a rung; a thread costs ~0.1 ms).
+constexpr size_t kParallelStripRungs = 1024;
 
 }  // namespace
 
@@ -110,7 +116,7 @@ std::shared_ptr<StripBuilder::Arena> StripBuilder::Arena::plan_for(const Graph& 
   auto arena = std::make_shared<Arena>();
   size_t edge_ids = 0, slots = static_cast<size_t>(Sites::first_slot(n));
   const auto plan = [&](int lo, int own_hi) {
-    const double k = own_hi - lo, e = graph.ends_in(lo, own_hi);
+    const double k = own_hi - lo, e = k > 0 ? graph.ends_in(lo, own_hi) : 0;
     const auto edges = static_cast<size_t>(slack * (5 * k + 2 * e)) + 16;
     const auto infinite = static_cast<size_t>(slack * (2 * k + 2 * e)) + 16;
     if (2 * (edge_ids + edges) > INT32_MAX || 4 * (slots + infinite) > INT32_MAX) {
@@ -138,6 +144,7 @@ std::shared_ptr<StripBuilder::Arena> StripBuilder::Arena::plan_for(const Graph& 
   };
   plan(0, own_end(0, n, kSplitDepth));
   plan_split(plan_split, 0, n, kSplitDepth);
+  plan(kAsideLo, kAsideLo);  // the top merge's helper: the minimum (16 of each)
   arena->edges = std::make_unique<Edges::Store>(edge_ids, 4 * slots);
   return arena;
 }
@@ -175,7 +182,10 @@ Strip StripBuilder::build_split(int lo, int hi, int depth) {
   run_both([&] { R = right.build_split(mid, hi, depth - 1); },
            [&] { L = build_split(lo, mid, depth - 1); });
   absorb(std::move(right));
-  return merge(std::move(L), std::move(R));
+  if (depth < kSplitDepth) return merge(std::move(L), std::move(R));
+  // The top merge, with a core to spare once the halves are built.
+  StripBuilder aside(*this, kAsideLo);
+  return merge(std::move(L), std::move(R), &aside);
 }
 
 void StripBuilder::absorb(StripBuilder&& other) {
@@ -316,7 +326,7 @@ int StripBuilder::g_edge_at(int vertex) const {
 // Section 5. Step 1 removes the infinite vertices on the shared boundary and
 // joins the pieces of each G-edge crossing it; step 2 runs the merge loop in
 // each region between consecutive crossing G-edges ("rungs").
-Strip StripBuilder::merge(Strip&& L, Strip&& R) {
+Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
   const int mid = R.lo;
 
   std::vector<Rung>& rungs = scratch_->rungs;
@@ -438,17 +448,44 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R) {
   // not moved: every one is a record of exactly one rung) keep only their
   // G-edge pieces, so finding the piece is one step. Stripping one never
   // touches another's piece: only edges that are not G-edges go.
-  for (Rung& r : rungs) {
-    for (int s : {kAbove, kBelow}) {
-      if (r.rec_l[s] >= 0) {
-        edges_.remove_all_but_g(r.rec_l[s], scratch_->removed);
-        r.piece_l[s] = g_edge_at(r.rec_l[s]);
-      }
-      if (r.rec_r[s] >= 0) {
-        edges_.remove_all_but_g(r.rec_r[s], scratch_->removed);
-        r.piece_r[s] = g_edge_at(r.rec_r[s]);
+  const auto strip = [&](StripBuilder& b, Rung& r, int s, int (Rung::*rec)[2], int (Rung::*piece)[2]) {
+    const int v = (r.*rec)[s];
+    if (v < 0) return;
+    b.edges_.remove_all_but_g(v, b.scratch_->removed);
+    (r.*piece)[s] = b.g_edge_at(v);
+  };
+  if (aside == nullptr) {
+    for (Rung& r : rungs) {
+      for (int s : {kAbove, kBelow}) {
+        strip(*this, r, s, &Rung::rec_l, &Rung::piece_l);
+        strip(*this, r, s, &Rung::rec_r, &Rung::piece_r);
       }
     }
+  } else {
+    // Until the pieces are joined, L's and R's triangulations share no
+    // edge and no vertex: L's side is stripped here and R's by `aside`
+    // (its own free ids, so the two share nothing mutable), on another core
+    // when there is one and enough to strip. On adversarial_16000 the top
+    // merge strips 64k infinite vertices, ~4 ms on one core.
+    // The infinite vertices are scattered in memory: each one's out entry
+    // is fetched kFar rungs ahead and its first half-edge kNear ahead.
+    const auto strip_side = [&](StripBuilder& b, int (Rung::*rec)[2], int (Rung::*piece)[2]) {
+      constexpr size_t kFar = 16, kNear = 8;
+      for (size_t k = 0; k < rungs.size(); ++k) {
+        for (int s : {kAbove, kBelow}) {
+          if (k + kFar < rungs.size() && (rungs[k + kFar].*rec)[s] >= 0) {
+            b.edges_.prefetch_out((rungs[k + kFar].*rec)[s]);
+          }
+          if (k + kNear < rungs.size() && (rungs[k + kNear].*rec)[s] >= 0) {
+            b.edges_.prefetch_ring((rungs[k + kNear].*rec)[s]);
+          }
+        }
+        for (int s : {kAbove, kBelow}) strip(b, rungs[k], s, rec, piece);
+      }
+    };
+    run_both([&] { strip_side(*aside, &Rung::rec_r, &Rung::piece_r); },
+             [&] { strip_side(*this, &Rung::rec_l, &Rung::piece_l); }, rungs.size() >= kParallelStripRungs);
+    absorb(std::move(*aside));  // its freed ids, for the joins and the merge loop
   }
 
   // Step 1, second half: join the pieces of each rung.

@@ -96,7 +96,9 @@ class StripBuilder {
   Strip leaf(int v);
   bool pairs_up(int v) const;
   Strip pair(int v);
-  Strip merge(Strip&& L, Strip&& R);
+  // `aside`: a sub-builder that may take a share of the merge's work on
+  // another core (the top merge's; see build_split).
+  Strip merge(Strip&& L, Strip&& R, StripBuilder* aside = nullptr);
 
   int new_infinite(int sx, int sy) {
     const int v = sites_.add_infinite({static_cast<std::int8_t>(sx), static_cast<std::int8_t>(sy)});

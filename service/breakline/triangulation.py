@@ -92,9 +92,12 @@ def _as_segments(segments: npt.ArrayLike | None, n: int) -> npt.NDArray[np.int32
         raise ValueError(f"segments must be an (m, 2) array of point indices, got shape {arr.shape}")
     if arr.dtype.kind not in "iu":
         raise ValueError(f"segments must hold integer point indices, got dtype {arr.dtype}")
-    # Range-check before narrowing to int32 so a huge index is reported, not wrapped.
-    bad = np.flatnonzero((arr < 0).any(axis=1) | (arr >= n).any(axis=1))
-    if bad.size:
+    # Range-check before narrowing to int32 so a huge index is reported, not
+    # wrapped; two reductions first, the row-wise search only to name the
+    # culprit (that search was 0.5 ms for 16,000 segments, serial time in
+    # front of every call).
+    if arr.min() < 0 or arr.max() >= n:
+        bad = np.flatnonzero((arr < 0).any(axis=1) | (arr >= n).any(axis=1))
         s = int(bad[0])
         raise ValueError(
             f"segment {s} refers to point {arr[s].tolist()}, outside 0..{n - 1}"
