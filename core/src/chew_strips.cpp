@@ -50,6 +50,9 @@ struct Rung {
   int rec_r[2] = {-1, -1};        // R's infinite vertex on each side, or -1
   bool kept[2] = {false, false};  // this side's infinite vertex moved to M
   int mi_left = -1, mi_right = -1;  // index in M.left / M.right, if it crosses there
+  // A run of rungs carried over whole (see merge): L.right or R.left
+  // entries run_first.. (run_count of them), just above this rung.
+  int run_first = -1, run_count = 0;
 };
 
 // An infinite vertex of a leaf, counter-clockwise around its vertex v, with
@@ -331,31 +334,74 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
 
   std::vector<Rung>& rungs = scratch_->rungs;
   rungs.clear();
+  // The rungs bottom to top: L.right and R.left merged by height.
+  size_t i = 0, j = 0;
+  const auto next_rung = [&](Rung& r) {
+    if (i == L.right.size() && j == R.left.size()) return false;
+    r = Rung{};
+    if (j == R.left.size() ||
+        (i < L.right.size() && L.right[i].edge != R.left[j].edge &&
+         graph_.below(L.right[i].edge, R.left[j].edge))) {
+      r.edge = L.right[i].edge;
+      r.li = static_cast<int>(i++);
+    } else if (i == L.right.size() || L.right[i].edge != R.left[j].edge) {
+      r.edge = R.left[j].edge;
+      r.ri = static_cast<int>(j++);
+    } else {
+      r.edge = L.right[i].edge;
+      r.li = static_cast<int>(i++);
+      r.ri = static_cast<int>(j++);
+    }
+    const GEdge& e = graph_.edge(r.edge);
+    r.left_real = e.lo >= L.lo;
+    r.right_real = e.hi < R.hi;
+    for (int s : {kAbove, kBelow}) {
+      if (r.li >= 0) r.rec_l[s] = record(L.right[static_cast<size_t>(r.li)], s);
+      if (r.ri >= 0) r.rec_r[s] = record(R.left[static_cast<size_t>(r.ri)], s);
+    }
+    return true;
+  };
+  // Not in the paper: a rung is carried over whole when it and both its
+  // neighbours are one strip's alone (an end in that strip, crossing the
+  // other one entirely) and the two regions beside it hold infinite
+  // vertices of that strip only. Both regions would be moved (move_region
+  // below: the other strip has no vertex between such rungs, or it would
+  // track them), and moving them only copies the rung's crossing, with its
+  // two infinite vertices, to the merged strip's far side. The copy is all
+  // that is done; the region from the rung below the run to the one above
+  // is moved as one. On adversarial_16000 each half's merges went through
+  // 206k rungs, at ~60 ns each outside the merge loop, nearly all of them
+  // such runs (each strip's nested segment ends, crossing the strip next
+  // to it).
+  enum class Alone { kNo, kLeft, kRight };
+  const auto alone = [](const Rung& r) {
+    if (r.li >= 0 && r.ri < 0 && r.left_real && !r.right_real) return Alone::kLeft;
+    if (r.ri >= 0 && r.li < 0 && r.right_real && !r.left_real) return Alone::kRight;
+    return Alone::kNo;
+  };
+  const auto recs = [](const Rung& r, Alone a) { return a == Alone::kLeft ? r.rec_l : r.rec_r; };
+  size_t carried = 0;
   {
-    size_t i = 0, j = 0;
-    while (i < L.right.size() || j < R.left.size()) {
-      Rung r{};
-      if (j == R.left.size() ||
-          (i < L.right.size() && L.right[i].edge != R.left[j].edge &&
-           graph_.below(L.right[i].edge, R.left[j].edge))) {
-        r.edge = L.right[i].edge;
-        r.li = static_cast<int>(i++);
-      } else if (i == L.right.size() || L.right[i].edge != R.left[j].edge) {
-        r.edge = R.left[j].edge;
-        r.ri = static_cast<int>(j++);
+    Rung seen[3];  // the rung before, this one and the next one, in turn
+    int at = 1;      // this one's slot (the slots rotate: a Rung is 92 bytes)
+    bool have_before = false, have = next_rung(seen[1]), have_after = have && next_rung(seen[2]);
+    while (have) {
+      const Rung& before = seen[(at + 2) % 3];
+      const Rung& r = seen[at];
+      const Rung& after = seen[(at + 1) % 3];
+      const Alone a = have_before && have_after ? alone(r) : Alone::kNo;
+      if (a != Alone::kNo && alone(before) == a && alone(after) == a && recs(before, a)[kAbove] >= 0 &&
+          recs(r, a)[kBelow] >= 0 && recs(r, a)[kAbove] >= 0 && recs(after, a)[kBelow] >= 0) {
+        Rung& holder = rungs.back();  // the run's first rung: `before` or the one before the run
+        if (holder.run_count++ == 0) holder.run_first = a == Alone::kLeft ? r.li : r.ri;
+        ++carried;
       } else {
-        r.edge = L.right[i].edge;
-        r.li = static_cast<int>(i++);
-        r.ri = static_cast<int>(j++);
+        rungs.push_back(r);
       }
-      const GEdge& e = graph_.edge(r.edge);
-      r.left_real = e.lo >= L.lo;
-      r.right_real = e.hi < R.hi;
-      for (int s : {kAbove, kBelow}) {
-        if (r.li >= 0) r.rec_l[s] = record(L.right[static_cast<size_t>(r.li)], s);
-        if (r.ri >= 0) r.rec_r[s] = record(R.left[static_cast<size_t>(r.ri)], s);
-      }
-      rungs.push_back(r);
+      at = (at + 1) % 3;  // the one before is this one; the slot it held is the next one's
+      have_before = true;
+      have = have_after;
+      if (have) have_after = next_rung(seen[(at + 1) % 3]);
     }
   }
 
@@ -367,6 +413,9 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
     const auto crosses = [&](const Rung& r) {
       return !(left ? r.left_real : r.right_real);
     };
+    // The runs carried to this side: R.left's (to M.left) or L.right's.
+    const std::vector<Crossing>& source = left ? R.left : L.right;
+    const auto carries = [&](const Rung& r) { return r.run_count > 0 && (r.ri >= 0) == left; };
     // Most often every crossing rung is tracked already: then the old side
     // is the merged one, and `out` is only started at the first rung new to
     // it (with the old entries below, so the indices given so far hold).
@@ -381,12 +430,25 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
       const bool tracked = i < old.size() && old[i].edge == r.edge;
       if (!tracked && !adds) {
         adds = true;
-        out.reserve(old.size() + rungs.size());
+        out.reserve(old.size() + rungs.size() + carried);
         out.assign(old.begin(), old.begin() + static_cast<std::ptrdiff_t>(i));
       }
       if (adds) out.push_back(tracked ? old[i] : Crossing{r.edge});
       r.*index = static_cast<int>(adds ? out.size() - 1 : i);
       if (tracked) ++i;
+      if (carries(r)) {
+        if (!adds) {
+          adds = true;
+          out.reserve(old.size() + rungs.size() + carried);
+          out.assign(old.begin(), old.begin() + static_cast<std::ptrdiff_t>(i));
+        }
+        const auto first = source.begin() + r.run_first;
+        out.insert(out.end(), first, first + r.run_count);
+        // The old side has nothing between the run's rungs (see above).
+        if (i < old.size() && graph_.below(old[i].edge, out.back().edge)) {
+          throw std::logic_error("chew: a carried run is not consecutive on the merged side");
+        }
+      }
     }
     if (!adds) return std::move(old);
     out.insert(out.end(), old.begin() + static_cast<std::ptrdiff_t>(i), old.end());
