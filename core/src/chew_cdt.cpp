@@ -116,8 +116,7 @@ bool triangulate_clean(std::span<const Vec2> points,
   const auto faces_in = [&](const std::vector<std::pair<int, int>>& ids, bool upper_half,
                             std::vector<std::array<int, 3>>& found) {
     // Faces whose lowest half-edge is among `ids`: at most a third of all
-    // half-edges (the lower list's room is for the concatenation too);
-    // capacity not written to is never faulted in.
+    // half-edges; capacity not written to is never faulted in.
     found.reserve(total / 3 + 1);
     for (const auto& [from, to] : ids) {
       for (int e = from; e < to; ++e) {
@@ -143,20 +142,25 @@ bool triangulate_clean(std::span<const Vec2> points,
   const bool big = total >= kParallelExportEdges;
   run_both([&] { faces_in(upper_ids, true, upper); }, [&] { faces_in(lower_ids, false, face_edges); }, big);
   const auto lower_count = static_cast<Index>(face_edges.size());
-  face_edges.insert(face_edges.end(), upper.begin(), upper.end());
+  // Face ids run through the lower scan's faces, then the upper's. (They
+  // were concatenated: a serial copy of the upper half, ~0.6 MB at 96k
+  // faces, with its page faults.)
+  const auto face_at = [&](size_t id) -> const std::array<int, 3>& {
+    return id < face_edges.size() ? face_edges[id] : upper[id - face_edges.size()];
+  };
   // One thread writes the triangles, the other the neighbours, each over
   // all faces: each output array is then allocated, and its fresh pages
   // faulted in, by the thread that fills it. (Split by face range instead,
   // the two resizes ran first on one thread: 650 page faults, serial, on
   // adversarial_16000.)
-  const size_t faces = face_edges.size();
+  const size_t faces = face_edges.size() + upper.size();
   // The face's loads are random: those of the face kAhead on are started early.
   const auto over_faces = [&](auto&& prefetch, auto&& write) {
     for (size_t id = 0; id < faces; ++id) {
       if (id + kAhead < faces) {
-        for (int h : face_edges[id + kAhead]) prefetch(h);
+        for (int h : face_at(id + kAhead)) prefetch(h);
       }
-      write(id, face_edges[id]);
+      write(id, face_at(id));
     }
   };
   const auto fill_triangles = [&] {
