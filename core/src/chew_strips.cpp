@@ -737,16 +737,25 @@ void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
       lcand = edges_.connect(Edges::sym(lcand), into_c, EdgeKind::kDelaunay);
       lvalid = valid(lcand);
     }
+    // After a deletion the candidate is another edge, whose validity is
+    // tested anew; without one it stands (one orientation test saved: the
+    // loop most often deletes nothing).
     if (lvalid && deletable(lcand)) {
-      for (;;) {
+      for (bool deleted = false;;) {
         const int next = edges_.onext(lcand);
-        if (!on_left(edges_.dest(next)) || !triangle_between(lcand, next)) break;
-        if (!S.in_circle(A, B, edges_.dest(lcand), edges_.dest(next))) break;
+        if (!on_left(edges_.dest(next)) || !triangle_between(lcand, next) ||
+            !S.in_circle(A, B, edges_.dest(lcand), edges_.dest(next))) {
+          if (deleted) lvalid = valid(lcand);
+          break;
+        }
         edges_.remove(lcand);
         lcand = next;
-        if (!deletable(lcand)) break;
+        deleted = true;
+        if (!deletable(lcand)) {
+          lvalid = valid(lcand);
+          break;
+        }
       }
-      lvalid = valid(lcand);
     }
     int rcand = edges_.oprev(basel);
     bool rvalid = !on_left(edges_.dest(rcand)) && valid(rcand);
@@ -763,15 +772,21 @@ void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
       rvalid = valid(rcand);
     }
     if (rvalid && deletable(rcand)) {
-      for (;;) {
+      for (bool deleted = false;;) {
         const int next = edges_.oprev(rcand);
-        if (on_left(edges_.dest(next)) || !triangle_between(next, rcand)) break;
-        if (!S.in_circle(A, B, edges_.dest(rcand), edges_.dest(next))) break;
+        if (on_left(edges_.dest(next)) || !triangle_between(next, rcand) ||
+            !S.in_circle(A, B, edges_.dest(rcand), edges_.dest(next))) {
+          if (deleted) rvalid = valid(rcand);
+          break;
+        }
         edges_.remove(rcand);
         rcand = next;
-        if (!deletable(rcand)) break;
+        deleted = true;
+        if (!deletable(rcand)) {
+          rvalid = valid(rcand);
+          break;
+        }
       }
-      rvalid = valid(rcand);
     }
     if (!lvalid && !rvalid) {
       // Neither side offers a vertex above the base: the open face beyond
