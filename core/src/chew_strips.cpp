@@ -334,6 +334,10 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
 
   std::vector<Rung>& rungs = scratch_->rungs;
   rungs.clear();
+  // At most one a crossing of the two sides; reserved once, the rungs of
+  // the top merge (16k at m = 16,000, 92 bytes each) were copied through
+  // every doubling of the scratch, with the page faults of each.
+  rungs.reserve(L.right.size() + R.left.size());
   // The rungs bottom to top: L.right and R.left merged by height.
   size_t i = 0, j = 0;
   const auto next_rung = [&](Rung& r) {
@@ -565,6 +569,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
   };
   std::vector<int>& released = scratch_->released;
   released.clear();
+  released.reserve(4 * rungs.size());  // up to four infinite vertices a rung
   for (size_t k = 0; k < K; ++k) {
     Rung& r = rungs[k];
     const bool needed[2] = {k + 1 < K && (need_l[k] || need_r[k]),
