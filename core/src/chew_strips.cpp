@@ -471,6 +471,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
   need_l.assign(K, 0);
   need_r.assign(K, 0);
   to_zip.clear();
+  to_zip.reserve(K);
 
   // A region only one strip has vertices in is already triangulated there:
   // its infinite vertices on the shared boundary sit at the same corners as
