@@ -191,6 +191,9 @@ bool triangulate_clean(std::span<const Vec2> points,
     out.constrained_edge_segment.push_back(k.segment);
   }
   out.vertex_map = std::move(vertex_map);
+  destroy_in_background(std::move(built), std::make_unique<Graph>(std::move(graph)), std::move(sorted),
+                        std::move(order), std::move(rank_of), std::move(below_of), std::move(above_of),
+                        std::move(face_edges), std::move(upper));
   return true;
 }
 
