@@ -58,23 +58,11 @@ class Edges {
 
   /// A hint that half-edge e will be read soon (a scan that would otherwise
   /// wait for each random load in turn).
-  void prefetch(int e) const {
-#if defined(__GNUC__) || defined(__clang__)
-    __builtin_prefetch(&half_[static_cast<size_t>(e)]);
-#else
-    (void)e;
-#endif
-  }
+  void prefetch(int e) const { hint(&half_[static_cast<size_t>(e)]); }
 
   /// Hints that v's entry in the out array, or (once that is loaded) the
   /// half-edge it names, will be read soon.
-  void prefetch_out(int v) const {
-#if defined(__GNUC__) || defined(__clang__)
-    __builtin_prefetch(&out_[static_cast<size_t>(v)]);
-#else
-    (void)v;
-#endif
-  }
+  void prefetch_out(int v) const { hint(&out_[static_cast<size_t>(v)]); }
   void prefetch_ring(int v) const {
     const int e = out_[static_cast<size_t>(v)] - 1;
     if (e >= 0) prefetch(e);
@@ -195,6 +183,14 @@ class Edges {
   }
 
  private:
+  static void hint(const void* p) {
+#if defined(__GNUC__) || defined(__clang__)
+    __builtin_prefetch(p);
+#else
+    (void)p;
+#endif
+  }
+
   // out_[v] is exact: detach, remove and remove_all_but_g update it, so a
   // vertex that has an edge keeps the one it has (no load of that edge).
   void note_out(int v, int h) {
