@@ -373,10 +373,13 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
   // track them), and moving them only copies the rung's crossing, with its
   // two infinite vertices, to the merged strip's far side. The copy is all
   // that is done; the region from the rung below the run to the one above
-  // is moved as one. On adversarial_16000 each half's merges went through
-  // 206k rungs, at ~60 ns each outside the merge loop, nearly all of them
-  // such runs (each strip's nested segment ends, crossing the strip next
-  // to it).
+  // is moved as one. On adversarial_16000 (each strip's nested segment
+  // ends cross the strip next to it) it took each half's merges from 206k
+  // rung records to 107k, the nested ends' share from O(n log n) to O(n).
+  // The time it saves is small (the call's instructions fell by 0.2%,
+  // callgrind; the median of 30 fresh processes by ~0.6 ms, within the
+  // noise): what a merge spends beside its merge loop is mostly step 1's
+  // stripping of infinite vertices, not the rung records.
   enum class Alone { kNo, kLeft, kRight };
   const auto alone = [](const Rung& r) {
     if (r.li >= 0 && r.ri < 0 && r.left_real && !r.right_real) return Alone::kLeft;
