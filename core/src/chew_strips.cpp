@@ -429,26 +429,24 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
     std::vector<Crossing> out;
     bool adds = false;
     size_t i = 0;
+    const auto start_adding = [&] {  // out becomes old's entries below i
+      if (adds) return;
+      adds = true;
+      out.reserve(old.size() + rungs.size() + carried);
+      out.assign(old.begin(), old.begin() + static_cast<std::ptrdiff_t>(i));
+    };
     for (Rung& r : rungs) {
       if (!crosses(r)) continue;
       for (; i < old.size() && graph_.below(old[i].edge, r.edge); ++i) {
         if (adds) out.push_back(old[i]);
       }
       const bool tracked = i < old.size() && old[i].edge == r.edge;
-      if (!tracked && !adds) {
-        adds = true;
-        out.reserve(old.size() + rungs.size() + carried);
-        out.assign(old.begin(), old.begin() + static_cast<std::ptrdiff_t>(i));
-      }
+      if (!tracked) start_adding();
       if (adds) out.push_back(tracked ? old[i] : Crossing{r.edge});
       r.*index = static_cast<int>(adds ? out.size() - 1 : i);
       if (tracked) ++i;
       if (carries(r)) {
-        if (!adds) {
-          adds = true;
-          out.reserve(old.size() + rungs.size() + carried);
-          out.assign(old.begin(), old.begin() + static_cast<std::ptrdiff_t>(i));
-        }
+        start_adding();
         const auto first = source.begin() + r.run_first;
         out.insert(out.end(), first, first + r.run_count);
         // The old side has nothing between the run's rungs (see above).
@@ -525,6 +523,11 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
     (r.*piece)[s] = b.g_edge_at(v);
   };
   if (aside == nullptr) {
+    // Rung by rung, both sides: stripping all of one side first (as the top
+    // merge does, below) measured slower in the other merges (terrain_1e6
+    // median 1.08 -> 1.13 s, 6 alternating runs; adversarial_16000 +1.6 ms).
+    // Not traced; likely the order of the freed ids, which the merge loop
+    // reuses last-freed first.
     for (Rung& r : rungs) {
       for (int s : {kAbove, kBelow}) {
         strip(*this, r, s, &Rung::rec_l, &Rung::piece_l);

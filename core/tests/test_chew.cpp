@@ -379,7 +379,8 @@ TEST_CASE(lexicographic_order_is_x_then_y_then_index) {
     // Values that differ only in their lowest digits (bits 0-10, 11-21).
     for (int k = 1; k < 4; ++k) values.insert(values.end(), {1000 + k * 0x1p-31, 1000 + k * 0x1p-43});
     std::uniform_int_distribution<size_t> pick(0, trial % 2 == 0 ? 3 : values.size() - 1);
-    // Every 50th trial is big enough for the two-core sort and merge.
+    // Every 50th trial has 16k to 215k points: long runs of equal x across
+    // many radix buckets.
     std::vector<Vec2> pts(trial % 50 == 49 ? 16384 + 997 * static_cast<size_t>(trial) : 1 + trial * 7 % 300);
     for (Vec2& p : pts) p = {values[pick(rng)], values[pick(rng)]};
     std::vector<Index> expected(pts.size());
