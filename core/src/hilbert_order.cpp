@@ -67,6 +67,29 @@ void radix_sort(std::vector<KeyedIndex>& keyed, int bits) {
   }
 }
 
+// The same LSD radix sort for words whose top `bits` bits are the key.
+void radix_sort_high(std::vector<std::uint64_t>& words, int bits) {
+  constexpr int kDigit = 11;
+  constexpr size_t kBuckets = size_t{1} << kDigit;
+  const int passes = (bits + kDigit - 1) / kDigit;
+  const int low = 64 - bits;
+  const auto digit = [&](std::uint64_t w, int p) { return ((w >> low) >> (p * kDigit)) & (kBuckets - 1); };
+  std::vector<size_t> count(static_cast<size_t>(passes) * kBuckets, 0);
+  for (const std::uint64_t w : words) {
+    for (int p = 0; p < passes; ++p) ++count[static_cast<size_t>(p) * kBuckets + digit(w, p)];
+  }
+  std::vector<std::uint64_t> buffer;
+  for (int p = 0; p < passes; ++p) {
+    size_t* c = count.data() + static_cast<size_t>(p) * kBuckets;
+    if (std::find(c, c + kBuckets, words.size()) != c + kBuckets) continue;  // one digit for all
+    size_t start = 0;
+    for (size_t d = 0; d < kBuckets; ++d) start += std::exchange(c[d], start);
+    buffer.resize(words.size());
+    for (const std::uint64_t w : words) buffer[c[digit(w, p)]++] = w;
+    words.swap(buffer);
+  }
+}
+
 }  // namespace
 
 std::vector<Index> hilbert_order(std::span<const Vec2> points) {
@@ -101,30 +124,69 @@ std::vector<Index> hilbert_order(std::span<const Vec2> points) {
 }
 
 std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
-  // A radix sort by x, then each run of equal x by (y, index). Best of 7,
-  // against the comparison sort of (x, y, index) records on two cores it
-  // replaces: 1.25 against 2.73 ms on the adversarial benchmark (m =
-  // 16,000), where it is the engine's serial start; 31 against 60 ms on
-  // uniform_1e6, 39 against 58 on lattice_1000 (a run per column). Sorting
-  // the 10^6 keys by their top 16 varying bits and then each bucket by
-  // comparison was slower (46, 82 ms).
-  std::vector<KeyedIndex> keyed(points.size());
-  for (size_t k = 0; k < points.size(); ++k) keyed[k] = {ordered_bits(points[k].x), static_cast<Index>(k)};
-  radix_sort(keyed, 64);
-  std::vector<KeyedIndex> run;
-  for (size_t lo = 0, hi; lo < keyed.size(); lo = hi) {
-    for (hi = lo + 1; hi < keyed.size() && keyed[hi].first == keyed[lo].first; ++hi) {
+  // Sorted by a 32-bit key that is x scaled to the range of the x values and
+  // rounded down (monotone: rounding is, so x < x' gives key <= key'), packed
+  // above the index so that one 64-bit word sorts by key, then index; then
+  // each run of equal keys by (x, y, index). Equal keys are rare but for
+  // equal x (a lattice's columns) and x closer than the range / 2^32.
+  // Against the radix sort of (64-bit x key, index) pairs it replaces (half
+  // the passes over half the bytes; medians of 7 to 300 warm runs): 0.87
+  // against 1.54 ms on the adversarial benchmark (m = 16,000), where it is
+  // the engine's serial start; 16 against 48 ms on uniform_1e6; 90 against
+  // 84 ms on lattice_1000, whose 1,000 columns are runs.
+  const size_t n = points.size();
+  std::vector<std::uint64_t> keyed(n);
+  if (n == 0) return {};
+  double xmin = points[0].x, xmax = xmin;
+  for (const Vec2& p : points) {
+    xmin = std::min(xmin, p.x);
+    xmax = std::max(xmax, p.x);
+  }
+  // Halved before subtracting, as in hilbert_order, so that no extent overflows.
+  const double extent = xmax * 0.5 - xmin * 0.5;
+  constexpr double kTop = 4294967295.0;  // 2^32 - 1
+  const double scale = extent > 0 ? kTop / extent : 0.0;
+  for (size_t k = 0; k < n; ++k) {
+    const double q = std::clamp((points[k].x * 0.5 - xmin * 0.5) * scale, 0.0, kTop);
+    keyed[k] = (static_cast<std::uint64_t>(q) << 32) | static_cast<std::uint32_t>(k);
+  }
+  radix_sort_high(keyed, 32);
+  std::vector<Index> order(n);
+  for (size_t k = 0; k < n; ++k) order[k] = static_cast<Index>(keyed[k] & 0xffffffffu);
+  // A run is sorted by its keys, copied out (loads in a comparison would be
+  // random): (y, index) where the run has one x (a lattice's column), else
+  // (x, y, index).
+  struct Sortable {
+    std::uint64_t x, y;
+    Index index;
+    bool operator<(const Sortable& o) const {
+      return x != o.x ? x < o.x : y != o.y ? y < o.y : index < o.index;
+    }
+  };
+  std::vector<Sortable> run;
+  std::vector<KeyedIndex> column;
+  for (size_t lo = 0, hi; lo < n; lo = hi) {
+    for (hi = lo + 1; hi < n && (keyed[hi] >> 32) == (keyed[lo] >> 32); ++hi) {
     }
     if (hi - lo < 2) continue;
+    const std::uint64_t x0 = ordered_bits(points[static_cast<size_t>(order[lo])].x);
     run.clear();
+    bool one_x = true;
     for (size_t k = lo; k < hi; ++k) {
-      run.push_back({ordered_bits(points[static_cast<size_t>(keyed[k].second)].y), keyed[k].second});
+      const Vec2& p = points[static_cast<size_t>(order[k])];
+      run.push_back({ordered_bits(p.x), ordered_bits(p.y), order[k]});
+      one_x = one_x && run.back().x == x0;
     }
-    std::sort(run.begin(), run.end());  // by y's bits, then index
-    for (size_t k = lo; k < hi; ++k) keyed[k].second = run[k - lo].second;
+    if (one_x) {
+      column.clear();
+      for (const Sortable& r : run) column.push_back({r.y, r.index});
+      std::sort(column.begin(), column.end());
+      for (size_t k = lo; k < hi; ++k) order[k] = column[k - lo].second;
+    } else {
+      std::sort(run.begin(), run.end());
+      for (size_t k = lo; k < hi; ++k) order[k] = run[k - lo].index;
+    }
   }
-  std::vector<Index> order(points.size());
-  for (size_t k = 0; k < keyed.size(); ++k) order[k] = keyed[k].second;
   return order;
 }
 
