@@ -127,10 +127,10 @@ bool triangulate_clean(std::span<const Vec2> points,
         if (e2 < e || E.lnext(e2) != e) continue;
         const int a = E.org(e), b = E.org(e1), c = E.org(e2);
         if (S.is_infinite(b) || S.is_infinite(c)) continue;
-        if (orient2d(sorted[static_cast<size_t>(a)], sorted[static_cast<size_t>(b)],
-                     sorted[static_cast<size_t>(c)]) <= 0) {
-          throw std::logic_error("chew: a finite face is not counter-clockwise");
-        }
+        const double turn = orient2d(sorted[static_cast<size_t>(a)], sorted[static_cast<size_t>(b)],
+                                     sorted[static_cast<size_t>(c)]);
+        if (turn < 0) continue;  // the outside of a hull of three (a region left open, kOpen)
+        if (turn == 0) throw std::logic_error("chew: a finite face is flat");
         const auto id = static_cast<Index>(found.size());
         const Index label = -2 - (upper_half ? kUpper + id : id);
         for (int h : {e, e1, e2}) E.overwrite_onext(h, label);

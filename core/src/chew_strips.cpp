@@ -221,11 +221,13 @@ Strip StripBuilder::leaf(int v) {
   const auto by_height = [&](int g, int h) { return graph_.below(g, h); };
   std::sort(lefts.begin(), lefts.end(), by_height);
   std::sort(rights.begin(), rights.end(), by_height);
+  // Open upward (kOpen): no G-edge of its own, and the top sentinel above.
+  const bool open_top = lefts.empty() && rights.empty() && above_of_[static_cast<size_t>(v)] == graph_.top();
   const auto fill_side = [&](std::vector<Crossing>& side, int sx, const std::vector<int>& own) {
     side.reserve(own.size() + 2);  // one allocation, not one per growth
     side.push_back({below_of_[static_cast<size_t>(v)], new_infinite(sx, -1), -1});
     for (int g : own) side.push_back({g, new_infinite(sx, -1), new_infinite(sx, +1)});
-    side.push_back({above_of_[static_cast<size_t>(v)], -1, new_infinite(sx, +1)});
+    side.push_back({above_of_[static_cast<size_t>(v)], -1, open_top ? kOpen : new_infinite(sx, +1)});
   };
   fill_side(s.left, -1, lefts);
   fill_side(s.right, +1, rights);
@@ -233,13 +235,15 @@ Strip StripBuilder::leaf(int v) {
   // The infinite vertices counter-clockwise around v.
   std::vector<Spoke>& ring = scratch_->ring;
   ring.clear();
-  ring.push_back({s.right.front().above, EdgeKind::kDelaunay, true, EdgeKind::kBoundary});
+  ring.push_back({s.right.front().above, EdgeKind::kDelaunay, !open_top, EdgeKind::kBoundary});
   for (size_t i = 1; i + 1 < s.right.size(); ++i) {
     ring.push_back({s.right[i].below, EdgeKind::kG, false, EdgeKind::kBoundary});
     ring.push_back({s.right[i].above, EdgeKind::kG, true, EdgeKind::kBoundary});
   }
-  ring.push_back({s.right.back().below, EdgeKind::kDelaunay, true, EdgeKind::kG});
-  ring.push_back({s.left.back().below, EdgeKind::kDelaunay, true, EdgeKind::kBoundary});
+  if (!open_top) {
+    ring.push_back({s.right.back().below, EdgeKind::kDelaunay, true, EdgeKind::kG});
+    ring.push_back({s.left.back().below, EdgeKind::kDelaunay, true, EdgeKind::kBoundary});
+  }
   for (size_t i = s.left.size() - 2; i >= 1; --i) {
     ring.push_back({s.left[i].above, EdgeKind::kG, false, EdgeKind::kBoundary});
     ring.push_back({s.left[i].below, EdgeKind::kG, true, EdgeKind::kBoundary});
@@ -295,6 +299,19 @@ Strip StripBuilder::pair(int v) {
   edges_.note_new_vertex(v);
   edges_.note_new_vertex(w);
   const int below = below_of_[static_cast<size_t>(v)], above = above_of_[static_cast<size_t>(v)];
+  const auto ring = [&](std::initializer_list<int> ccw) {
+    for (auto h = ccw.begin(); h + 1 != ccw.end(); ++h) edges_.insert_after(*h, *(h + 1));
+  };
+  if (above == graph_.top()) {  // open upward (kOpen): the same without LA, RA
+    const int LB = new_infinite(-1, -1), RB = new_infinite(+1, -1);
+    Strip s{v, w + 1, {{below, LB, -1}, {above, -1, kOpen}}, {{below, RB, -1}, {above, -1, kOpen}}};
+    const int v_down = edges_.make(v, LB, EdgeKind::kDelaunay), w_down = edges_.make(w, RB, EdgeKind::kDelaunay);
+    const int g_below = edges_.make(LB, RB, EdgeKind::kG);
+    ring({g_below, Edges::sym(v_down)});
+    ring({Edges::sym(w_down), Edges::sym(g_below)});
+    zip(Edges::sym(g_below), -1, -1, w);
+    return s;
+  }
   const int LB = new_infinite(-1, -1), LA = new_infinite(-1, +1);
   const int RB = new_infinite(+1, -1), RA = new_infinite(+1, +1);
   Strip s{v, w + 1, {{below, LB, -1}, {above, -1, LA}}, {{below, RB, -1}, {above, -1, RA}}};
@@ -302,9 +319,6 @@ Strip StripBuilder::pair(int v) {
   const int w_down = edges_.make(w, RB, EdgeKind::kDelaunay), w_up = edges_.make(w, RA, EdgeKind::kDelaunay);
   const int left = edges_.make(LA, LB, EdgeKind::kBoundary), right = edges_.make(RB, RA, EdgeKind::kBoundary);
   const int g_below = edges_.make(LB, RB, EdgeKind::kG), g_above = edges_.make(LA, RA, EdgeKind::kG);
-  const auto ring = [&](std::initializer_list<int> ccw) {
-    for (auto h = ccw.begin(); h + 1 != ccw.end(); ++h) edges_.insert_after(*h, *(h + 1));
-  };
   ring({v_up, v_down});
   ring({w_down, w_up});
   ring({g_below, Edges::sym(v_down), Edges::sym(left)});
@@ -324,6 +338,63 @@ int StripBuilder::g_edge_at(int vertex) const {
     e = edges_.onext(e);
   } while (e != first);
   throw std::logic_error("chew: infinite vertex without its G-edge");
+}
+
+// Gives an open top part (kOpen) of one strip of a merge the two infinite
+// vertices of the top sentinel it would have had closed: `outer` on the
+// merged strip's side, `shared` on the shared boundary (which step 1 then
+// removes like any other). Its vertices' upper hull runs from the corner
+// lower_outer to lower_shared, the infinite vertices of the G-edge under
+// the region (the hull's other edges are fanned to those). `outer` is
+// fanned to the whole upper hull and `shared` to the hull's last vertex
+// only: a triangulation of the part that the merge loop takes as it takes
+// a strip's (it deletes what is not Delaunay in the merged strip). Written
+// for the left part; the right one is its mirror image (clockwise for
+// counter-clockwise).
+void StripBuilder::close_top(bool left_part, int lower_outer, int lower_shared, int& outer, int& shared) {
+  if (lower_outer < 0 || lower_shared < 0) throw std::logic_error("chew: an open region without its lower corners");
+  // Around a vertex: the next edge counter-clockwise (mirrored: clockwise)
+  // after h is turn^-1; `after(h, x)` puts x just after h in that order.
+  const auto turn = [&](int h) { return left_part ? edges_.oprev(h) : edges_.onext(h); };
+  const auto after = [&](int h, int x) { edges_.insert_after(left_part ? h : edges_.oprev(h), x); };
+  const int sx = left_part ? -1 : +1;
+  outer = new_infinite(sx, +1);
+  shared = new_infinite(-sx, +1);
+  // The hull: from the vertex next to lower_outer (the last edge of its fan,
+  // next to the open face) to the one next to lower_shared. hull[i] runs
+  // from vertex i to vertex i + 1, the last one to lower_shared.
+  const int start = turn(g_edge_at(lower_outer));  // lower_outer -> the first hull vertex
+  std::vector<int>& hull = scratch_->spoke;
+  hull.clear();
+  for (int e = turn(Edges::sym(start));; e = turn(Edges::sym(e))) {
+    hull.push_back(e);
+    if (sites_.is_infinite(edges_.dest(e))) break;
+    if (hull.size() > static_cast<size_t>(graph_.vertex_count())) throw std::logic_error("chew: open hull walk does not end");
+  }
+  if (sites_.is_infinite(edges_.dest(start)) || edges_.dest(hull.back()) != lower_shared) {
+    throw std::logic_error("chew: an open region's hull does not end at its corners");
+  }
+  // The two strip-side edges, the top sentinel's piece, the spoke from the
+  // last hull vertex to `shared`, and the fan of `outer`.
+  const int side_outer = edges_.make(lower_outer, outer, EdgeKind::kBoundary);
+  after(start, side_outer);
+  const int side_shared = edges_.make(lower_shared, shared, EdgeKind::kBoundary);
+  after(turn(Edges::sym(hull.back())), side_shared);
+  const int last = edges_.org(hull.back());
+  const int spoke = edges_.make(last, shared, EdgeKind::kDelaunay);
+  after(hull.back(), spoke);
+  int prev = Edges::sym(side_outer);  // around `outer`, in turn
+  for (size_t i = 0; i < hull.size(); ++i) {
+    const int v = edges_.org(hull[i]);
+    const int fan = edges_.make(outer, v, EdgeKind::kDelaunay);
+    after(prev, fan);
+    after(i + 1 < hull.size() ? hull[i] : spoke, Edges::sym(fan));
+    prev = fan;
+  }
+  const int piece = edges_.make(outer, shared, EdgeKind::kG);
+  after(prev, piece);
+  after(Edges::sym(piece), Edges::sym(spoke));
+  after(Edges::sym(spoke), Edges::sym(side_shared));
 }
 
 // Section 5. Step 1 removes the infinite vertices on the shared boundary and
@@ -485,7 +556,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
                                int Rung::*outer_index) {
     int& up = outer[static_cast<size_t>(a.*outer_index)].above;
     int& down = outer[static_cast<size_t>(b.*outer_index)].below;
-    if (up >= 0 || down >= 0) throw std::logic_error("chew: moved region's outer side is taken");
+    if (up != -1 || down != -1) throw std::logic_error("chew: moved region's outer side is taken");
     up = (a.*rec)[kAbove];
     down = (b.*rec)[kBelow];
     // Off the shared boundary: step 1, which goes by the rungs' records,
@@ -501,14 +572,35 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
   for (size_t k = 0; k + 1 < K; ++k) {
     Rung& a = rungs[k];
     Rung& b = rungs[k + 1];
-    need_l[k] = a.left_real || b.left_real || a.rec_l[kAbove] >= 0 || b.rec_l[kBelow] >= 0;
-    need_r[k] = a.right_real || b.right_real || a.rec_r[kAbove] >= 0 || b.rec_r[kBelow] >= 0;
-    if (need_l[k] && !need_r[k] && a.rec_l[kAbove] >= 0 && b.rec_l[kBelow] >= 0) {
+    // (An open region's kOpen record moves like an infinite vertex.)
+    need_l[k] = a.left_real || b.left_real || a.rec_l[kAbove] >= 0 || b.rec_l[kBelow] != -1;
+    need_r[k] = a.right_real || b.right_real || a.rec_r[kAbove] >= 0 || b.rec_r[kBelow] != -1;
+    if (need_l[k] && !need_r[k] && a.rec_l[kAbove] >= 0 && b.rec_l[kBelow] != -1) {
       move_region(a, b, &Rung::rec_l, M.right, &Rung::mi_right);
-    } else if (need_r[k] && !need_l[k] && a.rec_r[kAbove] >= 0 && b.rec_r[kBelow] >= 0) {
+    } else if (need_r[k] && !need_l[k] && a.rec_r[kAbove] >= 0 && b.rec_r[kBelow] != -1) {
       move_region(a, b, &Rung::rec_r, M.left, &Rung::mi_left);
     } else if (need_l[k] || need_r[k]) {
       to_zip.push_back(k);
+    }
+  }
+
+  // The region under the top sentinel, if it is to be zipped: open in M if
+  // both strips' parts are open, else the open part (if any) is closed.
+  bool open_top_region = false;
+  if (K >= 2 && rungs[K - 1].edge == graph_.top() && !to_zip.empty() && to_zip.back() == K - 2) {
+    Rung& lower = rungs[K - 2];
+    Rung& t = rungs[K - 1];
+    const bool l_open = t.rec_l[kBelow] == kOpen, r_open = t.rec_r[kBelow] == kOpen;
+    if (l_open && r_open) {
+      open_top_region = true;
+    } else if (l_open) {
+      if (t.rec_r[kBelow] < 0) throw std::logic_error("chew: an open part beside no closed one");
+      close_top(true, M.left[static_cast<size_t>(lower.mi_left)].above, lower.rec_l[kAbove],
+                M.left[static_cast<size_t>(t.mi_left)].below, t.rec_l[kBelow]);
+    } else if (r_open) {
+      if (t.rec_l[kBelow] < 0) throw std::logic_error("chew: an open part beside no closed one");
+      close_top(false, M.right[static_cast<size_t>(lower.mi_right)].above, lower.rec_r[kAbove],
+                M.right[static_cast<size_t>(t.mi_right)].below, t.rec_r[kBelow]);
     }
   }
 
@@ -578,6 +670,7 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
   released.clear();
   released.reserve(4 * rungs.size());  // up to four infinite vertices a rung
   for (size_t k = 0; k < K; ++k) {
+    if (open_top_region && k + 1 == K) break;  // the top sentinel: nothing to join
     Rung& r = rungs[k];
     const bool needed[2] = {k + 1 < K && (need_l[k] || need_r[k]),
                             k > 0 && (need_l[k - 1] || need_r[k - 1])};
@@ -800,6 +893,7 @@ void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
         }
       }
     }
+    if (!lvalid && !rvalid && top_left < 0) return;  // open upward: the base is the upper hull's bridge
     if (!lvalid && !rvalid) {
       // Neither side offers a vertex above the base: the open face beyond
       // the candidates is a pocket left by step 1 whose floor is reflex. Clip

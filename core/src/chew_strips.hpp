@@ -50,12 +50,24 @@ namespace blcore::detail::chew {
 
 /// A G-edge crossing a strip side and its infinite vertices there: `above`
 /// is the vertex seen from the region above the edge (y = -inf), `below` the
-/// one seen from below (y = +inf); -1 until a region on that side needs it.
+/// one seen from below (y = +inf); -1 until a region on that side needs it,
+/// or kOpen (the top sentinel's `below` only) for an open region under it.
 struct Crossing {
   int edge;
   int above = -1;
   int below = -1;
 };
+
+/// Not in the paper: a region under the top sentinel that holds no G-edge
+/// end (nor any G-edge but the one it lies on) is left open upward, without
+/// the two infinite vertices of the top sentinel: its triangulation ends at
+/// the upper convex hull of its vertices. Those infinite vertices' fans are
+/// what the merge loop would rebuild at every level (the fan of one strip's
+/// hull, each time), and they are no part of the result. The merge keeps a
+/// region open while both strips' parts are open; when one is closed, the
+/// open part is closed first (close_top). The bottom sentinel stays closed:
+/// the merge loop runs upward from an edge it needs to start from.
+constexpr int kOpen = -2;
 
 struct Strip {
   int lo, hi;  // ranks lo..hi-1
@@ -106,7 +118,14 @@ class StripBuilder {
     return v;
   }
   int g_edge_at(int record) const;  // the G-edge side ending at an infinite vertex
+  // top_left = top_right = -1: the region is open upward (kOpen).
   void zip(int base, int top_left, int top_right, int mid);
+  // Closes the open top part of strip `left_part ? L : R` of a merge: the
+  // infinite vertices of the top sentinel on its outer side (returned in
+  // outer) and on the shared side (in shared, for step 1 to remove), with
+  // their fans. lower_outer / lower_shared: the corners of the G-edge under
+  // the region, on the outer and the shared side.
+  void close_top(bool left_part, int lower_outer, int lower_shared, int& outer, int& shared);
   bool clip_pocket(int start, bool right_side, int mid);
 
   const Graph& graph_;
