@@ -294,6 +294,8 @@ bool StripBuilder::pairs_up(int v) const {
 // LA; around LA: LB, v, RA; around RB: RA, w, LB; around RA: LA, w, RB.
 // On uniform_1e6 (no G-edges) a pair took 0.43 us against 0.77 us for two
 // leaves and their merge (timed per call): 81 ms of each thread's 860.
+// Under the top sentinel (kOpen) LA and RA are not made: the merge loop
+// runs from the G-edge below up to the edge v-w, the upper hull.
 Strip StripBuilder::pair(int v) {
   const int w = v + 1;
   edges_.note_new_vertex(v);
@@ -796,13 +798,17 @@ bool StripBuilder::clip_pocket(int start, bool right_side, int mid) {
 // this loop is about half of the engine's instructions (callgrind, 551M
 // of ~1.0G). Its steps per point are 14 on
 // uniform_1e6 (vertical strips only: thin strips share long boundaries)
-// and 7.5 on terrain_1e6. adversarial_16000 takes 710k steps for 64k
+// and 7.5 on terrain_1e6. adversarial_16000 took 710k steps for 64k
 // points, 482k of them for the two point rows. Why, as section 4's limits
 // give it (derived, not traced): a horizontal row is all hull, fanned to
 // its region's infinite corners, and each merge rebuilds one child's fans
 // to the merged strip's corners. Steps whose new edge
-// ends at an infinite vertex of the enclosing rectangle's sentinels: 28%
-// of the adversarial steps, 22% on uniform, 2.5% on terrain.
+// ended at an infinite vertex of the enclosing rectangle's sentinels: 28%
+// of the adversarial steps, 22% on uniform, 2.5% on terrain. Leaving the
+// regions under the top sentinel open (kOpen) took the steps counted per
+// candidate choice from 760k to 638k on adversarial_16000 and from 14.0M
+// to 12.1M on uniform_1e6 (whose build went 0.83-0.89 -> 0.75-0.78 s); the
+// call's instructions fell by 4.6% on adversarial_16000 (callgrind).
 void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
   const Sites& S = sites_;
   const auto on_left = [&](int v) {
