@@ -221,11 +221,14 @@ Strip StripBuilder::leaf(int v) {
   const auto by_height = [&](int g, int h) { return graph_.below(g, h); };
   std::sort(lefts.begin(), lefts.end(), by_height);
   std::sort(rights.begin(), rights.end(), by_height);
-  // Open upward (kOpen): no G-edge of its own, and the top sentinel above.
-  const bool open_top = lefts.empty() && rights.empty() && above_of_[static_cast<size_t>(v)] == graph_.top();
+  // Open (kOpen) upward: no G-edge of its own, and the top sentinel above;
+  // else downward: no G-edge of its own, and the bottom sentinel below.
+  const bool alone = lefts.empty() && rights.empty();
+  const bool open_top = alone && above_of_[static_cast<size_t>(v)] == graph_.top();
+  const bool open_bottom = alone && !open_top && below_of_[static_cast<size_t>(v)] == graph_.bottom();
   const auto fill_side = [&](std::vector<Crossing>& side, int sx, const std::vector<int>& own) {
     side.reserve(own.size() + 2);  // one allocation, not one per growth
-    side.push_back({below_of_[static_cast<size_t>(v)], new_infinite(sx, -1), -1});
+    side.push_back({below_of_[static_cast<size_t>(v)], open_bottom ? kOpen : new_infinite(sx, -1), -1});
     for (int g : own) side.push_back({g, new_infinite(sx, -1), new_infinite(sx, +1)});
     side.push_back({above_of_[static_cast<size_t>(v)], -1, open_top ? kOpen : new_infinite(sx, +1)});
   };
@@ -235,20 +238,20 @@ Strip StripBuilder::leaf(int v) {
   // The infinite vertices counter-clockwise around v.
   std::vector<Spoke>& ring = scratch_->ring;
   ring.clear();
-  ring.push_back({s.right.front().above, EdgeKind::kDelaunay, !open_top, EdgeKind::kBoundary});
+  if (!open_bottom) ring.push_back({s.right.front().above, EdgeKind::kDelaunay, !open_top, EdgeKind::kBoundary});
   for (size_t i = 1; i + 1 < s.right.size(); ++i) {
     ring.push_back({s.right[i].below, EdgeKind::kG, false, EdgeKind::kBoundary});
     ring.push_back({s.right[i].above, EdgeKind::kG, true, EdgeKind::kBoundary});
   }
   if (!open_top) {
     ring.push_back({s.right.back().below, EdgeKind::kDelaunay, true, EdgeKind::kG});
-    ring.push_back({s.left.back().below, EdgeKind::kDelaunay, true, EdgeKind::kBoundary});
+    ring.push_back({s.left.back().below, EdgeKind::kDelaunay, !open_bottom, EdgeKind::kBoundary});
   }
   for (size_t i = s.left.size() - 2; i >= 1; --i) {
     ring.push_back({s.left[i].above, EdgeKind::kG, false, EdgeKind::kBoundary});
     ring.push_back({s.left[i].below, EdgeKind::kG, true, EdgeKind::kBoundary});
   }
-  ring.push_back({s.left.front().above, EdgeKind::kDelaunay, true, EdgeKind::kG});
+  if (!open_bottom) ring.push_back({s.left.front().above, EdgeKind::kDelaunay, true, EdgeKind::kG});
 
   const size_t n = ring.size();
   std::vector<int>& spoke = scratch_->spoke;
@@ -314,6 +317,21 @@ Strip StripBuilder::pair(int v) {
     zip(Edges::sym(g_below), -1, -1, w);
     return s;
   }
+  // Open downward (kOpen): without LB, RB, from the edge w-v up, which is
+  // then the lower hull (not so for w right above v: the hull is LA, v, RA).
+  if (below == graph_.bottom() && sites_.point(v).x != sites_.point(w).x) {
+    const int LA = new_infinite(-1, +1), RA = new_infinite(+1, +1);
+    Strip s{v, w + 1, {{below, kOpen, -1}, {above, -1, LA}}, {{below, kOpen, -1}, {above, -1, RA}}};
+    const int v_up = edges_.make(v, LA, EdgeKind::kDelaunay), w_up = edges_.make(w, RA, EdgeKind::kDelaunay);
+    const int g_above = edges_.make(LA, RA, EdgeKind::kG);
+    const int base = edges_.make(w, v, EdgeKind::kDelaunay);
+    ring({Edges::sym(base), v_up});
+    ring({w_up, base});
+    ring({Edges::sym(v_up), g_above});
+    ring({Edges::sym(g_above), Edges::sym(w_up)});
+    zip(base, LA, RA, w);
+    return s;
+  }
   const int LB = new_infinite(-1, -1), LA = new_infinite(-1, +1);
   const int RB = new_infinite(+1, -1), RA = new_infinite(+1, +1);
   Strip s{v, w + 1, {{below, LB, -1}, {above, -1, LA}}, {{below, RB, -1}, {above, -1, RA}}};
@@ -342,30 +360,34 @@ int StripBuilder::g_edge_at(int vertex) const {
   throw std::logic_error("chew: infinite vertex without its G-edge");
 }
 
-// Gives an open top part (kOpen) of one strip of a merge the two infinite
-// vertices of the top sentinel it would have had closed: `outer` on the
-// merged strip's side, `shared` on the shared boundary (which step 1 then
-// removes like any other). Its vertices' upper hull runs from the corner
-// lower_outer to lower_shared, the infinite vertices of the G-edge under
-// the region (the hull's other edges are fanned to those). `outer` is
-// fanned to the whole upper hull and `shared` to the hull's last vertex
-// only: a triangulation of the part that the merge loop takes as it takes
-// a strip's (it deletes what is not Delaunay in the merged strip). Written
-// for the left part; the right one is its mirror image (clockwise for
-// counter-clockwise).
-void StripBuilder::close_top(bool left_part, int lower_outer, int lower_shared, int& outer, int& shared) {
-  if (lower_outer < 0 || lower_shared < 0) throw std::logic_error("chew: an open region without its lower corners");
-  // Around a vertex: the next edge counter-clockwise (mirrored: clockwise)
-  // after h is turn^-1; `after(h, x)` puts x just after h in that order.
-  const auto turn = [&](int h) { return left_part ? edges_.oprev(h) : edges_.onext(h); };
-  const auto after = [&](int h, int x) { edges_.insert_after(left_part ? h : edges_.oprev(h), x); };
-  const int sx = left_part ? -1 : +1;
-  outer = new_infinite(sx, +1);
-  shared = new_infinite(-sx, +1);
-  // The hull: from the vertex next to lower_outer (the last edge of its fan,
-  // next to the open face) to the one next to lower_shared. hull[i] runs
-  // from vertex i to vertex i + 1, the last one to lower_shared.
-  const int start = turn(g_edge_at(lower_outer));  // lower_outer -> the first hull vertex
+// Gives an open part (kOpen) of one strip of a merge, under the top
+// sentinel or over the bottom one, the two infinite vertices of that
+// sentinel it would have had closed: `outer` on the merged strip's side,
+// `shared` on the shared boundary (which step 1 then removes like any
+// other). The part's hull on the open side runs from near_outer to
+// near_shared, the infinite vertices of the G-edge on the region's other
+// side (the hull's other edges are fanned to those). `outer` is fanned to
+// that whole hull and `shared` to its last vertex only: a triangulation of
+// the part that the merge loop takes as it takes a strip's (it deletes what
+// is not Delaunay in the merged strip). Written for the left part under the
+// top; the others are its mirror images (clockwise for counter-clockwise:
+// the right part under the top and the left one over the bottom; twice
+// mirrored, the right one over the bottom).
+void StripBuilder::close_part(bool left_part, bool bottom, int near_outer, int near_shared, int& outer,
+                              int& shared) {
+  if (near_outer < 0 || near_shared < 0) throw std::logic_error("chew: an open region without its corners");
+  const bool mirrored = left_part == bottom;
+  // Around a vertex: turn(h) is the edge before h counter-clockwise
+  // (mirrored: clockwise); `after(h, x)` puts x just after h in that order.
+  const auto turn = [&](int h) { return mirrored ? edges_.onext(h) : edges_.oprev(h); };
+  const auto after = [&](int h, int x) { edges_.insert_after(mirrored ? edges_.oprev(h) : h, x); };
+  const int sx = left_part ? -1 : +1, sy = bottom ? -1 : +1;
+  outer = new_infinite(sx, sy);
+  shared = new_infinite(-sx, sy);
+  // The hull: from the vertex next to near_outer (the last edge of its fan,
+  // next to the open face) to the one next to near_shared. hull[i] runs
+  // from vertex i to vertex i + 1, the last one to near_shared.
+  const int start = turn(g_edge_at(near_outer));  // near_outer -> the first hull vertex
   std::vector<int>& hull = scratch_->spoke;
   hull.clear();
   for (int e = turn(Edges::sym(start));; e = turn(Edges::sym(e))) {
@@ -373,14 +395,14 @@ void StripBuilder::close_top(bool left_part, int lower_outer, int lower_shared, 
     if (sites_.is_infinite(edges_.dest(e))) break;
     if (hull.size() > static_cast<size_t>(graph_.vertex_count())) throw std::logic_error("chew: open hull walk does not end");
   }
-  if (sites_.is_infinite(edges_.dest(start)) || edges_.dest(hull.back()) != lower_shared) {
+  if (sites_.is_infinite(edges_.dest(start)) || edges_.dest(hull.back()) != near_shared) {
     throw std::logic_error("chew: an open region's hull does not end at its corners");
   }
-  // The two strip-side edges, the top sentinel's piece, the spoke from the
-  // last hull vertex to `shared`, and the fan of `outer`.
-  const int side_outer = edges_.make(lower_outer, outer, EdgeKind::kBoundary);
+  // The two strip-side edges, the sentinel's piece, the spoke from the last
+  // hull vertex to `shared`, and the fan of `outer`.
+  const int side_outer = edges_.make(near_outer, outer, EdgeKind::kBoundary);
   after(start, side_outer);
-  const int side_shared = edges_.make(lower_shared, shared, EdgeKind::kBoundary);
+  const int side_shared = edges_.make(near_shared, shared, EdgeKind::kBoundary);
   after(turn(Edges::sym(hull.back())), side_shared);
   const int last = edges_.org(hull.back());
   const int spoke = edges_.make(last, shared, EdgeKind::kDelaunay);
@@ -397,6 +419,33 @@ void StripBuilder::close_top(bool left_part, int lower_outer, int lower_shared, 
   after(prev, piece);
   after(Edges::sym(piece), Edges::sym(spoke));
   after(Edges::sym(spoke), Edges::sym(side_shared));
+}
+
+std::pair<int, int> StripBuilder::lower_tangent(int l_corner, int r_corner) const {
+  if (l_corner < 0 || r_corner < 0) throw std::logic_error("chew: an open region without its corners");
+  const Sites& S = sites_;
+  // The hull vertices next to the corners (the last edges of their fans,
+  // next to the open face), and the lower hull edges from them: ldi leftward
+  // with the outside on its left, rdi rightward with it on its right.
+  const int s = edges_.oprev(g_edge_at(l_corner));
+  const int t = edges_.onext(g_edge_at(r_corner));
+  int ldi = edges_.oprev(Edges::sym(s));
+  int rdi = edges_.onext(Edges::sym(t));
+  // The walk may end at an infinite vertex (the part's corner on the
+  // merged strip's side, as when one part is a vertex right above the
+  // other's): then {-1, -1}, and the caller closes both parts instead.
+  for (int guard = 0;; ++guard) {
+    if (S.orient(edges_.org(rdi), edges_.org(ldi), edges_.dest(ldi)) > 0) {
+      ldi = edges_.lnext(ldi);
+    } else if (S.orient(edges_.org(ldi), edges_.org(rdi), edges_.dest(rdi)) < 0) {
+      rdi = edges_.onext(Edges::sym(rdi));  // Rprev
+    } else {
+      break;
+    }
+    if (S.is_infinite(edges_.org(ldi)) || S.is_infinite(edges_.org(rdi))) return {-1, -1};
+    if (guard > (1 << 30)) throw std::logic_error("chew: lower tangent walk does not end");
+  }
+  return {ldi, rdi};
 }
 
 // Section 5. Step 1 removes the infinite vertices on the shared boundary and
@@ -575,11 +624,11 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
     Rung& a = rungs[k];
     Rung& b = rungs[k + 1];
     // (An open region's kOpen record moves like an infinite vertex.)
-    need_l[k] = a.left_real || b.left_real || a.rec_l[kAbove] >= 0 || b.rec_l[kBelow] != -1;
-    need_r[k] = a.right_real || b.right_real || a.rec_r[kAbove] >= 0 || b.rec_r[kBelow] != -1;
-    if (need_l[k] && !need_r[k] && a.rec_l[kAbove] >= 0 && b.rec_l[kBelow] != -1) {
+    need_l[k] = a.left_real || b.left_real || a.rec_l[kAbove] != -1 || b.rec_l[kBelow] != -1;
+    need_r[k] = a.right_real || b.right_real || a.rec_r[kAbove] != -1 || b.rec_r[kBelow] != -1;
+    if (need_l[k] && !need_r[k] && a.rec_l[kAbove] != -1 && b.rec_l[kBelow] != -1) {
       move_region(a, b, &Rung::rec_l, M.right, &Rung::mi_right);
-    } else if (need_r[k] && !need_l[k] && a.rec_r[kAbove] >= 0 && b.rec_r[kBelow] != -1) {
+    } else if (need_r[k] && !need_l[k] && a.rec_r[kAbove] != -1 && b.rec_r[kBelow] != -1) {
       move_region(a, b, &Rung::rec_r, M.left, &Rung::mi_left);
     } else if (need_l[k] || need_r[k]) {
       to_zip.push_back(k);
@@ -597,12 +646,39 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
       open_top_region = true;
     } else if (l_open) {
       if (t.rec_r[kBelow] < 0) throw std::logic_error("chew: an open part beside no closed one");
-      close_top(true, M.left[static_cast<size_t>(lower.mi_left)].above, lower.rec_l[kAbove],
+      close_part(true, false, M.left[static_cast<size_t>(lower.mi_left)].above, lower.rec_l[kAbove],
                 M.left[static_cast<size_t>(t.mi_left)].below, t.rec_l[kBelow]);
     } else if (r_open) {
       if (t.rec_l[kBelow] < 0) throw std::logic_error("chew: an open part beside no closed one");
-      close_top(false, M.right[static_cast<size_t>(lower.mi_right)].above, lower.rec_r[kAbove],
+      close_part(false, false, M.right[static_cast<size_t>(lower.mi_right)].above, lower.rec_r[kAbove],
                 M.right[static_cast<size_t>(t.mi_right)].below, t.rec_r[kBelow]);
+    }
+  }
+
+  // The region over the bottom sentinel likewise; if open, the lower
+  // tangent is found now, from the corners step 1 removes, and joined in
+  // step 2.
+  bool open_bottom_region = false;
+  std::pair<int, int> tangent{-1, -1};
+  if (K >= 2 && rungs[0].edge == graph_.bottom() && !to_zip.empty() && to_zip.front() == 0) {
+    Rung& s0 = rungs[0];
+    Rung& upper = rungs[1];
+    const bool l_open = s0.rec_l[kAbove] == kOpen, r_open = s0.rec_r[kAbove] == kOpen;
+    if (l_open && r_open) tangent = lower_tangent(upper.rec_l[kBelow], upper.rec_r[kBelow]);
+    if (tangent.first >= 0) {
+      open_bottom_region = true;
+    } else {
+      if ((l_open && !r_open && s0.rec_r[kAbove] < 0) || (r_open && !l_open && s0.rec_l[kAbove] < 0)) {
+        throw std::logic_error("chew: an open part beside no closed one");
+      }
+      if (l_open) {
+        close_part(true, true, M.left[static_cast<size_t>(upper.mi_left)].below, upper.rec_l[kBelow],
+                   M.left[static_cast<size_t>(s0.mi_left)].above, s0.rec_l[kAbove]);
+      }
+      if (r_open) {
+        close_part(false, true, M.right[static_cast<size_t>(upper.mi_right)].below, upper.rec_r[kBelow],
+                   M.right[static_cast<size_t>(s0.mi_right)].above, s0.rec_r[kAbove]);
+      }
     }
   }
 
@@ -656,23 +732,24 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
   }
 
   // Step 1, second half: join the pieces of each rung.
-  const auto left_end = [&](Rung& r, int s) {
-    if (r.left_real) return graph_.edge(r.edge).lo;
-    int& v = record(M.left[static_cast<size_t>(r.mi_left)], s);
-    if (v < 0) v = new_infinite(-1, s == kAbove ? -1 : +1);
+  const auto end_at = [&](std::vector<Crossing>& side, int index, int sx, int s) {
+    int& v = record(side[static_cast<size_t>(index)], s);
+    if (v == kOpen) throw std::logic_error("chew: an open region's side reached the joins");
+    if (v < 0) v = new_infinite(sx, s == kAbove ? -1 : +1);
     return v;
   };
+  const auto left_end = [&](Rung& r, int s) {
+    return r.left_real ? graph_.edge(r.edge).lo : end_at(M.left, r.mi_left, -1, s);
+  };
   const auto right_end = [&](Rung& r, int s) {
-    if (r.right_real) return graph_.edge(r.edge).hi;
-    int& v = record(M.right[static_cast<size_t>(r.mi_right)], s);
-    if (v < 0) v = new_infinite(+1, s == kAbove ? -1 : +1);
-    return v;
+    return r.right_real ? graph_.edge(r.edge).hi : end_at(M.right, r.mi_right, +1, s);
   };
   std::vector<int>& released = scratch_->released;
   released.clear();
   released.reserve(4 * rungs.size());  // up to four infinite vertices a rung
   for (size_t k = 0; k < K; ++k) {
-    if (open_top_region && k + 1 == K) break;  // the top sentinel: nothing to join
+    if (open_top_region && k + 1 == K) break;  // an open sentinel: nothing to join
+    if (open_bottom_region && k == 0) continue;
     Rung& r = rungs[k];
     const bool needed[2] = {k + 1 < K && (need_l[k] || need_r[k]),
                             k > 0 && (need_l[k - 1] || need_r[k - 1])};
@@ -742,7 +819,10 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
       edges_.insert_after(Edges::sym(a.side[kAbove]), c);
       edges_.insert_after(Edges::sym(b.side[kBelow]), Edges::sym(c));
     }
-    zip(Edges::sym(a.side[kAbove]), b.end_l[kBelow], b.end_r[kBelow], mid);
+    const int base = open_bottom_region && k == 0
+                         ? edges_.connect(Edges::sym(tangent.second), tangent.first, EdgeKind::kDelaunay)
+                         : Edges::sym(a.side[kAbove]);
+    zip(base, b.end_l[kBelow], b.end_r[kBelow], mid);
   }
 
   return M;

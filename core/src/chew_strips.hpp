@@ -43,6 +43,7 @@
 
 #include <memory>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "chew_edges.hpp"
@@ -53,7 +54,8 @@ namespace blcore::detail::chew {
 /// A G-edge crossing a strip side and its infinite vertices there: `above`
 /// is the vertex seen from the region above the edge (y = -inf), `below` the
 /// one seen from below (y = +inf); -1 until a region on that side needs it,
-/// or kOpen (the top sentinel's `below` only) for an open region under it.
+/// or kOpen (the top sentinel's `below`, the bottom one's `above`) for an
+/// open region beside it.
 struct Crossing {
   int edge;
   int above = -1;
@@ -63,12 +65,14 @@ struct Crossing {
 /// Not in the paper: a region under the top sentinel that holds no G-edge
 /// end (nor any G-edge but the one it lies on) is left open upward, without
 /// the two infinite vertices of the top sentinel: its triangulation ends at
-/// the upper convex hull of its vertices. Those infinite vertices' fans are
-/// what the merge loop would rebuild at every level (the fan of one strip's
-/// hull, each time), and they are no part of the result. The merge keeps a
-/// region open while both strips' parts are open; when one is closed, the
-/// open part is closed first (close_top). The bottom sentinel stays closed:
-/// the merge loop runs upward from an edge it needs to start from.
+/// the upper convex hull of its vertices. Likewise over the bottom sentinel
+/// where the region has a G-edge above it (so that a region is open on one
+/// side at most): the merge loop then starts from the lower tangent of the
+/// two parts (Guibas and Stolfi's). The sentinels' infinite vertices' fans
+/// are what the merge loop would rebuild at every level (the fan of one
+/// strip's hull, each time), and they are no part of the result. The merge
+/// keeps a region open while both strips' parts are open; when one is
+/// closed, the open part is closed first (close_part).
 constexpr int kOpen = -2;
 
 struct Strip {
@@ -122,12 +126,18 @@ class StripBuilder {
   int g_edge_at(int record) const;  // the G-edge side ending at an infinite vertex
   // top_left = top_right = -1: the region is open upward (kOpen).
   void zip(int base, int top_left, int top_right, int mid);
-  // Closes the open top part of strip `left_part ? L : R` of a merge: the
-  // infinite vertices of the top sentinel on its outer side (returned in
-  // outer) and on the shared side (in shared, for step 1 to remove), with
-  // their fans. lower_outer / lower_shared: the corners of the G-edge under
-  // the region, on the outer and the shared side.
-  void close_top(bool left_part, int lower_outer, int lower_shared, int& outer, int& shared);
+  // Closes the open part (kOpen) of strip `left_part ? L : R` of a merge,
+  // under the top sentinel or over the bottom one: the sentinel's infinite
+  // vertices on its outer side (returned in outer) and on the shared side
+  // (in shared, for step 1 to remove), with their fans. near_outer /
+  // near_shared: the corners of the G-edge on the region's other side.
+  void close_part(bool left_part, bool bottom, int near_outer, int near_shared, int& outer, int& shared);
+  // The lower tangent of the open bottom parts of a merge's region (Guibas
+  // and Stolfi's walk along both lower hulls), from the hull vertices next
+  // to the region's corners on the shared boundary: returns {ldi, rdi}, the
+  // edges whose origins the base joins, or {-1, -1} if it is not between
+  // finite vertices.
+  std::pair<int, int> lower_tangent(int l_corner, int r_corner) const;
   bool clip_pocket(int start, bool right_side, int mid);
 
   const Graph& graph_;
