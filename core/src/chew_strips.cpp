@@ -885,10 +885,13 @@ bool StripBuilder::clip_pocket(int start, bool right_side, int mid) {
 // to the merged strip's corners. Steps whose new edge
 // ended at an infinite vertex of the enclosing rectangle's sentinels: 28%
 // of the adversarial steps, 22% on uniform, 2.5% on terrain. Leaving the
-// regions under the top sentinel open (kOpen) took the steps counted per
-// candidate choice from 760k to 638k on adversarial_16000 and from 14.0M
-// to 12.1M on uniform_1e6 (whose build went 0.83-0.89 -> 0.75-0.78 s); the
-// call's instructions fell by 4.6% on adversarial_16000 (callgrind).
+// regions beside the sentinels open (kOpen) took the steps counted per
+// candidate choice on adversarial_16000 from 760k to 638k (the top) and to
+// 518k (the bottom too), and the process's instructions from 1,605M to
+// 1,475M (callgrind; the engine's part is ~1.0G); on uniform_1e6, which has
+// no G-edge and so opens only the top, from 14.0M to 12.1M steps, and its
+// build from 0.83-0.89 to 0.75-0.78 s. On adversarial_16000 the median of
+// 30 fresh processes went from 53.5 to 48.5 ms.
 void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
   const Sites& S = sites_;
   const auto on_left = [&](int v) {
