@@ -6,7 +6,11 @@ TOOL is one of ``breakline``, ``breakline-incremental``, ``breakline-chew``, ``t
 ``cgal``; INPUT a name from
 ``bench.inputs.INPUTS``. Prints one JSON object on stdout:
 
-* ``seconds``            wall time of the timed region (perf_counter)
+* ``seconds``            wall time of the timed region (perf_counter), which
+                         starts once no other thread of the process has used
+                         the CPU for 50 ms (``wait_until_quiet``; numpy's
+                         OpenBLAS threads spin for ~0.15 s after import)
+* ``quiet_wait_s``       how long that wait took
 * ``rss_before_kib``     resident set size (VmRSS) just before the timed
                          region, i.e. after loading the input, importing the
                          tool and any untimed preparation
@@ -41,9 +45,11 @@ from __future__ import annotations
 
 import gc
 import json
+import os
 import platform
 import resource
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -69,6 +75,41 @@ def _vm_status(field: str) -> int | None:
     except OSError:
         pass
     return None
+
+
+def _other_threads_cpu_ns() -> dict[str, int] | None:
+    """CPU time (ns, /proc/.../schedstat) of every thread of this process but the calling one."""
+    try:
+        me = str(threading.get_native_id())
+        out: dict[str, int] = {}
+        for tid in os.listdir("/proc/self/task"):
+            if tid != me:
+                with open(f"/proc/self/task/{tid}/schedstat") as f:
+                    out[tid] = int(f.read().split()[0])
+        return out
+    except (OSError, ValueError, IndexError):
+        return None  # not Linux: no wait
+
+
+def wait_until_quiet(window_s: float = 0.05, limit_s: float = 2.0) -> float:
+    """Waits until the other threads of this process used under 1 ms of CPU in a window.
+
+    Why: numpy's OpenBLAS starts worker threads at import that busy-wait for
+    work for ~0.15 s before they sleep. A run right after the imports and the
+    input's generation shared the machine's two cores with one of them: it
+    took 10-30 ms of CPU during the 60 ms of `engine="chew"` at m = 16,000
+    (0 after a 0.5 s pause); a single-threaded tool is barely touched. No
+    timed tool uses BLAS. Returns the seconds waited.
+    """
+    start = time.perf_counter()
+    before = _other_threads_cpu_ns()
+    while before is not None and time.perf_counter() - start < limit_s:
+        time.sleep(window_s)
+        after = _other_threads_cpu_ns()
+        if after is None or sum(after.get(t, v) - v for t, v in before.items()) < 1_000_000:
+            break
+        before = after
+    return time.perf_counter() - start
 
 
 def _maxrss_kib() -> int:
@@ -221,6 +262,7 @@ def measure(tool: str, input_name: str) -> dict:
     run, info = PREPARE[tool](inp.points, inp.segments)
     result.update(info)
     gc.collect()
+    result["quiet_wait_s"] = wait_until_quiet()
     rss_before = _vm_status("VmRSS")
     t0 = time.perf_counter()
     out = run()
