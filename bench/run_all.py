@@ -246,7 +246,7 @@ def render(results: dict, info: dict, tools: list[str], names: list[str], reps: 
         "and tool-specific preparation are outside the timed region, which starts once no other thread "
         "of the process has used the CPU for 50 ms (numpy's OpenBLAS threads busy-wait for ~0.15 s after "
         "import; one took 20-30 ms of CPU from the 60 ms of a two-threaded run on these two cores; "
-        "runs before 2026-12-18 19:00 UTC did not wait).\n"
+        "runs before commit 90467af did not wait).\n"
         "- **breakline**: `breakline.triangulate(points, segments)` on the numpy arrays (the default "
         "engine, `\"auto\"`); **breakline `engine=\"incremental\"`** and **`engine=\"chew\"`**: the same "
         "call with the incremental engine and with Chew's divide and conquer.\n"
