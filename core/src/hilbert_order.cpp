@@ -42,53 +42,37 @@ std::uint64_t ordered_bits(double v) {
 
 using KeyedIndex = std::pair<std::uint64_t, Index>;
 
-// LSD radix sort by the low `bits` bits of the keys, 11 bits a pass. It is
+// LSD radix sort by the low `bits` bits of key(item), 11 bits a pass. It is
 // stable, so equal keys stay in index order (duplicates: lowest first).
 // The counts of every pass come from one read of the keys, and a pass in
 // which every key has the same digit moves nothing, so it is skipped
 // (coordinates in a survey share their sign, exponent and leading bits).
-void radix_sort(std::vector<KeyedIndex>& keyed, int bits) {
+template <class T, class Key>
+void radix_sort(std::vector<T>& items, int bits, Key key) {
   constexpr int kDigit = 11;
   constexpr size_t kBuckets = size_t{1} << kDigit;
   const int passes = (bits + kDigit - 1) / kDigit;
+  const auto digit = [&](const T& item, int p) { return (key(item) >> (p * kDigit)) & (kBuckets - 1); };
   std::vector<size_t> count(static_cast<size_t>(passes) * kBuckets, 0);
-  for (const KeyedIndex& kv : keyed) {
-    for (int p = 0; p < passes; ++p) ++count[static_cast<size_t>(p) * kBuckets + ((kv.first >> (p * kDigit)) & (kBuckets - 1))];
+  for (const T& item : items) {
+    for (int p = 0; p < passes; ++p) ++count[static_cast<size_t>(p) * kBuckets + digit(item, p)];
   }
-  std::vector<KeyedIndex> buffer;
+  std::vector<T> buffer;
   for (int p = 0; p < passes; ++p) {
     size_t* c = count.data() + static_cast<size_t>(p) * kBuckets;
-    if (std::find(c, c + kBuckets, keyed.size()) != c + kBuckets) continue;  // one digit for all
+    if (std::find(c, c + kBuckets, items.size()) != c + kBuckets) continue;  // one digit for all
     size_t start = 0;
     for (size_t d = 0; d < kBuckets; ++d) start += std::exchange(c[d], start);
-    buffer.resize(keyed.size());
-    for (const KeyedIndex& kv : keyed) buffer[c[(kv.first >> (p * kDigit)) & (kBuckets - 1)]++] = kv;
-    keyed.swap(buffer);
+    buffer.resize(items.size());
+    for (const T& item : items) buffer[c[digit(item, p)]++] = item;
+    items.swap(buffer);
   }
 }
 
-// The same LSD radix sort for words whose key is bits low..low+bits-1 (and
-// whose bits below are the index: stable either way).
-void radix_sort_words(std::vector<std::uint64_t>& words, int low, int bits) {
-  constexpr int kDigit = 11;
-  constexpr size_t kBuckets = size_t{1} << kDigit;
-  const int passes = (bits + kDigit - 1) / kDigit;
-  const auto digit = [&](std::uint64_t w, int p) { return ((w >> low) >> (p * kDigit)) & (kBuckets - 1); };
-  std::vector<size_t> count(static_cast<size_t>(passes) * kBuckets, 0);
-  for (const std::uint64_t w : words) {
-    for (int p = 0; p < passes; ++p) ++count[static_cast<size_t>(p) * kBuckets + digit(w, p)];
-  }
-  std::vector<std::uint64_t> buffer;
-  for (int p = 0; p < passes; ++p) {
-    size_t* c = count.data() + static_cast<size_t>(p) * kBuckets;
-    if (std::find(c, c + kBuckets, words.size()) != c + kBuckets) continue;  // one digit for all
-    size_t start = 0;
-    for (size_t d = 0; d < kBuckets; ++d) start += std::exchange(c[d], start);
-    buffer.resize(words.size());
-    for (const std::uint64_t w : words) buffer[c[digit(w, p)]++] = w;
-    words.swap(buffer);
-  }
-}
+// Keys with their index beside them, or in the word below them (bits
+// 0..31: the index, so equal keys stay in index order either way).
+const auto pair_key = [](const KeyedIndex& kv) { return kv.first; };
+const auto high_word = [](std::uint64_t w) { return w >> 32; };
 
 }  // namespace
 
@@ -121,13 +105,13 @@ std::vector<Index> hilbert_order(std::span<const Vec2> points) {
     // (10^6 uniform points: 63 against 88 ms, median of 9 warm runs).
     std::vector<std::uint64_t> words(points.size());
     for (size_t i = 0; i < points.size(); ++i) words[i] = (key(points[i]) << 32) | static_cast<std::uint32_t>(i);
-    radix_sort_words(words, 32, 2 * bits);
+    radix_sort(words, 2 * bits, high_word);
     for (size_t i = 0; i < words.size(); ++i) order[i] = static_cast<Index>(words[i] & 0xffffffffu);
     return order;
   }
   std::vector<KeyedIndex> keyed(points.size());
   for (size_t i = 0; i < points.size(); ++i) keyed[i] = {key(points[i]), static_cast<Index>(i)};
-  radix_sort(keyed, 2 * bits);
+  radix_sort(keyed, 2 * bits, pair_key);
   for (size_t i = 0; i < keyed.size(); ++i) order[i] = keyed[i].second;
   return order;
 }
@@ -159,7 +143,7 @@ std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
     const double q = std::clamp((points[k].x * 0.5 - xmin * 0.5) * scale, 0.0, kTop);
     keyed[k] = (static_cast<std::uint64_t>(q) << 32) | static_cast<std::uint32_t>(k);
   }
-  radix_sort_words(keyed, 32, 32);
+  radix_sort(keyed, 32, high_word);
   std::vector<Index> order(n);
   for (size_t k = 0; k < n; ++k) order[k] = static_cast<Index>(keyed[k] & 0xffffffffu);
   // A run is sorted by its keys, copied out (loads in a comparison would be
