@@ -8,8 +8,9 @@ TOOL is one of ``breakline``, ``breakline-incremental``, ``breakline-chew``, ``t
 
 * ``seconds``            wall time of the timed region (perf_counter), which
                          starts once no other thread of the process has used
-                         the CPU for 50 ms (``wait_until_quiet``; numpy's
-                         OpenBLAS threads spin for ~0.15 s after import)
+                         the CPU for 50 ms (``wait_until_quiet``, a busy
+                         wait; numpy's OpenBLAS threads spin for ~0.15 s
+                         after import)
 * ``quiet_wait_s``       how long that wait took
 * ``rss_before_kib``     resident set size (VmRSS) just before the timed
                          region, i.e. after loading the input, importing the
@@ -99,12 +100,18 @@ def wait_until_quiet(window_s: float = 0.05, limit_s: float = 2.0) -> float:
     input's generation shared the machine's two cores with one of them: it
     took 10-30 ms of CPU during the 60 ms of `engine="chew"` at m = 16,000
     (0 after a 0.5 s pause); a single-threaded tool is barely touched. No
-    timed tool uses BLAS. Returns the seconds waited.
+    timed tool uses BLAS. The wait is busy, not a sleep: a vCPU of this VM
+    that has slept runs the next ~0.1 s slowly (with a sleeping wait, a
+    0.1 s spin before the call took chew's median from 62.2 to 51.8 ms over
+    10 fresh processes), and a program that calls the tool has been busy
+    before it. Returns the seconds waited.
     """
     start = time.perf_counter()
     before = _other_threads_cpu_ns()
     while before is not None and time.perf_counter() - start < limit_s:
-        time.sleep(window_s)
+        window_end = time.perf_counter() + window_s
+        while time.perf_counter() < window_end:
+            pass
         after = _other_threads_cpu_ns()
         if after is None or sum(after.get(t, v) - v for t, v in before.items()) < 1_000_000:
             break
