@@ -125,11 +125,12 @@ std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
   // Against the radix sort of (64-bit x key, index) pairs it replaces (half
   // the passes over half the bytes; medians of 7 to 300 warm runs): 0.87
   // against 1.54 ms on the adversarial benchmark (m = 16,000), where it is
-  // the engine's serial start; 16 against 48 ms on uniform_1e6; 90 against
-  // 84 ms on lattice_1000, whose 1,000 columns are runs.
+  // the engine's serial start; 16 against 48-55 ms on uniform_1e6; about 9%
+  // slower on lattice_1000 (88 against 81, 102 against 93 ms in two runs),
+  // whose 1,000 columns are runs.
   const size_t n = points.size();
-  std::vector<std::uint64_t> keyed(n);
   if (n == 0) return {};
+  std::vector<std::uint64_t> keyed(n);
   double xmin = points[0].x, xmax = xmin;
   for (const Vec2& p : points) {
     xmin = std::min(xmin, p.x);
@@ -146,9 +147,8 @@ std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
   radix_sort(keyed, 32, high_word);
   std::vector<Index> order(n);
   for (size_t k = 0; k < n; ++k) order[k] = static_cast<Index>(keyed[k] & 0xffffffffu);
-  // A run is sorted by its keys, copied out (loads in a comparison would be
-  // random): (y, index) where the run has one x (a lattice's column), else
-  // (x, y, index).
+  // A run is sorted by its (x, y, index) keys, copied out: loads in a
+  // comparison would be random.
   struct Sortable {
     std::uint64_t x, y;
     Index index;
@@ -157,28 +157,17 @@ std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
     }
   };
   std::vector<Sortable> run;
-  std::vector<KeyedIndex> column;
   for (size_t lo = 0, hi; lo < n; lo = hi) {
     for (hi = lo + 1; hi < n && (keyed[hi] >> 32) == (keyed[lo] >> 32); ++hi) {
     }
     if (hi - lo < 2) continue;
-    const std::uint64_t x0 = ordered_bits(points[static_cast<size_t>(order[lo])].x);
     run.clear();
-    bool one_x = true;
     for (size_t k = lo; k < hi; ++k) {
       const Vec2& p = points[static_cast<size_t>(order[k])];
       run.push_back({ordered_bits(p.x), ordered_bits(p.y), order[k]});
-      one_x = one_x && run.back().x == x0;
     }
-    if (one_x) {
-      column.clear();
-      for (const Sortable& r : run) column.push_back({r.y, r.index});
-      std::sort(column.begin(), column.end());
-      for (size_t k = lo; k < hi; ++k) order[k] = column[k - lo].second;
-    } else {
-      std::sort(run.begin(), run.end());
-      for (size_t k = lo; k < hi; ++k) order[k] = run[k - lo].index;
-    }
+    std::sort(run.begin(), run.end());
+    for (size_t k = lo; k < hi; ++k) order[k] = run[k - lo].index;
   }
   return order;
 }
