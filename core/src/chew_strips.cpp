@@ -635,51 +635,43 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
     }
   }
 
-  // The region under the top sentinel, if it is to be zipped: open in M if
-  // both strips' parts are open, else the open part (if any) is closed.
+  // A region beside a sentinel stays open in M if both strips' parts there
+  // are open (kOpen); else each open part is closed first. `sentinel` is
+  // the sentinel's rung, `inner` the rung on the region's other side, s the
+  // side of `sentinel` that faces the region (of `inner`: the other one).
+  const auto close_open_parts = [&](bool bottom, Rung& sentinel, Rung& inner) {
+    const int s = bottom ? kAbove : kBelow, t = 1 - s;
+    const bool l_open = sentinel.rec_l[s] == kOpen, r_open = sentinel.rec_r[s] == kOpen;
+    if ((l_open && !r_open && sentinel.rec_r[s] < 0) || (r_open && !l_open && sentinel.rec_l[s] < 0)) {
+      throw std::logic_error("chew: an open part beside no closed one");
+    }
+    if (l_open) {
+      close_part(true, bottom, record(M.left[static_cast<size_t>(inner.mi_left)], t), inner.rec_l[t],
+                 record(M.left[static_cast<size_t>(sentinel.mi_left)], s), sentinel.rec_l[s]);
+    }
+    if (r_open) {
+      close_part(false, bottom, record(M.right[static_cast<size_t>(inner.mi_right)], t), inner.rec_r[t],
+                 record(M.right[static_cast<size_t>(sentinel.mi_right)], s), sentinel.rec_r[s]);
+    }
+  };
   bool open_top_region = false;
   if (K >= 2 && rungs[K - 1].edge == graph_.top() && !to_zip.empty() && to_zip.back() == K - 2) {
-    Rung& lower = rungs[K - 2];
-    Rung& t = rungs[K - 1];
-    const bool l_open = t.rec_l[kBelow] == kOpen, r_open = t.rec_r[kBelow] == kOpen;
-    if (l_open && r_open) {
-      open_top_region = true;
-    } else if (l_open) {
-      if (t.rec_r[kBelow] < 0) throw std::logic_error("chew: an open part beside no closed one");
-      close_part(true, false, M.left[static_cast<size_t>(lower.mi_left)].above, lower.rec_l[kAbove],
-                M.left[static_cast<size_t>(t.mi_left)].below, t.rec_l[kBelow]);
-    } else if (r_open) {
-      if (t.rec_l[kBelow] < 0) throw std::logic_error("chew: an open part beside no closed one");
-      close_part(false, false, M.right[static_cast<size_t>(lower.mi_right)].above, lower.rec_r[kAbove],
-                M.right[static_cast<size_t>(t.mi_right)].below, t.rec_r[kBelow]);
-    }
+    const Rung& t = rungs[K - 1];
+    open_top_region = t.rec_l[kBelow] == kOpen && t.rec_r[kBelow] == kOpen;
+    if (!open_top_region) close_open_parts(false, rungs[K - 1], rungs[K - 2]);
   }
-
-  // The region over the bottom sentinel likewise; if open, the lower
-  // tangent is found now, from the corners step 1 removes, and joined in
-  // step 2.
+  // Over the bottom sentinel the region also needs the two parts' lower
+  // tangent to stay open: found now, from the corners step 1 removes, and
+  // joined in step 2.
   bool open_bottom_region = false;
   std::pair<int, int> tangent{-1, -1};
   if (K >= 2 && rungs[0].edge == graph_.bottom() && !to_zip.empty() && to_zip.front() == 0) {
-    Rung& s0 = rungs[0];
-    Rung& upper = rungs[1];
-    const bool l_open = s0.rec_l[kAbove] == kOpen, r_open = s0.rec_r[kAbove] == kOpen;
-    if (l_open && r_open) tangent = lower_tangent(upper.rec_l[kBelow], upper.rec_r[kBelow]);
-    if (tangent.first >= 0) {
-      open_bottom_region = true;
-    } else {
-      if ((l_open && !r_open && s0.rec_r[kAbove] < 0) || (r_open && !l_open && s0.rec_l[kAbove] < 0)) {
-        throw std::logic_error("chew: an open part beside no closed one");
-      }
-      if (l_open) {
-        close_part(true, true, M.left[static_cast<size_t>(upper.mi_left)].below, upper.rec_l[kBelow],
-                   M.left[static_cast<size_t>(s0.mi_left)].above, s0.rec_l[kAbove]);
-      }
-      if (r_open) {
-        close_part(false, true, M.right[static_cast<size_t>(upper.mi_right)].below, upper.rec_r[kBelow],
-                   M.right[static_cast<size_t>(s0.mi_right)].above, s0.rec_r[kAbove]);
-      }
+    const Rung& s0 = rungs[0];
+    if (s0.rec_l[kAbove] == kOpen && s0.rec_r[kAbove] == kOpen) {
+      tangent = lower_tangent(rungs[1].rec_l[kBelow], rungs[1].rec_r[kBelow]);
     }
+    open_bottom_region = tangent.first >= 0;
+    if (!open_bottom_region) close_open_parts(true, rungs[0], rungs[1]);
   }
 
   // Step 1, first half: the infinite vertices on the shared boundary (those

@@ -37,8 +37,8 @@
 // Also not in the paper: two consecutive vertices without G-edges of their
 // own in one region are not built as two leaves and merged; the state step
 // 1 of that merge would leave is made directly, and zipped (pair()). And
-// regions under the top sentinel are left open upward where they can be
-// (kOpen, below).
+// regions beside the top and bottom sentinels are left open toward them
+// where they can be (kOpen, below).
 #pragma once
 
 #include <memory>
