@@ -883,7 +883,8 @@ bool StripBuilder::clip_pocket(int start, bool right_side, int mid) {
 // 1,475M (callgrind; the engine's part is ~1.0G); on uniform_1e6, which has
 // no G-edge and so opens only the top, from 14.0M to 12.1M steps, and its
 // build from 0.83-0.89 to 0.75-0.78 s. On adversarial_16000 the median of
-// 30 fresh processes went from 53.5 to 48.5 ms.
+// 30 fresh processes (alternating, the package imported from source) went
+// from 53.5 to 48.5 ms.
 void StripBuilder::zip(int base, int top_left, int top_right, int mid) {
   const Sites& S = sites_;
   const auto on_left = [&](int v) {
