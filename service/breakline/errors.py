@@ -6,7 +6,7 @@ builtin type also derive from it (``InputError`` is a ``ValueError``).
 
 from __future__ import annotations
 
-__all__ = ["BreaklineError", "InputError", "StorageError"]
+__all__ = ["BreaklineError", "InputError", "NoCrsError", "StorageError"]
 
 
 class BreaklineError(Exception):
@@ -28,3 +28,11 @@ class StorageError(BreaklineError, ValueError):
     """A saved surface file cannot be read: not a Breakline file, an
     unsupported format version, truncated or corrupted. The message names the
     file and what is wrong with it."""
+
+
+class NoCrsError(InputError):
+    """A coordinate reference system was asked of a surface that has none
+    (``crs=`` on a product of a surface built without a CRS)."""
+
+    def __init__(self, what: str = "crs=") -> None:
+        super().__init__(f"this surface has no CRS, so {what} cannot be used")
