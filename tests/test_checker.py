@@ -545,8 +545,9 @@ def test_triangle_on_degenerate_strategies_passes_checker(strategy):
     import strategies as S
 
     def no_proper_crossings(pts, segs):
-        # Triangle's inexact intersection points can give flat triangles (seen on
-        # UTM-like coordinates): keep only segments that do not properly cross
+        # Triangle's inexact intersection points can give flat triangles or make it
+        # fail ("invalid geometry"), on UTM-like coordinates and on segments that
+        # cross at an input point: keep only segments that do not properly cross
         kept = []
         for a, b in segs.tolist():
             ok = True
@@ -564,8 +565,7 @@ def test_triangle_on_degenerate_strategies_passes_checker(strategy):
     @given(getattr(S, strategy)())
     def run(case):
         pts, segs = _dedupe(*case)
-        if strategy == "utm_like":
-            segs = no_proper_crossings(pts, segs)
+        segs = no_proper_crossings(pts, segs)
         ex = C.ExactCoords(pts)
         assume(len(pts) >= 3 and any(C.orient_signs(ex, [0], [1], [k])[0] != 0 for k in range(2, len(pts))))
         ref = C.triangle_reference(pts, segs)
