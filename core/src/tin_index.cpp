@@ -54,8 +54,10 @@ TinIndex::TinIndex(std::span<const Vec2> vertices,
   }
   for (size_t t = 0; t < triangles_.size(); ++t) {
     const auto& T = triangles_[t];
-    if (!std::isfinite(vertices_[T[0]].x + vertices_[T[0]].y + vertices_[T[1]].x +
-                       vertices_[T[1]].y + vertices_[T[2]].x + vertices_[T[2]].y)) {
+    // Coordinate by coordinate: a sum of finite coordinates near 1e308 overflows.
+    if (!std::all_of(T.begin(), T.end(), [&](Index v) {
+          return std::isfinite(vertices_[v].x) && std::isfinite(vertices_[v].y);
+        })) {
       throw bad_triangle(t, "a vertex has a NaN or infinite coordinate");
     }
     if (orient2d(vertices_[T[0]], vertices_[T[1]], vertices_[T[2]]) <= 0) {
@@ -86,15 +88,38 @@ TinIndex::TinIndex(std::span<const Vec2> vertices,
   build_grid();
 }
 
-int TinIndex::cell_x(double x) const {
-  const double c = std::floor((x - grid_.x0) * grid_.inv_w);
-  return static_cast<int>(std::clamp(c, 0.0, static_cast<double>(grid_.nx - 1)));
+namespace {
+
+// The cell of offset d from the grid's origin along one axis, clamped to
+// 0..n-1. A NaN offset (an infinite query on a one-cell axis, whose inverse
+// width is 0) maps to cell 0: casting NaN to int would be undefined.
+int clamped_cell(double d, double inv, int n) {
+  const double c = std::floor(d * inv);
+  if (!(c > 0)) return 0;
+  return static_cast<int>(std::min(c, static_cast<double>(n - 1)));
 }
 
-int TinIndex::cell_y(double y) const {
-  const double c = std::floor((y - grid_.y0) * grid_.inv_h);
-  return static_cast<int>(std::clamp(c, 0.0, static_cast<double>(grid_.ny - 1)));
+// Cells along an axis of extent w (hi - lo, >= 0): `n` cells of width w / n
+// when that width and its inverse are normal numbers far from both ends of
+// the double range; otherwise one cell. Extents of subnormal or near-overflow
+// size (coordinates of 1e-320 or spanning -1e308..1e308) then give a
+// correct, if slow, one-cell axis instead of an infinite scale: the 1%-of-a-
+// cell padding below must stay a normal number to cover rounding.
+void axis_cells(double w, int& n, double& cell, double& inv) {
+  constexpr double kSmallest = 0x1p-960, kLargest = 0x1p960;
+  cell = w / n;
+  if (!(cell >= kSmallest && cell <= kLargest)) {
+    n = 1;
+    cell = std::isfinite(w) && w >= kSmallest ? w : std::numeric_limits<double>::infinity();
+  }
+  inv = std::isfinite(cell) ? n / w : 0.0;
 }
+
+}  // namespace
+
+int TinIndex::cell_x(double x) const { return clamped_cell(x - grid_.x0, grid_.inv_w, grid_.nx); }
+
+int TinIndex::cell_y(double y) const { return clamped_cell(y - grid_.y0, grid_.inv_h, grid_.ny); }
 
 void TinIndex::build_grid() {
   if (triangles_.empty()) return;
@@ -111,15 +136,16 @@ void TinIndex::build_grid() {
   // About one cell per triangle: short lists, memory O(T).
   const double w = hi_.x - lo_.x, h = hi_.y - lo_.y;  // > 0: triangles are non-degenerate
   const double cells = static_cast<double>(triangles_.size());
+  // The aspect ratio may be 0, infinite or NaN at the ends of the double
+  // range; the clamps (NaN -> 1 by the negated test) keep nx, ny in 1..8192.
   const double aspect = w / h;
-  grid_.nx = static_cast<int>(std::clamp(std::ceil(std::sqrt(cells * aspect)), 1.0, 8192.0));
-  grid_.ny = static_cast<int>(std::clamp(std::ceil(std::sqrt(cells / aspect)), 1.0, 8192.0));
+  auto side = [](double c) { return !(c >= 1.0) ? 1 : static_cast<int>(std::min(c, 8192.0)); };
+  grid_.nx = side(std::ceil(std::sqrt(cells * aspect)));
+  grid_.ny = side(std::ceil(std::sqrt(cells / aspect)));
   grid_.x0 = lo_.x;
   grid_.y0 = lo_.y;
-  grid_.cell_w = w / grid_.nx;
-  grid_.cell_h = h / grid_.ny;
-  grid_.inv_w = grid_.nx / w;
-  grid_.inv_h = grid_.ny / h;
+  axis_cells(w, grid_.nx, grid_.cell_w, grid_.inv_w);
+  axis_cells(h, grid_.ny, grid_.cell_h, grid_.inv_h);
 
   // Cells of triangle t, row by row: the x-extent of t clipped to the row's
   // y band. Bands and extents are padded by 1% of a cell so that rounding in
@@ -132,8 +158,11 @@ void TinIndex::build_grid() {
     const int cy0 = cell_y(ymin), cy1 = cell_y(ymax);
     const double pad_y = 0.01 * grid_.cell_h, pad_x = 0.01 * grid_.cell_w;
     for (int cy = cy0; cy <= cy1; ++cy) {
-      const double band_lo = std::max(ymin, grid_.y0 + cy * grid_.cell_h - pad_y);
-      const double band_hi = std::min(ymax, grid_.y0 + (cy + 1) * grid_.cell_h + pad_y);
+      // The first and last rows reach to the box's edges (and a one-row
+      // grid, whose cell height may be infinite, is the whole box).
+      const double band_lo = cy == 0 ? ymin : std::max(ymin, grid_.y0 + cy * grid_.cell_h - pad_y);
+      const double band_hi =
+          cy == grid_.ny - 1 ? ymax : std::min(ymax, grid_.y0 + (cy + 1) * grid_.cell_h + pad_y);
       double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin;
       auto take = [&](double x) {
         xmin = std::min(xmin, x);
@@ -151,7 +180,8 @@ void TinIndex::build_grid() {
         }
       }
       if (xmin > xmax) continue;
-      const int cx0 = cell_x(xmin - pad_x), cx1 = cell_x(xmax + pad_x);
+      const int cx0 = grid_.nx == 1 ? 0 : cell_x(xmin - pad_x);
+      const int cx1 = grid_.nx == 1 ? 0 : cell_x(xmax + pad_x);
       for (int cx = cx0; cx <= cx1; ++cx) visit(cy * grid_.nx + cx);
     }
   };
