@@ -13,7 +13,7 @@ import pytest
 import breakline
 from breakline import InputError
 from breakline import crs as bcrs
-from breakline import inputs as bin
+from breakline import io as bin
 
 LON0, LAT0 = 8.5, 47.0
 

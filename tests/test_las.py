@@ -65,6 +65,6 @@ def test_laz_file_with_crs_in_its_header(tmp_path) -> None:
     assert s.crs == crs
     ref = breakline.Surface.from_points(xyz, crs=25833)
     np.testing.assert_allclose(s.vertices, ref.vertices, rtol=0, atol=1e-6)
-    ground = breakline.inputs.read_las(laz, classes=[2])
+    ground = breakline.io.read_las(laz, classes=[2])
     assert len(ground.points) == xyz.shape[0] - xyz[::10].shape[0]
     np.testing.assert_allclose(ground.points.xyz, np.delete(xyz, np.s_[::10], axis=0), rtol=0, atol=1e-6)

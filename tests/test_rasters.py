@@ -10,7 +10,8 @@ import breakline
 import numpy as np
 import pytest
 import rasterio
-from breakline import InputError, inputs, rasters
+from breakline import InputError, rasters
+from breakline import io as inputs
 from breakline._geometry import points_in_rings
 from breakline.rasters import GridSpec, grid_spec
 

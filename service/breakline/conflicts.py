@@ -42,7 +42,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InputError
-from .inputs import PointSet, Where
+from .io import PointSet, Where
 
 __all__ = [
     "KINDS",

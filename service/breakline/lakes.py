@@ -30,7 +30,7 @@ from ._geometry import points_in_rings
 if TYPE_CHECKING:
     import pyproj
 
-    from .inputs import Polygon
+    from .io import Polygon
     from .surface import Surface
 
 __all__ = ["Lake", "detect_lakes", "lake_triangles", "lakes_from_input", "planar_area"]

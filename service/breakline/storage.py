@@ -54,7 +54,7 @@ import numpy as np
 
 from .conflicts import Conflict, ConflictLog
 from .errors import StorageError
-from .inputs import Where
+from .io import Where
 from .lakes import Lake
 
 if TYPE_CHECKING:

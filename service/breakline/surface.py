@@ -39,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import crs as _crs
-from . import inputs as _in
+from . import io as _in
 from ._geometry import (
     point_segment_distance,
     points_in_rings,

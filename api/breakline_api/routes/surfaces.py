@@ -143,7 +143,7 @@ def _multipart_source(
     ``survey`` MultiPoint feature appended after the GeoJSON's features (so
     their indexes in error messages stay those of the uploaded file).
     """
-    from breakline import inputs
+    from breakline import io as inputs
 
     fc: dict[str, Any] = {"type": "FeatureCollection", "features": []}
     if geojson is not None:
