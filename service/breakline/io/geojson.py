@@ -6,7 +6,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -162,7 +162,7 @@ def _geometry_type(geom: JsonObject, i: int, top: str) -> str:
             f"{top}: feature {i}: unsupported geometry type {gtype!r} "
             "(expected Point, MultiPoint, LineString, MultiLineString, Polygon or MultiPolygon)"
         )
-    return cast(str, gtype)
+    return gtype
 
 
 def _role(props: JsonObject, gtype: str, i: int, top: str) -> str:
@@ -178,7 +178,7 @@ def _role(props: JsonObject, gtype: str, i: int, top: str) -> str:
         )
     if role not in _GEOMETRY_ROLES[gtype]:
         raise InputError(f"{top}: feature {i}: role {role!r} cannot be a {gtype}")
-    return cast(str, role)  # equal to one of the role strings
+    return role
 
 
 def _survey_positions(coords: object, where: Where) -> FloatArray:

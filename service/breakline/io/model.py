@@ -123,6 +123,7 @@ class PointSet:
         return cls(xyz, np.zeros(n, dtype=np.int64), np.full(n, -1, dtype=np.int64), coordinate, [(name, style)])
 
     def __len__(self) -> int:
+        """The number of points."""
         return int(self.xyz.shape[0])
 
     def where(self, i: int) -> tuple[Where, int]:
