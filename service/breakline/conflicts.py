@@ -35,22 +35,24 @@ Kinds:
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from .errors import InputError
 from .inputs import PointSet, Where
+from .options import CrossingZ, DuplicateZ
 
 __all__ = [
     "KINDS",
     "Conflict",
     "ConflictLog",
-    "CrossingPolicy",
-    "DuplicatePolicy",
+    "crossing_z",
     "resolve_duplicates",
+    "summary",
 ]
 
 KINDS: tuple[str, ...] = (
@@ -63,10 +65,6 @@ KINDS: tuple[str, ...] = (
     "below_water_level",
     "drape_outside",
 )
-
-DuplicatePolicy = Literal["mean", "first", "min", "max"]
-CrossingPolicy = Literal["first", "mean", "error"]
-
 
 @dataclass(frozen=True)
 class Conflict:
@@ -123,17 +121,23 @@ class ConflictLog:
         return dict(Counter(c.kind for c in self.items))
 
     def warnings(self, per_kind: int = 20) -> list[str]:
-        """Messages, at most ``per_kind`` of each kind plus a count of the rest."""
-        out: list[str] = []
-        seen: Counter[str] = Counter()
-        for c in self.items:
-            seen[c.kind] += 1
-            if seen[c.kind] <= per_kind:
-                out.append(f"{c.kind}: {c.message}")
-        for kind, n in seen.items():
-            if n > per_kind:
-                out.append(f"{kind}: {n - per_kind} more (of {n}); see Surface.diagnostics()")
-        return out
+        """Messages, at most ``per_kind`` of each kind plus a count of the rest (:func:`summary`)."""
+        return summary(self.items, per_kind)
+
+
+def summary(conflicts: Iterable[Conflict], per_kind: int = 20) -> list[str]:
+    """One ``"kind: message"`` line per conflict, at most ``per_kind`` of each
+    kind, then a count of the rest of each kind (``Surface.warnings``)."""
+    out: list[str] = []
+    seen: Counter[str] = Counter()
+    for c in conflicts:
+        seen[c.kind] += 1
+        if seen[c.kind] <= per_kind:
+            out.append(f"{c.kind}: {c.message}")
+    for kind, n in seen.items():
+        if n > per_kind:
+            out.append(f"{kind}: {n - per_kind} more (of {n}); see Surface.diagnostics()")
+    return out
 
 
 def _fmt(v: float) -> str:
@@ -141,7 +145,7 @@ def _fmt(v: float) -> str:
 
 
 def resolve_duplicates(
-    points: PointSet, policy: DuplicatePolicy, tolerance: float, log: ConflictLog
+    points: PointSet, policy: DuplicateZ, tolerance: float, log: ConflictLog
 ) -> PointSet:
     """Merge survey points with identical x, y into one, z by ``policy``.
 
@@ -166,17 +170,17 @@ def resolve_duplicates(
     counts = np.diff(np.append(starts, n))
     zmin = np.minimum.reduceat(sz, starts)
     zmax = np.maximum.reduceat(sz, starts)
-    if policy == "first":
+    if policy == DuplicateZ.FIRST:
         zsel = z[first]
-    elif policy == "mean":
+    elif policy == DuplicateZ.MEAN:
         zsel = np.add.reduceat(sz, starts) / counts
         zsel = np.clip(zsel, zmin, zmax)
-    elif policy == "min":
+    elif policy == DuplicateZ.MIN:
         zsel = zmin
-    elif policy == "max":
+    elif policy == DuplicateZ.MAX:
         zsel = zmax
     else:  # pragma: no cover - validated by the options
-        raise ValueError(f"duplicate_z must be 'mean', 'first', 'min' or 'max', got {policy!r}")
+        raise InputError(f"duplicate_z must be 'mean', 'first', 'min' or 'max', got {policy!r}")
     for g in np.flatnonzero((counts > 1) & (zmax - zmin > tolerance)):
         members = np.sort(order[starts[g] : starts[g] + counts[g]])
         i0 = int(members[0])
@@ -186,7 +190,7 @@ def resolve_duplicates(
             "duplicate_z",
             xy[i0],
             f"{counts[g]} survey points at the same x, y with z {_fmt(zmin[g])} to {_fmt(zmax[g])}: "
-            f"{points.label(i0)}; {others}{more}; merged with duplicate_z={policy!r} -> z {_fmt(zsel[g])}",
+            f"{points.label(i0)}; {others}{more}; merged with duplicate_z={str(policy)!r} -> z {_fmt(zsel[g])}",
             *points.where(i0),
             z=tuple(float(v) for v in z[members]),
         )
@@ -200,15 +204,15 @@ def resolve_duplicates(
 
 
 def crossing_z(
-    values: npt.NDArray[np.float64], policy: CrossingPolicy, tolerance: float, describe: str
+    values: npt.NDArray[np.float64], policy: CrossingZ, tolerance: float, describe: str
 ) -> float:
     """The z where breaklines meet: ``values`` one per line, in input order."""
-    if policy == "first":
+    if policy == CrossingZ.FIRST:
         return float(values[0])
-    if policy == "mean":
+    if policy == CrossingZ.MEAN:
         return float(values.mean())
-    if policy == "error":
+    if policy == CrossingZ.ERROR:
         if float(values.max() - values.min()) > tolerance:
             raise InputError(f"{describe} (crossing_z='error', crossing_tolerance={tolerance:g})")
         return float(values[0])
-    raise ValueError(f"crossing_z must be 'first', 'mean' or 'error', got {policy!r}")  # pragma: no cover
+    raise InputError(f"crossing_z must be 'first', 'mean' or 'error', got {policy!r}")  # pragma: no cover

@@ -26,6 +26,7 @@ import numpy.typing as npt
 
 from . import crs as _crs
 from ._geometry import points_in_rings
+from .tin import Tin
 
 if TYPE_CHECKING:
     import pyproj
@@ -178,8 +179,6 @@ def detect_lakes(surface: Surface) -> list[Lake]:
     no levels on those triangles); each polygon is one lake, its holes the
     islands. Areas are planar.
     """
-    from .tin import Tin
-
     water = _detected_triangles(surface)
     if not water.any():
         return []

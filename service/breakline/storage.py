@@ -52,10 +52,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .conflicts import Conflict, ConflictLog
-from .errors import StorageError
+from .conflicts import Conflict
+from .errors import InputError, StorageError
 from .inputs import Where
-from .lakes import Lake
+from .lakes import Lake, detect_lakes
 
 if TYPE_CHECKING:
     from .surface import Surface
@@ -122,7 +122,7 @@ def save(surface: Surface, path: str | os.PathLike[str]) -> None:
         if a.size == 0:
             a = a.reshape(0, cols)
         if a.ndim != 2 or a.shape[1] != cols:
-            raise ValueError(f"Surface.{name} must be an (n, {cols}) array, got shape {a.shape}")
+            raise InputError(f"Surface.{name} must be an (n, {cols}) array, got shape {a.shape}")
         arrays[name] = np.ascontiguousarray(a, dtype=dtype)
 
     def header_bytes(offsets: dict[str, int], file_size: int) -> bytes:
@@ -131,7 +131,7 @@ def save(surface: Surface, path: str | os.PathLike[str]) -> None:
             "version": FORMAT_VERSION,
             "crs": surface.crs.to_wkt() if surface.crs is not None else None,
             "warnings": list(surface.warnings),
-            "conflicts": [_conflict_to_json(c) for c in getattr(surface, "_log", ConflictLog()).items],
+            "conflicts": [_conflict_to_json(c) for c in surface.conflicts],
             "lakes": [lake.to_json() for lake in lakes] if lakes is not None else None,
             "file_size": file_size,
             "arrays": {
@@ -289,7 +289,7 @@ def load(cls: type[Surface], path: str | os.PathLike[str], verify: bool = True) 
             raise StorageError(f"{path}: the saved CRS cannot be read by this PROJ: {e}") from e
         crs = _with_authority(crs)
     try:
-        log = ConflictLog([_conflict_from_json(c) for c in head.get("conflicts", [])])
+        conflicts = [_conflict_from_json(c) for c in head.get("conflicts", [])]
     except (KeyError, TypeError, ValueError) as e:
         raise StorageError(f"{path}: corrupt surface file header (conflicts: {e})") from e
     surface = cls(
@@ -298,13 +298,11 @@ def load(cls: type[Surface], path: str | os.PathLike[str], verify: bool = True) 
         arrays["neighbors"],
         arrays["constrained_edges"],
         crs,
-        log,
+        conflicts,
     )
     surface.warnings = [str(w) for w in head.get("warnings", [])]
     if head["version"] == 1:
         # migration: version 1 kept no lake records; recover them from the TIN
-        from .lakes import detect_lakes
-
         surface.lakes = detect_lakes(surface)
     else:
         try:
