@@ -5,6 +5,7 @@ Evaluation goes through ``breakline.tin.Tin`` (the C++ kernels).
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +13,12 @@ import orjson
 import pytest
 
 import breakline
-from breakline import InputError, Surface
+from breakline import InputError, Surface, SurfaceOptions
 from breakline import crs as bcrs
+from breakline.conflicts import Conflict
+from breakline.construction import SurfaceOptionArgs
+from breakline.options import CrossingZ, DuplicateZ, Engine
+from breakline.tin import Tin
 
 DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
 
@@ -469,6 +474,24 @@ def test_demo_jacksboro_csv(tmp_path):
 def test_public_names():
     assert breakline.Surface is Surface
     assert breakline.InputError is InputError
+
+
+def test_options_take_the_enums_and_their_strings():
+    opts = SurfaceOptions(duplicate_z="max", crossing_z=CrossingZ.MEAN, engine="chew")
+    assert opts.duplicate_z is DuplicateZ.MAX and opts.crossing_z is CrossingZ.MEAN and opts.engine is Engine.CHEW
+    # every option is a keyword of the from_* builders
+    assert set(SurfaceOptionArgs.__annotations__) == {f.name for f in dataclasses.fields(SurfaceOptions)}
+    with pytest.raises(InputError, match="engine must be 'auto', 'incremental' or 'chew', got 'sweep'"):
+        SurfaceOptions(engine="sweep")
+
+
+def test_conflicts_are_a_typed_tuple():
+    pts = survey()
+    s = Surface.from_points(np.vstack([pts, np.column_stack([pts[:3, :2], pts[:3, 2] + 1.0])]))
+    assert isinstance(s.conflicts, tuple) and all(isinstance(c, Conflict) for c in s.conflicts)
+    assert [c.kind for c in s.conflicts] == ["duplicate_z"] * 3
+    assert [f["properties"]["message"] for f in s.diagnostics()["features"]] == [c.message for c in s.conflicts]
+    assert isinstance(s.tin, Tin)
 
 
 def test_chew_engine_builds_the_same_surface(valley):

@@ -3,9 +3,11 @@
 Nothing is resolved silently. Each conflict is a :class:`Conflict` with a
 location (x, y in the surface's working CRS), the input item it concerns
 (:class:`~breakline.inputs.Where` and coordinate index) and a message saying
-what was found and how it was resolved. ``Surface.warnings`` lists the
-messages (capped per kind, with a count), ``Surface.diagnostics()`` gives all
-of them as a GeoJSON FeatureCollection of Points.
+what was found and how it was resolved. A build collects them in a
+:class:`ConflictLog`; the surface keeps them as ``Surface.conflicts`` (a
+tuple, in the order found), ``Surface.warnings`` lists the messages (capped
+per kind, with a count: :func:`summary`) and ``Surface.diagnostics()`` gives
+all of them as a GeoJSON FeatureCollection of Points.
 
 Kinds:
 
