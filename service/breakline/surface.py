@@ -47,9 +47,9 @@ __all__ = ["GeoJsonSource", "LakeArg", "Surface", "SurfaceOptions"]
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int32]
 
-GeoJsonSource = Mapping[str, Any] | str | bytes | os.PathLike[str]
+GeoJsonSource = Mapping[str, object] | str | bytes | os.PathLike[str]
 """A GeoJSON FeatureCollection or Feature: parsed (a dict), JSON text or bytes, or a file path."""
-LakeArg = tuple[npt.ArrayLike, float] | Mapping[str, Any]
+LakeArg = tuple[npt.ArrayLike, float] | Mapping[str, object]
 """A lake for :meth:`Surface.from_points`: ``(ring, level)`` or a dict (see there)."""
 
 _METHODS = ("linear", "natural_neighbor")
