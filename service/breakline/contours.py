@@ -31,7 +31,7 @@ Methods:
 
 Coordinates are in the surface's CRS unless ``crs`` is given (transformed
 with pyproj, x, y order). Outside WGS84 lon/lat the collection carries the
-GeoJSON 2008 ``crs`` member (as GDAL and :func:`breakline.inputs.read_geojson`
+GeoJSON 2008 ``crs`` member (as GDAL and :func:`breakline.io.read_geojson`
 read it), since RFC 7946 readers would otherwise assume lon/lat.
 
 Filled bands (``filled=True``, :func:`contours` with method ``"tin"``):

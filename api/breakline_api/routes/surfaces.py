@@ -138,7 +138,7 @@ def _multipart_source(
 ) -> bytes:
     """One GeoJSON FeatureCollection (the stored source) from an uploaded points file + optional GeoJSON.
 
-    The points file is read by :func:`breakline.inputs.read_points_text`
+    The points file is read by :func:`breakline.io.read_points_text`
     (its errors name the line and the column); its points become one
     ``survey`` MultiPoint feature appended after the GeoJSON's features (so
     their indexes in error messages stay those of the uploaded file).
