@@ -2,18 +2,9 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
-
-# the checker and strategies are plain modules next to the tests
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-
-def pytest_configure(config):
-    config.addinivalue_line("markers", "slow: heavy test (large inputs or many examples); deselect with -m 'not slow'")
-
 
 DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
 

@@ -15,8 +15,8 @@ import shapely
 from breakline import storage
 from breakline.lakes import detect_lakes, lake_triangles
 
-DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
-V1_FILE = Path(__file__).resolve().parent / "data" / "lake-surface-v1.brk"
+DEMO = Path(__file__).resolve().parents[2] / "data" / "demo"
+V1_FILE = Path(__file__).resolve().parents[1] / "data" / "lake-surface-v1.brk"
 
 SHORE = np.array([[10, 10], [30, 10], [30, 30], [10, 30.0]])
 ISLAND = np.array([[17, 17], [17, 23], [23, 23], [23, 17.0]])

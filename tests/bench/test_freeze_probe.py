@@ -5,15 +5,12 @@ from __future__ import annotations
 
 import os
 import signal
-import sys
 import time
-from pathlib import Path
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from bench.freeze_probe import FreezeProbe, overlapping  # noqa: E402
+from bench.freeze_probe import FreezeProbe, overlapping
 
 
 def test_probe_reports_a_pause_of_its_process() -> None:

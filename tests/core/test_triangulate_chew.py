@@ -15,9 +15,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import breakline
-import cdt_checker as C
-import strategies as S
-from test_triangulate_cases import case_files, read_case
+from tests.checker import cdt_checker as C
+from tests.checker import strategies as S
+from tests.core.test_triangulate_cases import case_files, read_case
 
 FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
@@ -169,7 +169,7 @@ def test_unknown_engine_is_refused():
 @pytest.mark.slow
 def test_lattice_1000x1000():
     """1e6 cocircular points, shuffled: every triangle half a unit square, locally Delaunay."""
-    from test_triangulate_cases import _lattice, _lattice_vectorised_checks
+    from tests.core.test_triangulate_cases import _lattice, _lattice_vectorised_checks
 
     g = _lattice(1000, seed=1)
     _lattice_vectorised_checks(g, chew(g))

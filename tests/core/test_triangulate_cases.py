@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import breakline  # must fail loudly when the package is missing
-import cdt_checker as C
+from tests.checker import cdt_checker as C
 
-CASES_DIR = Path(__file__).resolve().parents[2] / "shared" / "cases" / "cdt-inputs"
+CASES_DIR = Path(__file__).resolve().parents[3] / "shared" / "cases" / "cdt-inputs"
 
 
 def read_case(path: Path):
@@ -161,7 +161,7 @@ def test_nearly_collinear_and_needle():
 
 # ------------------------------------------------------------------ regressions
 
-REGRESSION_DIR = Path(__file__).resolve().parent / "regression"
+REGRESSION_DIR = Path(__file__).resolve().parents[1] / "regression"
 
 
 @pytest.mark.parametrize("path", sorted(REGRESSION_DIR.glob("*.txt")), ids=lambda p: p.stem)

@@ -20,7 +20,7 @@ import shapely
 from breakline.contours import contour_levels
 from shapely.geometry import shape
 
-DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
+DEMO = Path(__file__).resolve().parents[2] / "data" / "demo"
 
 
 def _triangle_areas(s: breakline.Surface) -> np.ndarray:

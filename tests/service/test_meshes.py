@@ -16,7 +16,7 @@ from breakline.meshes import FORMATS, PrecisionWarning, chain_edges
 
 pv = pytest.importorskip("pyvista")
 
-DEMO = Path(__file__).resolve().parents[1] / "data" / "demo" / "valley.geojson"
+DEMO = Path(__file__).resolve().parents[2] / "data" / "demo" / "valley.geojson"
 NS = "{http://www.landxml.org/schema/LandXML-1.2}"
 
 

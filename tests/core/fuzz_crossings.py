@@ -1,6 +1,6 @@
 """Crossing-resolution fuzzer (a tool, not collected by pytest).
 
-    PYTHONPATH=. python tests/fuzz_crossings.py SEED CASES [--save DIR]
+    python -m tests.core.fuzz_crossings SEED CASES [--save DIR]     (from the repository root)
 
 Random crowded inputs at UTM offsets: 3-60 points on a grid of 10-200 steps
 of 0.1 mm (inexact decimal spacing near 5e5, 5e6), 1-25 random segments, so
@@ -15,7 +15,7 @@ This is how the session 6 crossing fixes were found: before them about one
 case in 170 failed; after them none of 24,000 (seeds 1-8; the cases are in
 ``tests/regression/README.md``). A fixed
 slice (one seed, 1,000 cases) runs in every test run
-(``tests/test_crossing_fuzz.py``); run longer ones by hand after changing
+(``tests/core/test_crossing_fuzz.py``); run longer ones by hand after changing
 ``constraint_inserter.cpp``.
 """
 
@@ -28,11 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import breakline  # noqa: E402
-from cdt_checker import check_cdt  # noqa: E402
-from strategies import _drop_bad_segments  # noqa: E402
+import breakline
+from tests.checker.cdt_checker import check_cdt
+from tests.checker.strategies import _drop_bad_segments
 
 
 def crowded_case(rng: np.random.Generator, max_segments: int = 25) -> tuple[np.ndarray, np.ndarray]:

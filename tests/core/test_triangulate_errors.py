@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import breakline  # must fail loudly when the package is missing
-import cdt_checker as C
+from tests.checker import cdt_checker as C
 
 SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.25]])
 

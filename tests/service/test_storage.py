@@ -15,7 +15,7 @@ from breakline import Surface
 from breakline.errors import StorageError
 from breakline.storage import FORMAT_VERSION, MAGIC
 
-DEMO = Path(__file__).resolve().parents[1] / "data" / "demo" / "valley.geojson"
+DEMO = Path(__file__).resolve().parents[2] / "data" / "demo" / "valley.geojson"
 ARRAYS = ("vertices", "triangles", "neighbors", "constrained_edges")
 
 

@@ -13,7 +13,7 @@ import pytest
 from breakline import Surface
 from breakline.preview import contour_levels, encode_png, hillshade, lake_triangles, layout, render
 
-DEMO = Path(__file__).resolve().parents[1] / "data" / "demo" / "valley.geojson"
+DEMO = Path(__file__).resolve().parents[2] / "data" / "demo" / "valley.geojson"
 
 
 @pytest.fixture(scope="module")

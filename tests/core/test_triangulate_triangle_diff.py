@@ -13,8 +13,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
 import breakline  # must fail loudly when the package is missing
-import cdt_checker as C
-import strategies as S
+from tests.checker import cdt_checker as C
+from tests.checker import strategies as S
 
 triangle = pytest.importorskip("triangle")  # reference implementation (test extra)
 

@@ -14,7 +14,7 @@ from breakline import InputError, inputs, rasters
 from breakline._geometry import points_in_rings
 from breakline.rasters import GridSpec, grid_spec
 
-DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
+DEMO = Path(__file__).resolve().parents[2] / "data" / "demo"
 
 
 def _centres(transform, shape) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Chew-versus-incremental fuzzer (a tool, not collected by pytest).
 
-    python tests/fuzz_chew.py SEED SECONDS
+    python -m tests.core.fuzz_chew SEED SECONDS     (from the repository root)
 
 Random medium inputs for ``engine="chew"``, drawn until SECONDS have passed:
 (0) up to 800 random points with up to 40 random non-crossing segments;
@@ -22,14 +22,11 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import breakline  # noqa: E402
-import cdt_checker as C  # noqa: E402
+import breakline
+from tests.checker import cdt_checker as C
 
 
 def edge_set(res) -> set[tuple[int, int]]:

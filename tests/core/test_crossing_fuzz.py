@@ -1,6 +1,6 @@
 """Crowded crossings at UTM offsets, from a fixed seed (deterministic).
 
-The generator is ``tests/fuzz_crossings.py``'s: 3-60 points on 10-200 grid
+The generator is ``tests/core/fuzz_crossings.py``'s: 3-60 points on 10-200 grid
 steps of 0.1 mm, up to 25 random segments, so crossings fall within ulps of
 each other and of input points. Before session 6 about one case in 170
 failed the checker; the fuzzer's longer runs are for by hand, this keeps a
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import breakline
-import cdt_checker as C
-from fuzz_crossings import crowded_case
+from tests.checker import cdt_checker as C
+from tests.core.fuzz_crossings import crowded_case
 
 CASES = 1000
 

@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import breakline
-import strategies as S
+from tests.checker import strategies as S
 from breakline.tin import Tin
 
 matplotlib_tri = pytest.importorskip("matplotlib.tri")

@@ -17,7 +17,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-import cdt_checker as C
+from tests.checker import cdt_checker as C
 
 pytest.importorskip("triangle")  # the checker's own tests need the reference
 
@@ -99,7 +99,7 @@ def test_crossings_closer_than_the_tolerance():
     # (tests/data/checker-crossings-5e-12-apart.npz): it is still a valid CDT.
     import breakline
 
-    data = np.load(Path(__file__).resolve().parent / "data" / "checker-crossings-5e-12-apart.npz")
+    data = np.load(Path(__file__).resolve().parents[1] / "data" / "checker-crossings-5e-12-apart.npz")
     pts, segs = data["points"], data["segments"]
     fields = {f.name for f in dataclasses.fields(breakline.Triangulation)}
     res = breakline.Triangulation(**{k: (str(data[k]) if k == "engine" else data[k]) for k in fields})
@@ -542,7 +542,7 @@ def _dedupe(pts, segs):
 )
 def test_triangle_on_degenerate_strategies_passes_checker(strategy):
     """Cross-validation of the checker: Triangle's results on every degenerate kind pass."""
-    import strategies as S
+    from tests.checker import strategies as S
 
     def no_proper_crossings(pts, segs):
         # Triangle's inexact intersection points can give flat triangles (seen on

@@ -12,7 +12,7 @@ import pytest
 from breakline import InputError
 from breakline.contours import contour_levels, write_geojson
 
-DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
+DEMO = Path(__file__).resolve().parents[2] / "data" / "demo"
 
 
 def _hill(n: int = 61, size: float = 100.0) -> breakline.Surface:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
+DEMO = Path(__file__).resolve().parents[2] / "data" / "demo"
 VALLEY = str(DEMO / "valley.geojson")
 JACKSBORO = [str(DEMO / "jacksboro.csv"), "--crs", "EPSG:32616", "--max-edge-length", "2000"]
 

@@ -15,7 +15,7 @@ import breakline
 from breakline import InputError, Surface
 from breakline import crs as bcrs
 
-DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
+DEMO = Path(__file__).resolve().parents[2] / "data" / "demo"
 
 
 def terrain(x, y):
@@ -474,7 +474,7 @@ def test_public_names():
 def test_chew_engine_builds_the_same_surface(valley):
     """``engine="chew"`` (divide and conquer) gives the same TIN as the default."""
     a = valley
-    b = Surface.from_geojson(Path(__file__).resolve().parents[1] / "data" / "demo" / "valley.geojson", engine="chew")
+    b = Surface.from_geojson(Path(__file__).resolve().parents[2] / "data" / "demo" / "valley.geojson", engine="chew")
 
     def triangles(s):
         corners = np.round(s.vertices[s.triangles], 9)

@@ -1,0 +1,1 @@
+"""Tests of the HTTP API breakline_api, against the real server process."""
