@@ -34,17 +34,17 @@ TSAN_CONFIGURE := -S core -B $(TSAN_DIR) -G Ninja \
 	-DCMAKE_CXX_FLAGS="-fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
 	-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON
 
-.PHONY: all venv install install-bench ctest pytest test run bench lint clean distclean help
+.PHONY: all venv install install-bench ctest pytest test run bench lint lint-py lint-cpp clean distclean help
 
 all: test
 
 help:
 	@echo "make venv      - create .venv with build requirements"
 	@echo "make install   - build and install breakline[test] into .venv (non-editable)"
-	@echo "make test      - install, then C++ tests (ASan+UBSan, ctest) and the pytest suite"
+	@echo "make test      - install, lint, then C++ tests (ASan+UBSan, ctest) and the pytest suite"
 	@echo "make run       - install, then serve the API with the demo surface (http://127.0.0.1:8000/docs)"
 	@echo "make bench     - run bench/run_all.py against Triangle and CGAL, write BENCHMARKS.md"
-	@echo "make lint      - compile core with -Werror and byte-compile the Python sources"
+	@echo "make lint      - ruff (lint + format check), mypy, import contracts, clang-format check, core -Werror build"
 	@echo "make clean     - remove build/ and caches; make distclean also removes .venv and bench/.cache"
 
 venv: $(VENV)/.stamp
@@ -77,7 +77,7 @@ ctest: venv
 pytest: install
 	$(VPY) -m pytest
 
-test: install ctest
+test: install lint ctest
 	$(VPY) -m pytest
 
 # Serve the API on $(HOST):$(PORT) with the demo valley loaded into an
@@ -91,14 +91,28 @@ run: install
 bench: install-bench
 	$(VPY) -m bench.run_all
 
-lint: venv
+# The linters come with the test extra (make install). lint-imports reads the
+# packages from the source tree (PYTHONPATH), not the installed copy.
+PY_SOURCES  := service api tests bench
+CPP_SOURCES := $(sort $(shell find core -name '*.cpp' -o -name '*.hpp'))
+
+lint: lint-py lint-cpp
+
+lint-py: install
+	$(VENV)/bin/ruff check $(PY_SOURCES)
+	$(VENV)/bin/ruff format --check $(PY_SOURCES)
+	$(VENV)/bin/mypy
+	PYTHONPATH=service:api $(VENV)/bin/lint-imports
+	$(VPY) -m compileall -q $(PY_SOURCES)
+
+lint-cpp: install
+	$(VENV)/bin/clang-format --dry-run -Werror $(CPP_SOURCES)
 	cmake -S core -B $(BUILD)/lint -G Ninja -DCMAKE_BUILD_TYPE=Release \
 		-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON -DBLCORE_WERROR=ON
 	cmake --build $(BUILD)/lint -j $(JOBS)
-	$(VPY) -m compileall -q service api bench tests
 
 clean:
-	rm -rf $(BUILD) .pytest_cache .hypothesis
+	rm -rf $(BUILD) .pytest_cache .hypothesis .mypy_cache .ruff_cache .import_linter_cache
 	find . -name __pycache__ -type d -not -path "./$(VENV)/*" -prune -exec rm -rf {} +
 
 distclean: clean

@@ -22,7 +22,6 @@ slice (one seed, 1,000 cases) runs in every test run
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
