@@ -34,7 +34,7 @@ TSAN_CONFIGURE := -S core -B $(TSAN_DIR) -G Ninja \
 	-DCMAKE_CXX_FLAGS="-fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
 	-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON
 
-.PHONY: all venv install install-bench ctest pytest test run bench lint lint-py lint-cpp clean distclean help
+.PHONY: all venv install install-bench ctest pytest test run bench lint $(LINTS) clean distclean help
 
 all: test
 
@@ -91,22 +91,34 @@ run: install
 bench: install-bench
 	$(VPY) -m bench.run_all
 
-# The linters come with the test extra (make install). lint-imports reads the
-# packages from the source tree (PYTHONPATH), not the installed copy.
+# The linters come with the test extra (make install); each check is its own
+# target, so `make -k lint` reports every one. lint-imports reads the packages
+# from the source tree (PYTHONPATH), not from the installed copy.
 PY_SOURCES  := service api tests bench
 CPP_SOURCES := $(sort $(shell find core -name '*.cpp' -o -name '*.hpp'))
+LINTS := lint-ruff lint-format lint-types lint-imports lint-compileall lint-clang-format lint-werror
 
-lint: lint-py lint-cpp
+lint: $(LINTS)
 
-lint-py: install
+lint-ruff: install
 	$(VENV)/bin/ruff check $(PY_SOURCES)
+
+lint-format: install
 	$(VENV)/bin/ruff format --check $(PY_SOURCES)
+
+lint-types: install
 	$(VENV)/bin/mypy
+
+lint-imports: install
 	PYTHONPATH=service:api $(VENV)/bin/lint-imports
+
+lint-compileall: venv
 	$(VPY) -m compileall -q $(PY_SOURCES)
 
-lint-cpp: install
+lint-clang-format: install
 	$(VENV)/bin/clang-format --dry-run -Werror $(CPP_SOURCES)
+
+lint-werror: venv
 	cmake -S core -B $(BUILD)/lint -G Ninja -DCMAKE_BUILD_TYPE=Release \
 		-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON -DBLCORE_WERROR=ON
 	cmake --build $(BUILD)/lint -j $(JOBS)
