@@ -20,7 +20,7 @@ from breakline.construction import SurfaceOptionArgs
 from breakline.options import CrossingZ, DuplicateZ, Engine
 from breakline.tin import Tin
 
-DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
+DEMO = Path(__file__).resolve().parents[2] / "data" / "demo"
 
 
 def terrain(x, y):
@@ -497,7 +497,7 @@ def test_conflicts_are_a_typed_tuple():
 def test_chew_engine_builds_the_same_surface(valley):
     """``engine="chew"`` (divide and conquer) gives the same TIN as the default."""
     a = valley
-    b = Surface.from_geojson(Path(__file__).resolve().parents[1] / "data" / "demo" / "valley.geojson", engine="chew")
+    b = Surface.from_geojson(Path(__file__).resolve().parents[2] / "data" / "demo" / "valley.geojson", engine="chew")
 
     def triangles(s):
         corners = np.round(s.vertices[s.triangles], 9)
