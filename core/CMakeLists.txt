@@ -35,7 +35,6 @@ option(BLCORE_PYTHON "Build the nanobind Python extension breakline._core" ${_bl
 option(BLCORE_BUILD_TESTS "Build the C++ tests in core/tests and register them with CTest" OFF)
 option(BLCORE_SANITIZE "Build blcore and tests with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(BLCORE_WERROR "Treat compiler warnings as errors" OFF)
-option(BLCORE_STUBS "Generate a _core.pyi stub with nanobind's stubgen (into the build dir; not installed)" OFF)
 
 message(STATUS "blcore: CMAKE_BUILD_TYPE   = ${CMAKE_BUILD_TYPE}")
 message(STATUS "blcore: CMAKE_CXX_COMPILER = ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
@@ -44,7 +43,6 @@ message(STATUS "blcore: BLCORE_PYTHON      = ${BLCORE_PYTHON}")
 message(STATUS "blcore: BLCORE_BUILD_TESTS = ${BLCORE_BUILD_TESTS}")
 message(STATUS "blcore: BLCORE_SANITIZE    = ${BLCORE_SANITIZE}")
 message(STATUS "blcore: BLCORE_WERROR      = ${BLCORE_WERROR}")
-message(STATUS "blcore: BLCORE_STUBS       = ${BLCORE_STUBS}")
 
 if(BLCORE_SANITIZE AND BLCORE_PYTHON)
   message(FATAL_ERROR "BLCORE_SANITIZE is meant for the C++ test build; "
@@ -136,13 +134,19 @@ if(BLCORE_PYTHON)
   target_compile_options(_core PRIVATE ${BLCORE_WARNING_FLAGS})
   install(TARGETS _core LIBRARY DESTINATION breakline)
 
-  if(BLCORE_STUBS)
-    nanobind_add_stub(_core_stub
-      MODULE _core
-      OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/_core.pyi"
-      PYTHON_PATH $<TARGET_FILE_DIR:_core>
-      DEPENDS _core)
-  endif()
+  # The type stub, generated from the built module by nanobind's stubgen and
+  # installed beside it as breakline/_core.pyi (in the wheel it takes the
+  # place of service/breakline/_core.pyi, the checked-in copy that type
+  # checkers read in the source tree; tests/test_core_stub.py fails when the
+  # two differ). The pattern file states what a binding signature cannot:
+  # the return type that depends on with_stats.
+  nanobind_add_stub(_core_stub
+    MODULE _core
+    OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/_core.pyi"
+    PYTHON_PATH $<TARGET_FILE_DIR:_core>
+    PATTERN_FILE "${CMAKE_CURRENT_SOURCE_DIR}/python/_core.stubpatterns"
+    DEPENDS _core)
+  install(FILES "${CMAKE_CURRENT_BINARY_DIR}/_core.pyi" DESTINATION breakline)
 endif()
 
 # ---------------------------------------------------------------------------

@@ -48,7 +48,7 @@ void init(TinIndex* self, PointsIn vertices, TrianglesIn triangles, TrianglesIn 
                       borrow_topology ? S::kBorrow : S::kCopy);
 }
 
-nb::object locate(const TinIndex& tin, PointsIn queries) {
+blpy::Column<Index> locate(const TinIndex& tin, PointsIn queries) {
   std::vector<Index> out;
   {
     nb::gil_scoped_release unlocked;
@@ -57,7 +57,7 @@ nb::object locate(const TinIndex& tin, PointsIn queries) {
   return blpy::column<Index>(std::move(out));
 }
 
-nb::object interpolate_linear(const TinIndex& tin, ValuesIn z, PointsIn queries) {
+blpy::Column<double> interpolate_linear(const TinIndex& tin, ValuesIn z, PointsIn queries) {
   std::vector<double> out;
   {
     nb::gil_scoped_release unlocked;
@@ -75,7 +75,7 @@ nb::object interpolate_natural_neighbor(const TinIndex& tin, ValuesIn z, PointsI
     out = blcore::interpolate_natural_neighbor(tin, values(z), pairs(constrained_edges),
                                                points(queries), &stats);
   }
-  nb::object values_out = blpy::column<double>(std::move(out));
+  nb::object values_out = nb::cast(blpy::column<double>(std::move(out)));
   if (!with_stats) return values_out;
   nb::dict counts;
   counts["sibson"] = stats.sibson;
@@ -84,7 +84,7 @@ nb::object interpolate_natural_neighbor(const TinIndex& tin, ValuesIn z, PointsI
   return nb::make_tuple(values_out, counts);
 }
 
-nb::object rasterize(const TinIndex& tin, ValuesIn z, double x0, double y_top, double dx,
+blpy::Table<float> rasterize(const TinIndex& tin, ValuesIn z, double x0, double y_top, double dx,
                      double dy, int width, int height, int row_begin, int row_end, int threads) {
   const blcore::RasterGrid grid{x0, y_top, dx, dy, width, height};
   std::vector<float> out;
@@ -96,13 +96,16 @@ nb::object rasterize(const TinIndex& tin, ValuesIn z, double x0, double y_top, d
                            static_cast<size_t>(width));
 }
 
-nb::list contours(const TinIndex& tin, ValuesIn z, ValuesIn levels) {
+// Per level: (polylines, closed flags).
+using LevelLines = nb::typed<nb::tuple, nb::typed<nb::list, blpy::Table<double>>, nb::typed<nb::list, bool>>;
+
+nb::typed<nb::list, LevelLines> contours(const TinIndex& tin, ValuesIn z, ValuesIn levels) {
   std::vector<std::vector<blcore::Polyline>> lines;
   {
     nb::gil_scoped_release unlocked;
     lines = blcore::contours(tin, values(z), values(levels));
   }
-  nb::list out;
+  nb::typed<nb::list, LevelLines> out{nb::list()};
   for (std::vector<blcore::Polyline>& level : lines) {
     nb::list coords, closed;
     for (blcore::Polyline& line : level) {
@@ -141,7 +144,7 @@ nb::object contour_bands(const TinIndex& tin, ValuesIn z, ValuesIn levels, bool 
   return nb::make_tuple(out, counts);
 }
 
-nb::object label_regions(const TinIndex& tin, EdgesIn constrained_edges) {
+blpy::Column<Index> label_regions(const TinIndex& tin, EdgesIn constrained_edges) {
   std::vector<Index> out;
   {
     nb::gil_scoped_release unlocked;
@@ -169,10 +172,10 @@ void bind_terrain(nb::module_& m) {
            "place instead of copying them, only for arrays that will not change (the index "
            "keeps them alive). Raises ValueError for bad ids, non-CCW triangles or an "
            "asymmetric neighbor table.")
-      .def_prop_ro("borrows_vertices", &TinIndex::borrows_vertices)
-      .def_prop_ro("borrows_topology", &TinIndex::borrows_topology)
-      .def_prop_ro("num_vertices", [](const TinIndex& t) { return t.vertices().size(); })
-      .def_prop_ro("num_triangles", [](const TinIndex& t) { return t.triangles().size(); })
+      .def_prop_ro("borrows_vertices", &TinIndex::borrows_vertices,
+                   "True when the index reads the vertices in place (not a copy).")
+      .def_prop_ro("borrows_topology", &TinIndex::borrows_topology,
+                   "True when the index reads triangles and neighbors in place (not a copy).")
       .def("locate", &locate, nb::arg("queries"),
            "(Q, 2) float64 -> (Q,) int32 triangle ids, -1 outside the TIN or for NaN.")
       .def("interpolate_linear", &interpolate_linear, nb::arg("z"), nb::arg("queries"),

@@ -53,8 +53,6 @@ above it.
 
 from __future__ import annotations
 
-from .atomic import write_bytes_atomic
-
 import math
 import os
 from collections.abc import Sequence
@@ -64,7 +62,8 @@ import numpy as np
 import numpy.typing as npt
 
 from . import crs as _crs
-from .errors import InputError
+from .atomic import write_bytes_atomic
+from .errors import InputError, NoCrsError
 
 if TYPE_CHECKING:
     from .surface import Surface
@@ -80,7 +79,7 @@ Line = tuple[npt.NDArray[np.float64], bool]
 def _positive(value: Any, name: str) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        raise InputError(f"{name} must be a finite number > 0, got {value!r}")
     return v
 
 
@@ -100,11 +99,11 @@ def contour_levels(zmin: float, zmax: float, interval: float, base: float = 0.0)
     """
     step = _positive(interval, "interval")
     if not (math.isfinite(base) and math.isfinite(zmin) and math.isfinite(zmax)):
-        raise ValueError(f"base and the z range must be finite, got {base!r}, {zmin!r}..{zmax!r}")
+        raise InputError(f"base and the z range must be finite, got {base!r}, {zmin!r}..{zmax!r}")
     k0 = math.floor((zmin - base) / step)
     k1 = math.floor((zmax - base) / step)
     if k1 - k0 > MAX_LEVELS:
-        raise ValueError(
+        raise InputError(
             f"interval {interval!r} gives {k1 - k0} levels over z {zmin:g}..{zmax:g}; at most {MAX_LEVELS}"
         )
     lv = np.array([_tidy(base + k * step) for k in range(k0, k1 + 1)], dtype=np.float64)
@@ -115,9 +114,9 @@ def _is_index(levels: npt.NDArray[np.float64], interval: float | None, base: flo
     if every is None:
         return [False] * levels.size
     if isinstance(every, bool) or int(every) != every or every < 1:
-        raise ValueError(f"index_every must be an integer >= 1, got {every!r}")
+        raise InputError(f"index_every must be an integer >= 1, got {every!r}")
     if interval is None:
-        raise ValueError("index_every needs the interval the index contours are counted in")
+        raise InputError("index_every needs the interval the index contours are counted in")
     k = (levels - base) / interval
     kr = np.round(k)
     on_step = np.abs(k - kr) <= 1e-9 * np.maximum(1.0, np.abs(k))
@@ -158,7 +157,7 @@ def _band_features(
     rings = [r for band in bands for poly in band for r in poly]
     if crs is not None and rings and not (surface.crs is not None and _crs.as_crs(crs) == surface.crs):
         if surface.crs is None:
-            raise ValueError("this surface has no CRS, so crs= cannot be used")
+            raise NoCrsError()
         split = np.cumsum([r.shape[0] for r in rings])[:-1]
         moved = iter(np.split(_crs.transform_xy(np.concatenate(rings), surface.crs, crs), split))
         bands = [[[next(moved) for _ in poly] for poly in band] for band in bands]
@@ -246,27 +245,27 @@ def contours(
         ValueError: bad interval / levels / index_every / method.
     """
     if method not in ("tin", "raster"):
-        raise ValueError(f"unknown contour method {method!r}; use 'tin' or 'raster'")
+        raise InputError(f"unknown contour method {method!r}; use 'tin' or 'raster'")
     if method == "tin" and (resolution is not None or shape is not None):
-        raise ValueError("resolution and shape apply to method='raster' only")
+        raise InputError("resolution and shape apply to method='raster' only")
     if filled and method != "tin":
-        raise ValueError("filled bands are computed on the TIN only; use method='tin'")
+        raise InputError("filled bands are computed on the TIN only; use method='tin'")
     if filled and index_every is not None:
-        raise ValueError("index_every applies to contour lines, not to filled bands")
+        raise InputError("index_every applies to contour lines, not to filled bands")
     if surface.triangles.shape[0] == 0:
         raise InputError("the surface has no triangles, so it has no contours")
     base = float(base)
     if levels is not None:
         lv = np.unique(np.asarray(levels, dtype=np.float64).ravel())
         if not np.isfinite(lv).all():
-            raise ValueError("levels must be finite numbers")
+            raise InputError("levels must be finite numbers")
         step = _positive(interval, "interval") if interval is not None else None
     elif interval is not None:
         z = surface.tin.z[surface.triangles]
         step = _positive(interval, "interval")
         lv = contour_levels(float(z.min()), float(z.max()), step, base)
     else:
-        raise ValueError("give an interval or levels")
+        raise InputError("give an interval or levels")
     if filled:
         fc_bands: dict[str, Any] = {"type": "FeatureCollection", "features": _band_features(surface, lv, crs)}
         out_crs = crs if crs is not None else surface.crs
@@ -286,7 +285,7 @@ def contours(
     coords = [ln[0] for _, ln in kept]
     if crs is not None and coords and not (surface.crs is not None and _crs.as_crs(crs) == surface.crs):
         if surface.crs is None:
-            raise ValueError("this surface has no CRS, so crs= cannot be used")
+            raise NoCrsError()
         # one transformation for all lines, split back afterwards
         split = np.cumsum([c.shape[0] for c in coords])[:-1]
         coords = np.split(_crs.transform_xy(np.concatenate(coords), surface.crs, crs), split)

@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import InputError
+from .validation import coordinate_array, lonlat_array
 
 if TYPE_CHECKING:
     import pyproj
@@ -133,9 +134,7 @@ def transform_xy(xy: npt.ArrayLike, src: CrsLike, dst: CrsLike) -> npt.NDArray[n
     """
     import pyproj
 
-    arr = np.array(xy, dtype=np.float64, copy=True)
-    if arr.ndim != 2 or arr.shape[1] < 2:
-        raise ValueError(f"coordinates must be an (m, 2) or (m, 3) array, got shape {arr.shape}")
+    arr = np.array(coordinate_array(xy, "coordinates"), copy=True)
     s, d = as_crs(src), as_crs(dst)
     if s == d or arr.shape[0] == 0:
         return arr
@@ -145,17 +144,6 @@ def transform_xy(xy: npt.ArrayLike, src: CrsLike, dst: CrsLike) -> npt.NDArray[n
     return arr
 
 
-def _as_lonlat(coords: npt.ArrayLike, what: str) -> npt.NDArray[np.float64]:
-    arr = np.asarray(coords, dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[1] < 2:
-        raise ValueError(f"{what} must be an (m, 2) array of lon, lat in degrees, got shape {arr.shape}")
-    bad = np.flatnonzero(~np.isfinite(arr[:, :2]).all(axis=1) | (np.abs(arr[:, 1]) > 90.0))
-    if bad.size:
-        i = int(bad[0])
-        raise InputError(f"{what} coordinate {i} {tuple(arr[i, :2].tolist())} is not a valid lon, lat")
-    return arr[:, :2]
-
-
 def geodesic_length(lonlat_line: npt.ArrayLike) -> float:
     """Length in metres of a polyline of (m, 2) lon, lat degrees on WGS84.
 
@@ -163,7 +151,7 @@ def geodesic_length(lonlat_line: npt.ArrayLike) -> float:
     """
     from geographiclib.geodesic import Geodesic
 
-    pts = _as_lonlat(lonlat_line, "line")
+    pts = lonlat_array(lonlat_line, "line")
     g = Geodesic.WGS84
     total = 0.0
     for (lon1, lat1), (lon2, lat2) in zip(pts[:-1], pts[1:], strict=True):
@@ -180,7 +168,7 @@ def geodesic_area(lonlat_ring: npt.ArrayLike) -> float:
     """
     from geographiclib.geodesic import Geodesic
 
-    pts = _as_lonlat(lonlat_ring, "ring")
+    pts = lonlat_array(lonlat_ring, "ring")
     if pts.shape[0] > 1 and np.array_equal(pts[0], pts[-1]):
         pts = pts[:-1]
     if pts.shape[0] < 3:

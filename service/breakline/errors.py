@@ -6,7 +6,10 @@ builtin type also derive from it (``InputError`` is a ``ValueError``).
 
 from __future__ import annotations
 
-__all__ = ["BreaklineError", "InputError", "NoCrsError", "StorageError"]
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+__all__ = ["BreaklineError", "InputError", "NoCrsError", "StorageError", "core_errors"]
 
 
 class BreaklineError(Exception):
@@ -36,3 +39,16 @@ class NoCrsError(InputError):
 
     def __init__(self, what: str = "crs=") -> None:
         super().__init__(f"this surface has no CRS, so {what} cannot be used")
+
+
+@contextmanager
+def core_errors() -> Iterator[None]:
+    """Around a call into ``breakline._core``: its ValueError becomes an :class:`InputError`.
+
+    The core raises ValueError only for bad input, with a message naming it
+    (the point, segment or triangle); anything else it raises is left as is.
+    """
+    try:
+        yield
+    except ValueError as e:
+        raise InputError(str(e)) from e

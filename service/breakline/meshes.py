@@ -38,8 +38,6 @@ above) and only the vertices they use, renumbered in their order in
 
 from __future__ import annotations
 
-from .atomic import atomic_output
-
 import datetime as _dt
 import io
 import math
@@ -53,6 +51,9 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import numpy.typing as npt
+
+from .atomic import atomic_output
+from .errors import InputError, NoCrsError
 
 if TYPE_CHECKING:
     from .surface import Surface
@@ -94,7 +95,7 @@ def _offset(vertices: npt.NDArray[np.float64], offset: Offset) -> npt.NDArray[np
         return np.zeros(3)
     if isinstance(offset, str):
         if offset != "auto":
-            raise ValueError(f"offset must be 'auto', an (x, y, z) triple or None, got {offset!r}")
+            raise InputError(f"offset must be 'auto', an (x, y, z) triple or None, got {offset!r}")
         if vertices.shape[0] == 0:
             return np.zeros(3)
         # the lower-left corner of the bounding box, rounded down to 1000 units
@@ -102,7 +103,7 @@ def _offset(vertices: npt.NDArray[np.float64], offset: Offset) -> npt.NDArray[np
         return np.array([math.floor(lo[0] / 1000) * 1000, math.floor(lo[1] / 1000) * 1000, 0.0])
     o = np.asarray(offset, dtype=np.float64).ravel()
     if o.shape != (3,) or not np.isfinite(o).all():
-        raise ValueError(f"offset must be a finite (x, y, z) triple, got {offset!r}")
+        raise InputError(f"offset must be a finite (x, y, z) triple, got {offset!r}")
     return o
 
 
@@ -358,7 +359,7 @@ def write_geojson(surface: Surface, f: IO[bytes], crs: Any = None) -> None:
     target = crs if crs is not None else (_crs.WGS84 if surface.crs is not None else None)
     if target is not None:
         if surface.crs is None:
-            raise ValueError("this surface has no CRS, so crs= cannot be used")
+            raise NoCrsError()
         used = np.unique(tris)
         out = v.copy()
         out[used] = _crs.transform_xy(v[used], surface.crs, target)
@@ -422,9 +423,9 @@ def write_mesh(
     fmt = str(format).lower().lstrip(".")
     fmt = _ALIASES.get(fmt, fmt)
     if fmt not in FORMATS:
-        raise ValueError(f"unknown mesh format {format!r}; supported: {', '.join(FORMATS)}")
+        raise InputError(f"unknown mesh format {format!r}; supported: {', '.join(FORMATS)}")
     if offset is not None and fmt not in _PYVISTA:
-        raise ValueError(f"offset is not supported for {fmt}")
+        raise InputError(f"offset is not supported for {fmt}")
     out = None if path is None else Path(path)
     if fmt in _PYVISTA:
         return _write_pyvista(surface, fmt, out, offset)

@@ -22,8 +22,6 @@ averaging it down. The PNG is encoded with zlib (8-bit RGB).
 
 from __future__ import annotations
 
-from .atomic import write_bytes_atomic
-
 import math
 import os
 import struct
@@ -32,6 +30,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
+
+from .atomic import write_bytes_atomic
+from .errors import InputError
 
 if TYPE_CHECKING:
     from .surface import Surface
@@ -349,7 +350,7 @@ def render(
     """
     w, h = (int(v) for v in size)
     if w < 16 or h < 16:
-        raise ValueError(f"size must be at least (16, 16), got {size}")
+        raise InputError(f"size must be at least (16, 16), got {size}")
     rgb = np.empty((h, w, 3))
     rgb[:] = _BACKGROUND
     canvas = _Canvas(rgb)
@@ -391,7 +392,7 @@ def render(
     levels, step, every = contour_levels(zmin, zmax) if interval is None else (None, float(interval), 5)
     if levels is None:
         if not interval or interval <= 0:
-            raise ValueError(f"interval must be > 0, got {interval!r}")
+            raise InputError(f"interval must be > 0, got {interval!r}")
         levels = np.arange(math.ceil(zmin / step), math.floor(zmax / step) + 1) * step
     minor, major = [], []
     for level, lines in surface.tin.contours(levels):
@@ -471,7 +472,7 @@ def encode_png(rgb: npt.NDArray[np.uint8]) -> bytes:
     """8-bit RGB PNG of an (h, w, 3) uint8 array (filter 'up' on every row)."""
     a = np.ascontiguousarray(rgb, dtype=np.uint8)
     if a.ndim != 3 or a.shape[2] != 3:
-        raise ValueError(f"rgb must be an (h, w, 3) array, got shape {a.shape}")
+        raise InputError(f"rgb must be an (h, w, 3) array, got shape {a.shape}")
     h, w = a.shape[:2]
     up = a.astype(np.int16)
     up[1:] -= a[:-1]

@@ -9,29 +9,19 @@ reproduces the TIN along the line (kinks included), whatever the spacing.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from . import crs as _crs
-from .errors import InputError
+from .errors import InputError, NoCrsError
+from .validation import finite, xy_array
 
 if TYPE_CHECKING:
     from .surface import Surface
 
 FloatArray = npt.NDArray[np.float64]
-
-
-def _line(line: npt.ArrayLike) -> FloatArray:
-    pts = np.asarray(line, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] < 2 or pts.shape[0] < 2:
-        raise InputError(f"a profile line needs (k >= 2, 2) coordinates, got shape {pts.shape}")
-    bad = np.flatnonzero(~np.isfinite(pts[:, :2]).all(axis=1))
-    if bad.size:
-        i = int(bad[0])
-        raise InputError(f"profile line coordinate {i} is not finite: {pts[i, :2].tolist()}")
-    return np.ascontiguousarray(pts[:, :2])
 
 
 def _edge_crossings(
@@ -57,7 +47,7 @@ def profile(
     spacing: float | None = None,
     crs: _crs.CrsLike | None = None,
     method: str = "linear",
-) -> dict[str, Any]:
+) -> dict[str, FloatArray]:
     """Distance along ``line``, x, y and z of the surface (see module docstring).
 
     Args:
@@ -78,9 +68,11 @@ def profile(
         InputError: fewer than two vertices, a non-finite coordinate (named
             by index), or a spacing that is not a positive number.
     """
-    pts = _line(line)
+    pts = finite(xy_array(line, "profile line", min_rows=2, rows="k"), "profile line")
     if spacing is not None and not (np.isfinite(spacing) and spacing > 0):
         raise InputError(f"profile spacing must be a positive number, got {spacing!r}")
+    if crs is not None and surface.crs is None:
+        raise NoCrsError()
     work = pts if crs is None else _crs.transform_xy(pts, crs, surface.crs)
     tris = surface.triangles
     vxy = np.ascontiguousarray(surface.vertices[:, :2])

@@ -53,7 +53,7 @@ import numpy.typing as npt
 from affine import Affine
 
 from . import crs as _crs
-from .errors import InputError
+from .errors import InputError, NoCrsError
 from .progress import ProgressHook, report
 
 if TYPE_CHECKING:
@@ -105,9 +105,9 @@ def _finite_bounds(bounds: Any) -> Bounds:
     try:
         b = tuple(float(v) for v in bounds)
     except (TypeError, ValueError):
-        raise ValueError(f"bounds must be (xmin, ymin, xmax, ymax), got {bounds!r}") from None
+        raise InputError(f"bounds must be (xmin, ymin, xmax, ymax), got {bounds!r}") from None
     if len(b) != 4 or not all(math.isfinite(v) for v in b) or b[0] > b[2] or b[1] > b[3]:
-        raise ValueError(f"bounds must be finite (xmin, ymin, xmax, ymax) with min <= max, got {bounds!r}")
+        raise InputError(f"bounds must be finite (xmin, ymin, xmax, ymax) with min <= max, got {bounds!r}")
     return (b[0], b[1], b[2], b[3])
 
 
@@ -137,31 +137,31 @@ def grid_spec(
     """
     xmin, ymin, xmax, ymax = _finite_bounds(bounds)
     if resolution is not None and shape is not None:
-        raise ValueError("give a resolution or a shape, not both")
+        raise InputError("give a resolution or a shape, not both")
     dx, dy = xmax - xmin, ymax - ymin
     if shape is not None:
         h, w = (int(v) for v in shape)
         if h < 1 or w < 1:
-            raise ValueError(f"shape must be (rows, cols) >= 1, got {shape!r}")
+            raise InputError(f"shape must be (rows, cols) >= 1, got {shape!r}")
         if not (dx > 0 and dy > 0):
-            raise ValueError(f"bounds {bounds!r} have zero extent; give a resolution")
+            raise InputError(f"bounds {bounds!r} have zero extent; give a resolution")
         spec = GridSpec(Affine(dx / w, 0.0, xmin, 0.0, -dy / h, ymax), (h, w))
     else:
         if resolution is None:
             if not max(dx, dy) > 0:
-                raise ValueError(f"bounds {bounds!r} have zero extent; give a resolution")
+                raise InputError(f"bounds {bounds!r} have zero extent; give a resolution")
             res, snap = max(dx, dy) / DEFAULT_SIZE, False
         else:
             res = float(resolution)
             if not (math.isfinite(res) and res > 0):
-                raise ValueError(f"resolution must be a finite number > 0, got {resolution!r}")
+                raise InputError(f"resolution must be a finite number > 0, got {resolution!r}")
         if snap:
             xmin, ymax = math.floor(xmin / res) * res, math.ceil(ymax / res) * res
             xmax, ymin = math.ceil(xmax / res) * res, math.floor(ymin / res) * res
         w, h = _pixels(xmax - xmin, res), _pixels(ymax - ymin, res)
         spec = GridSpec(Affine(res, 0.0, xmin, 0.0, -res, ymax), (h, w))
     if max(spec.shape) > 2**31 - 1:
-        raise ValueError(f"a grid of {spec.shape[0]} x {spec.shape[1]} pixels is too large")
+        raise InputError(f"a grid of {spec.shape[0]} x {spec.shape[1]} pixels is too large")
     return spec
 
 
@@ -203,7 +203,7 @@ def _same_crs(surface: Surface, crs: _crs.CrsLike | None) -> bool:
     if crs is None:
         return True
     if surface.crs is None:
-        raise ValueError("this surface has no CRS, so crs= cannot be used")
+        raise NoCrsError()
     return bool(_crs.as_crs(crs) == surface.crs)
 
 
@@ -274,7 +274,7 @@ def grid(
     spec = _resolve(surface, resolution, shape, bounds, crs)
     h, w = spec.shape
     if h * w > MAX_GRID_PIXELS:
-        raise ValueError(f"a {h} x {w} grid is too large for memory; write it with to_geotiff")
+        raise InputError(f"a {h} x {w} grid is too large for memory; write it with to_geotiff")
     return _sampler(surface, spec, crs)((0, h)), spec.transform
 
 

@@ -21,45 +21,34 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _core
+from .errors import InputError, core_errors
 from .triangulation import Triangulation
+from .validation import index_array, levels_array, values_array, xy_array
 
 __all__ = ["Tin"]
 
 Contour = tuple[npt.NDArray[np.float64], bool]
+#: A band's polygons, each a list of closed (k, 2) rings (see :meth:`Tin.contour_bands`).
+Band = list[list[npt.NDArray[np.float64]]]
 
 
-def _points(points: npt.ArrayLike, name: str) -> npt.NDArray[np.float64]:
-    arr = np.asarray(points, dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[1] < 2:
-        raise ValueError(f"{name} must be an (n, 2) array, got shape {arr.shape}")
-    return np.ascontiguousarray(arr[:, :2])
-
-
-def _table(values: npt.ArrayLike, cols: int, name: str) -> npt.NDArray[np.int32]:
-    arr = np.asarray(values)
-    if arr.size == 0:
-        return np.empty((0, cols), dtype=np.int32)
-    if arr.ndim != 2 or arr.shape[1] != cols or arr.dtype.kind not in "iu":
-        raise ValueError(f"{name} must be an (n, {cols}) integer array, got {arr.dtype} {arr.shape}")
-    return np.ascontiguousarray(arr, dtype=np.int32)
-
-
-def _own_read_only(a: np.ndarray) -> bool:
+def _own_read_only(a: npt.NDArray[np.float64]) -> bool:
     """True for the read-only x, y copy a Tin makes of its vertices."""
     return a.base is None and not a.flags.writeable
 
 
-def _unchangeable(a: np.ndarray) -> bool:
+def _unchangeable(a: npt.NDArray[np.generic]) -> bool:
     """True iff no array or buffer can write a's memory: a and every array it
     views are read-only, down to a read-only root (bytes, a read-only mmap)."""
-    while isinstance(a, np.ndarray):
-        if a.flags.writeable:
+    root: object = a
+    while isinstance(root, np.ndarray):
+        if root.flags.writeable:
             return False
-        if a.base is None:
+        if root.base is None:
             return False  # owns its memory, read-only for now only: setflags(write=True) undoes it
-        a = a.base
+        root = root.base
     try:
-        return memoryview(a).readonly  # type: ignore[arg-type]
+        return memoryview(root).readonly  # type: ignore[arg-type]  # any object; TypeError if no buffer
     except TypeError:
         return False
 
@@ -79,16 +68,13 @@ class Tin:
     _index: list[_core.TinIndex] = field(default_factory=list, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        xy = _points(self.vertices, "vertices")
-        if xy.base is None:  # our own copy: read-only, so the index may read it in place
-            xy.setflags(write=False)
-        object.__setattr__(self, "vertices", xy)
-        z = np.ascontiguousarray(self.z, dtype=np.float64)
-        if z.shape != (self.vertices.shape[0],):
-            raise ValueError(f"z must have shape ({self.vertices.shape[0]},), got {z.shape}")
-        object.__setattr__(self, "z", z)
-        object.__setattr__(self, "triangles", _table(self.triangles, 3, "triangles"))
-        object.__setattr__(self, "neighbors", _table(self.neighbors, 3, "neighbors"))
+        vertices = xy_array(self.vertices, "vertices")
+        if vertices.base is None:  # our own copy: read-only, so the index may read it in place
+            vertices.setflags(write=False)
+        object.__setattr__(self, "vertices", vertices)
+        object.__setattr__(self, "z", values_array(self.z, "z", vertices.shape[0]))
+        object.__setattr__(self, "triangles", index_array(self.triangles, "triangles", 3, item="vertex"))
+        object.__setattr__(self, "neighbors", index_array(self.neighbors, "neighbors", 3, item="triangle"))
 
     @classmethod
     def from_triangulation(
@@ -97,7 +83,7 @@ class Tin:
         """The TIN of ``tri``; z defaults to its third vertex column."""
         if z is None:
             if tri.vertices.shape[1] != 3:
-                raise ValueError("the triangulation has no z column; pass z")
+                raise InputError("the triangulation has no z column; pass z")
             z = tri.vertices[:, 2]
         return cls(tri.vertices[:, :2], np.asarray(z), tri.triangles, tri.neighbors)
 
@@ -112,24 +98,24 @@ class Tin:
         opened from its file, whose pages every process then shares.
         """
         if not self._index:
-            self._index.append(
-                _core.TinIndex(
+            with core_errors():
+                index = _core.TinIndex(
                     self.vertices,
                     self.triangles,
                     self.neighbors,
                     borrow_vertices=_own_read_only(self.vertices) or _unchangeable(self.vertices),
                     borrow_topology=_unchangeable(self.triangles) and _unchangeable(self.neighbors),
                 )
-            )
+            self._index.append(index)
         return self._index[0]
 
     def locate(self, points: npt.ArrayLike) -> npt.NDArray[np.int32]:
         """Triangle id owning each (x, y) point, -1 outside the TIN (or NaN)."""
-        return self.index.locate(_points(points, "points"))
+        return self.index.locate(xy_array(points, "points"))
 
     def interpolate_linear(self, points: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """Facet-linear height at each point; NaN outside; exactly z[v] at vertex v."""
-        return self.index.interpolate_linear(self.z, _points(points, "points"))
+        return self.index.interpolate_linear(self.z, xy_array(points, "points"))
 
     def interpolate_natural_neighbor(
         self, points: npt.ArrayLike, constrained_edges: npt.ArrayLike | None = None
@@ -143,9 +129,10 @@ class Tin:
         returned; on a breakline that is exactly the line's own height.
         """
         edges = np.empty((0, 2), np.int32) if constrained_edges is None else constrained_edges
-        return self.index.interpolate_natural_neighbor(
-            self.z, _points(points, "points"), np.ascontiguousarray(edges, dtype=np.int32)
-        )
+        with core_errors():
+            return self.index.interpolate_natural_neighbor(
+                self.z, xy_array(points, "points"), np.ascontiguousarray(edges, dtype=np.int32)
+            )
 
     def rasterize(
         self,
@@ -174,14 +161,13 @@ class Tin:
         """
         a, b, c, d, e, f = (float(v) for v in tuple(transform)[:6])
         if b != 0 or d != 0 or not a > 0 or not e < 0:
-            raise ValueError(
+            raise InputError(
                 f"transform must be north-up (b == d == 0, a > 0, e < 0), got {(a, b, c, d, e, f)}"
             )
         height, width = (int(v) for v in shape)
         row_begin, row_end = (0, height) if rows is None else (int(rows[0]), int(rows[1]))
-        return self.index.rasterize(
-            self.z, c, f, a, -e, width, height, row_begin, row_end, threads
-        )
+        with core_errors():
+            return self.index.rasterize(self.z, c, f, a, -e, width, height, row_begin, row_end, threads)
 
     def contours(self, levels: npt.ArrayLike) -> list[tuple[float, list[Contour]]]:
         """Contour lines traced exactly on the facets, one entry per level.
@@ -193,16 +179,15 @@ class Tin:
         above it, so lines through vertices at the level are unbroken and
         flat triangles at the level add nothing.
         """
-        lv = np.ascontiguousarray(np.atleast_1d(np.asarray(levels, dtype=np.float64)))
-        if lv.ndim != 1:
-            raise ValueError(f"levels must be a 1-d sequence, got shape {lv.shape}")
-        traced = self.index.contours(self.z, lv)
+        lv = levels_array(levels, "levels")
+        with core_errors():
+            traced = self.index.contours(self.z, lv)
         return [
             (float(h), list(zip(coords, closed, strict=True)))
             for h, (coords, closed) in zip(lv, traced, strict=True)
         ]
 
-    def contour_bands(self, levels: npt.ArrayLike) -> list[list[list[npt.NDArray[np.float64]]]]:
+    def contour_bands(self, levels: npt.ArrayLike) -> list[Band]:
         """Filled contour bands, exact on the facets: L + 1 bands for L levels.
 
         ``levels`` must be strictly increasing. Band ``b`` is the part of the
@@ -213,10 +198,9 @@ class Tin:
         exactly the :meth:`contours` lines plus the TIN boundary; pieces that
         touch only at a point are separate polygons.
         """
-        lv = np.ascontiguousarray(np.atleast_1d(np.asarray(levels, dtype=np.float64)))
-        if lv.ndim != 1:
-            raise ValueError(f"levels must be a 1-d sequence, got shape {lv.shape}")
-        return self.index.contour_bands(self.z, lv)
+        lv = levels_array(levels, "levels")
+        with core_errors():
+            return self.index.contour_bands(self.z, lv)
 
     def regions(self, constrained_edges: npt.ArrayLike) -> npt.NDArray[np.int32]:
         """(T,) region label per triangle; regions are separated by constrained edges.
@@ -225,7 +209,7 @@ class Tin:
         classify a region (e.g. inside a lake) with one test on one of its
         triangles.
         """
-        return self.index.label_regions(_table(constrained_edges, 2, "constrained_edges"))
+        return self.index.label_regions(index_array(constrained_edges, "constrained_edges", 2, item="vertex"))
 
 
 def spatially_ordered(

@@ -14,12 +14,14 @@ Conventions (shared by every array below):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 
 from . import _core
+from .errors import InputError, core_errors
+from .options import Engine, values
+from .validation import index_array, points_array
 
 __all__ = ["Triangulation", "triangulate"]
 
@@ -61,10 +63,6 @@ class Triangulation:
     crossing_z: npt.NDArray[np.float64]
     engine: str = "incremental"
 
-    @property
-    def num_input_points(self) -> int:
-        return int(self.vertex_map.shape[0])
-
     def __repr__(self) -> str:
         return (
             f"Triangulation({self.vertices.shape[0]} vertices, "
@@ -73,42 +71,26 @@ class Triangulation:
         )
 
 
-def _as_points(points: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    arr = np.asarray(points)
-    if arr.ndim != 2 or arr.shape[1] not in (2, 3):
-        raise ValueError(f"points must be an (n, 2) or (n, 3) array, got shape {arr.shape}")
-    if arr.dtype.kind not in "fiu":
-        raise ValueError(f"points must be numeric (float64), got dtype {arr.dtype}")
-    return np.ascontiguousarray(arr, dtype=np.float64)
+#: The core's enum for each engine of :class:`~breakline.options.Engine`.
+_CORE_ENGINE: dict[Engine, _core.Engine] = {
+    Engine.AUTO: _core.Engine.auto,
+    Engine.INCREMENTAL: _core.Engine.incremental,
+    Engine.CHEW: _core.Engine.chew,
+}
 
 
-def _as_segments(segments: npt.ArrayLike | None, n: int) -> npt.NDArray[np.int32]:
-    if segments is None:
-        return np.empty((0, 2), dtype=np.int32)
-    arr = np.asarray(segments)
-    if arr.size == 0:
-        return np.empty((0, 2), dtype=np.int32)
-    if arr.ndim != 2 or arr.shape[1] != 2:
-        raise ValueError(f"segments must be an (m, 2) array of point indices, got shape {arr.shape}")
-    if arr.dtype.kind not in "iu":
-        raise ValueError(f"segments must hold integer point indices, got dtype {arr.dtype}")
-    # Range-check before narrowing to int32 so a huge index is reported, not
-    # wrapped; two reductions first, the row-wise search only to name the
-    # culprit (that search was 0.5 ms for 16,000 segments, serial time in
-    # front of every call).
-    if arr.min() < 0 or arr.max() >= n:
-        bad = np.flatnonzero((arr < 0).any(axis=1) | (arr >= n).any(axis=1))
-        s = int(bad[0])
-        raise ValueError(
-            f"segment {s} refers to point {arr[s].tolist()}, outside 0..{n - 1}"
-        )
-    return np.ascontiguousarray(arr, dtype=np.int32)
+def _engine(engine: Engine | str) -> _core.Engine:
+    try:
+        return _CORE_ENGINE[Engine(engine)]
+    except ValueError:
+        *first, last = (repr(v) for v in values(Engine))
+        raise InputError(f"unknown engine {engine!r} (use {', '.join(first)} or {last})") from None
 
 
 def triangulate(
     points: npt.ArrayLike,
     segments: npt.ArrayLike | None = None,
-    engine: Literal["auto", "incremental", "chew"] = "auto",
+    engine: Engine | str = Engine.AUTO,
 ) -> Triangulation:
     """Constrained Delaunay triangulation of ``points`` with ``segments``.
 
@@ -116,7 +98,8 @@ def triangulate(
         points: (n, 2) or (n, 3) float64 array; a third column is z, carried
             through untouched (and interpolated at constraint crossings).
         segments: optional (m, 2) integer array of indices into ``points``.
-        engine: ``"auto"`` (default), ``"incremental"`` or ``"chew"``.
+        engine: an :class:`~breakline.options.Engine` or its value:
+            ``"auto"`` (default), ``"incremental"`` or ``"chew"``.
             ``"incremental"``: incremental Delaunay, then constraints by
             flips; fastest on typical terrain, but the flips cost the number
             of Delaunay edges a segment crosses, quadratic for many long
@@ -139,16 +122,18 @@ def triangulate(
         split at a new vertex with correctly rounded coordinates.
 
     Raises:
-        ValueError: wrong shape or dtype, NaN or infinite coordinates (names
+        InputError: wrong shape or dtype, NaN or infinite coordinates (names
             the point), segment indices out of range or a segment from a point
             to itself (names the segment), or an unknown engine.
     """
-    pts = _as_points(points)
-    segs = _as_segments(segments, pts.shape[0])
+    pts = points_array(points, "points")
+    segs = index_array(segments, "segments", 2, item="point", below=pts.shape[0], row="segment")
+    which = _engine(engine)
     has_z = pts.shape[1] == 3
     xy = pts if not has_z else np.ascontiguousarray(pts[:, :2])
     z = np.ascontiguousarray(pts[:, 2]) if has_z else None
-    r = _core.triangulate(xy, z, segs, engine)
+    with core_errors():  # the core checks the coordinates and the segments' ends
+        r = _core.triangulate(xy, z, segs, which)
     vertices = r["vertices"]
     if has_z:
         vertices = np.column_stack([vertices, r["z"]])
@@ -162,5 +147,5 @@ def triangulate(
         crossing_vertex=r["crossing_vertex"],
         crossing_segments=r["crossing_segments"],
         crossing_z=r["crossing_z"],
-        engine=r["engine"],
+        engine=Engine(r["engine"].name).value,
     )
