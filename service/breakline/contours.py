@@ -67,6 +67,7 @@ from .errors import InputError, NoCrsError
 
 if TYPE_CHECKING:
     from .surface import Surface
+    from .tin import Band
 
 __all__ = ["MAX_LEVELS", "contour_levels", "contours", "write_geojson"]
 
@@ -76,7 +77,7 @@ MAX_LEVELS = 100_000
 Line = tuple[npt.NDArray[np.float64], bool]
 
 
-def _positive(value: Any, name: str) -> float:
+def _positive(value: float, name: str) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0):
         raise InputError(f"{name} must be a finite number > 0, got {value!r}")
@@ -127,10 +128,15 @@ def _tin_lines(surface: Surface, levels: npt.NDArray[np.float64]) -> list[list[L
     return [lines for _, lines in surface.tin.contours(levels)]
 
 
-def _raster_lines(surface: Surface, levels: npt.NDArray[np.float64], **grid: Any) -> list[list[Line]]:
+def _raster_lines(
+    surface: Surface,
+    levels: npt.NDArray[np.float64],
+    resolution: float | None,
+    shape: tuple[int, int] | None,
+) -> list[list[Line]]:
     from skimage.measure import find_contours
 
-    img, t = surface.grid(**grid)
+    img, t = surface.grid(resolution=resolution, shape=shape)
     out: list[list[Line]] = []
     for h in levels:
         lines: list[Line] = []
@@ -144,7 +150,7 @@ def _raster_lines(surface: Surface, levels: npt.NDArray[np.float64], **grid: Any
     return out
 
 
-def _tin_bands(surface: Surface, levels: npt.NDArray[np.float64]) -> list[list[list[npt.NDArray[np.float64]]]]:
+def _tin_bands(surface: Surface, levels: npt.NDArray[np.float64]) -> list[Band]:
     return surface.tin.contour_bands(levels)
 
 
@@ -197,7 +203,7 @@ def _nondegenerate(line: Line) -> bool:
     return bool(xy.shape[0] >= 2 and (xy != xy[0]).any())
 
 
-def _crs_member(crs: Any) -> dict[str, Any] | None:
+def _crs_member(crs: _crs.CrsLike) -> dict[str, Any] | None:
     c = _crs.as_crs(crs)
     if c == _crs.as_crs(_crs.WGS84):
         return None
@@ -311,7 +317,7 @@ def contours(
     return fc
 
 
-def write_geojson(obj: Any, path: str | os.PathLike[str]) -> None:
+def write_geojson(obj: dict[str, Any], path: str | os.PathLike[str]) -> None:
     """Write a GeoJSON object (dict) to ``path`` with orjson (fast for big collections).
 
     Written to a temporary file beside ``path`` and renamed, so readers never

@@ -16,7 +16,7 @@ pyproj and geographiclib are imported lazily, on first use.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, TypeAlias, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -41,7 +41,7 @@ __all__ = [
 
 #: An EPSG code (``32633``), an authority string (``"EPSG:32633"``, an OGC
 #: URN), WKT / PROJ text, or a ``pyproj.CRS``.
-CrsLike = Any
+CrsLike: TypeAlias = Union[int, str, "pyproj.CRS"]
 
 WGS84 = "EPSG:4326"
 

@@ -44,23 +44,27 @@ import math
 import os
 import tempfile
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any, Literal
+from typing import IO, TYPE_CHECKING, Literal
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import numpy.typing as npt
 
 from .atomic import atomic_output
+from . import crs as _crs
 from .errors import InputError, NoCrsError
+from .options import MeshFormat, values
 
 if TYPE_CHECKING:
+    import pyvista as pv
+
     from .surface import Surface
 
 __all__ = ["FORMATS", "PrecisionWarning", "chain_edges", "surface_boundaries", "write_mesh"]
 
-FORMATS: tuple[str, ...] = ("ply", "vtp", "stl", "obj", "landxml", "geojson")
+FORMATS: tuple[str, ...] = values(MeshFormat)
 _ALIASES = {"xml": "landxml", "json": "geojson"}
 _PYVISTA = ("ply", "vtp", "stl", "obj")
 _FLOAT32 = ("ply", "stl")
@@ -166,7 +170,7 @@ def chain_edges(edges: npt.ArrayLike) -> list[tuple[npt.NDArray[np.int64], bool]
 # ---------------------------------------------------------------------------
 
 
-def _polydata(surface: Surface, offset: Offset) -> tuple[Any, npt.NDArray[np.float64]]:
+def _polydata(surface: Surface, offset: Offset) -> tuple[pv.PolyData, npt.NDArray[np.float64]]:
     import pyvista as pv
 
     v, t, _ = _compact(surface)
@@ -244,7 +248,7 @@ def _coordinate_system(surface: Surface) -> str:
     return f"  <CoordinateSystem {' '.join(attrs)}/>\n"
 
 
-def _rows(template: str, rows: Iterator[tuple[Any, ...]] | list[tuple[Any, ...]]) -> str:
+def _rows(template: str, rows: Iterable[Sequence[object]]) -> str:
     return "".join([template.format(*r) for r in rows])
 
 
@@ -344,15 +348,13 @@ def write_landxml(
 # ---------------------------------------------------------------------------
 
 
-def write_geojson(surface: Surface, f: IO[bytes], crs: Any = None) -> None:
+def write_geojson(surface: Surface, f: IO[bytes], crs: _crs.CrsLike | None = None) -> None:
     """Stream the triangles as a GeoJSON FeatureCollection of Polygons with z.
 
     ``crs``: CRS of the output; default WGS84 lon/lat when the surface has
     a CRS (RFC 7946), else its planar coordinates.
     """
     import orjson
-
-    from . import crs as _crs
 
     v = np.asarray(surface.vertices, dtype=np.float64)
     tris = np.asarray(surface.triangles, dtype=np.int64).reshape(-1, 3)
@@ -399,7 +401,7 @@ def write_mesh(
     *,
     offset: Offset = None,
     name: str = "breakline",
-    crs: Any = None,
+    crs: _crs.CrsLike | None = None,
     timestamp: _dt.datetime | None = None,
 ) -> bytes | None:
     """Write the surface's TIN in ``format`` (see the module doc).

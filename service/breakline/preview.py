@@ -26,7 +26,7 @@ import math
 import os
 import struct
 import zlib
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypedDict, Unpack
 
 import numpy as np
 import numpy.typing as npt
@@ -37,7 +37,16 @@ from .errors import InputError
 if TYPE_CHECKING:
     from .surface import Surface
 
-__all__ = ["contour_levels", "encode_png", "hillshade", "lake_triangles", "layout", "render", "render_png"]
+__all__ = [
+    "RenderOptions",
+    "contour_levels",
+    "encode_png",
+    "hillshade",
+    "lake_triangles",
+    "layout",
+    "render",
+    "render_png",
+]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -389,12 +398,14 @@ def render(
         rgb[water] = _WATER
 
     # contours
+    levels: FloatArray | None
     levels, step, every = contour_levels(zmin, zmax) if interval is None else (None, float(interval), 5)
     if levels is None:
         if not interval or interval <= 0:
             raise InputError(f"interval must be > 0, got {interval!r}")
-        levels = np.arange(math.ceil(zmin / step), math.floor(zmax / step) + 1) * step
-    minor, major = [], []
+        levels = np.arange(math.ceil(zmin / step), math.floor(zmax / step) + 1, dtype=np.float64) * step
+    minor: list[FloatArray] = []
+    major: list[FloatArray] = []
     for level, lines in surface.tin.contours(levels):
         k = int(round(level / step)) if step else 0
         for coords, _closed in lines:
@@ -493,18 +504,28 @@ def encode_png(rgb: npt.NDArray[np.uint8]) -> bytes:
     )
 
 
+class RenderOptions(TypedDict, total=False):
+    """The keyword options of :func:`render` (see there), for :func:`render_png`."""
+
+    azimuth: float
+    altitude: float
+    z_factor: float
+    interval: float | None
+    margin: int
+
+
 def render_png(
     surface: Surface,
     path: str | os.PathLike[str] | None = None,
     size: tuple[int, int] = (1200, 900),
-    **options: float | None,
+    **options: Unpack[RenderOptions],
 ) -> bytes:
     """The preview as PNG bytes, also written to ``path`` if given.
 
     ``options`` are those of :func:`render` (``azimuth``, ``altitude``,
     ``z_factor``, ``interval``, ``margin``).
     """
-    png = encode_png(render(surface, size, **options))  # type: ignore[arg-type]
+    png = encode_png(render(surface, size, **options))
     if path is not None:
         write_bytes_atomic(path, png)
     return png

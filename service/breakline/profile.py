@@ -38,7 +38,8 @@ def _edge_crossings(
     t[ok] = (w[ok, 0] * e[ok, 1] - w[ok, 1] * e[ok, 0]) / den[ok]
     u[ok] = (w[ok, 0] * d[1] - w[ok, 1] * d[0]) / den[ok]
     hit = ok & (t > 0) & (t < 1) & (u >= 0) & (u <= 1)
-    return t[hit]
+    crossings: FloatArray = t[hit]
+    return crossings
 
 
 def profile(
@@ -73,7 +74,8 @@ def profile(
         raise InputError(f"profile spacing must be a positive number, got {spacing!r}")
     if crs is not None and surface.crs is None:
         raise NoCrsError()
-    work = pts if crs is None else _crs.transform_xy(pts, crs, surface.crs)
+    own = surface.crs
+    work = pts if crs is None or own is None else _crs.transform_xy(pts, crs, own)
     tris = surface.triangles
     vxy = np.ascontiguousarray(surface.vertices[:, :2])
     corner = vxy[tris] if tris.shape[0] else np.empty((0, 3, 2))
@@ -100,7 +102,7 @@ def profile(
     xy = np.concatenate(pieces)
     z = surface.elevations(xy, method=method)
 
-    out_xy = xy if crs is None else _crs.transform_xy(xy, surface.crs, crs)
+    out_xy = xy if crs is None or own is None else _crs.transform_xy(xy, own, crs)
     if crs is not None and _crs.is_geographic(_crs.as_crs(crs)):
         from geographiclib.geodesic import Geodesic
 

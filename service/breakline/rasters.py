@@ -43,10 +43,10 @@ from __future__ import annotations
 import math
 import os
 import secrets
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -57,7 +57,11 @@ from .errors import InputError, NoCrsError
 from .progress import ProgressHook, report
 
 if TYPE_CHECKING:
+    import pyproj
+    from rasterio.crs import CRS as RasterioCrs
+
     from .surface import Surface
+    from .tin import Tin
 
 __all__ = ["DEFAULT_SIZE", "Bounds", "GridSpec", "grid", "grid_spec", "surface_bounds", "write_geotiff"]
 
@@ -101,7 +105,7 @@ class GridSpec:
         return np.column_stack([xx.ravel(), yy.ravel()])
 
 
-def _finite_bounds(bounds: Any) -> Bounds:
+def _finite_bounds(bounds: Sequence[float]) -> Bounds:
     try:
         b = tuple(float(v) for v in bounds)
     except (TypeError, ValueError):
@@ -165,7 +169,7 @@ def grid_spec(
     return spec
 
 
-def _tin(surface: Surface) -> Any:
+def _tin(surface: Surface) -> Tin:
     if surface.triangles.shape[0] == 0:
         raise InputError("the surface has no triangles, so it has no raster")
     return surface.tin
@@ -190,21 +194,24 @@ def surface_bounds(surface: Surface, crs: _crs.CrsLike | None = None) -> Bounds:
     """
     _tin(surface)
     xy = _boundary_xy(surface)
-    if crs is not None and not _same_crs(surface, crs):
-        xy = _crs.transform_xy(xy, surface.crs, crs)
+    move = _reprojection(surface, crs)
+    if move is not None:
+        xy = _crs.transform_xy(xy, *move)
         xy = xy[np.isfinite(xy).all(axis=1)]
         if xy.shape[0] == 0:
-            raise InputError(f"the surface cannot be projected to {_crs.as_crs(crs).to_string()}")
+            raise InputError(f"the surface cannot be projected to {move[1].to_string()}")
     lo, hi = xy.min(axis=0), xy.max(axis=0)
     return (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
 
 
-def _same_crs(surface: Surface, crs: _crs.CrsLike | None) -> bool:
+def _reprojection(surface: Surface, crs: _crs.CrsLike | None) -> tuple[pyproj.CRS, pyproj.CRS] | None:
+    """(the surface's CRS, ``crs``) when ``crs`` is another CRS than the surface's, else None."""
     if crs is None:
-        return True
+        return None
     if surface.crs is None:
         raise NoCrsError()
-    return bool(_crs.as_crs(crs) == surface.crs)
+    target = _crs.as_crs(crs)
+    return None if target == surface.crs else (surface.crs, target)
 
 
 def _resolve(
@@ -225,13 +232,15 @@ Sampler = Callable[[tuple[int, int]], npt.NDArray[np.float32]]
 def _sampler(surface: Surface, spec: GridSpec, crs: _crs.CrsLike | None) -> Sampler:
     """rows (begin, end) -> float32 (end - begin, cols) pixels of ``spec``."""
     tin = _tin(surface)
-    if _same_crs(surface, crs):
+    move = _reprojection(surface, crs)
+    if move is None:
         return lambda rows: tin.rasterize(spec.transform, spec.shape, rows=rows)
     import pyproj
 
     # Pixel centres in the output CRS, taken back to the surface's CRS
     # and interpolated there: the surface is never resampled twice.
-    back = pyproj.Transformer.from_crs(_crs.as_crs(crs), surface.crs, always_xy=True)
+    source, target = move
+    back = pyproj.Transformer.from_crs(target, source, always_xy=True)
 
     def sample(rows: tuple[int, int]) -> npt.NDArray[np.float32]:
         w = spec.shape[1]
@@ -278,7 +287,7 @@ def grid(
     return _sampler(surface, spec, crs)((0, h)), spec.transform
 
 
-def _rio_crs(surface: Surface, crs: _crs.CrsLike | None) -> Any:
+def _rio_crs(surface: Surface, crs: _crs.CrsLike | None) -> RasterioCrs | None:
     from rasterio.crs import CRS
 
     target = _crs.as_crs(crs) if crs is not None else surface.crs
@@ -331,7 +340,7 @@ def write_geotiff(
     step = _TILE * max(1, _WINDOW_BYTES // (_TILE * w * 4))
     windows = [(r, min(h, r + step)) for r in range(0, h, step)]
     out = Path(path)
-    profile: dict[str, Any] = {
+    profile: dict[str, object] = {
         "driver": "GTiff",
         "width": w,
         "height": h,

@@ -14,7 +14,7 @@ equals ``interpolate_linear`` at its centre, cast to float32.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -136,7 +136,7 @@ class Tin:
 
     def rasterize(
         self,
-        transform: Sequence[float],
+        transform: Iterable[float],
         shape: tuple[int, int],
         rows: tuple[int, int] | None = None,
         threads: int = 0,
