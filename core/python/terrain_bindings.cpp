@@ -84,8 +84,9 @@ nb::object interpolate_natural_neighbor(const TinIndex& tin, ValuesIn z, PointsI
   return nb::make_tuple(values_out, counts);
 }
 
-blpy::Table<float> rasterize(const TinIndex& tin, ValuesIn z, double x0, double y_top, double dx,
-                     double dy, int width, int height, int row_begin, int row_end, int threads) {
+blpy::Table<float> rasterize(const TinIndex& tin, ValuesIn z, double x0, double y_top,
+                             double dx, double dy, int width, int height, int row_begin,
+                             int row_end, int threads) {
   const blcore::RasterGrid grid{x0, y_top, dx, dy, width, height};
   std::vector<float> out;
   {
@@ -96,8 +97,9 @@ blpy::Table<float> rasterize(const TinIndex& tin, ValuesIn z, double x0, double 
                            static_cast<size_t>(width));
 }
 
-// Per level: (polylines, closed flags).
-using LevelLines = nb::typed<nb::tuple, nb::typed<nb::list, blpy::Table<double>>, nb::typed<nb::list, bool>>;
+// One level's lines: (polylines, closed flags).
+using LevelLines =
+    nb::typed<nb::tuple, nb::typed<nb::list, blpy::Table<double>>, nb::typed<nb::list, bool>>;
 
 nb::typed<nb::list, LevelLines> contours(const TinIndex& tin, ValuesIn z, ValuesIn levels) {
   std::vector<std::vector<blcore::Polyline>> lines;

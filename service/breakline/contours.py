@@ -96,7 +96,7 @@ def contour_levels(zmin: float, zmax: float, interval: float, base: float = 0.0)
     A level at ``zmin`` is left out: nothing is below it, so it has no line.
 
     Raises:
-        ValueError: interval not > 0, or more than :data:`MAX_LEVELS` levels.
+        InputError: interval not > 0, or more than :data:`MAX_LEVELS` levels.
     """
     step = _positive(interval, "interval")
     if not (math.isfinite(base) and math.isfinite(zmin) and math.isfinite(zmax)):
@@ -247,8 +247,9 @@ def contours(
     Features are ordered by level (ascending), then as traced.
 
     Raises:
-        InputError: the surface has no triangles.
-        ValueError: bad interval / levels / index_every / method.
+        InputError: the surface has no triangles; bad interval / levels /
+            index_every / method; ``crs`` for a surface without one
+            (:class:`~breakline.errors.NoCrsError`).
     """
     if method not in ("tin", "raster"):
         raise InputError(f"unknown contour method {method!r}; use 'tin' or 'raster'")

@@ -136,7 +136,7 @@ def grid_spec(
         snap: with a resolution, snap ``bounds`` outward to its multiples.
 
     Raises:
-        ValueError: both or invalid resolution / shape, a zero extent
+        InputError: both or invalid resolution / shape, a zero extent
             without a resolution, or a grid over 2**31 - 1 pixels a side.
     """
     xmin, ymin, xmax, ymax = _finite_bounds(bounds)
@@ -277,8 +277,9 @@ def grid(
         (float32 (rows, cols) array, NaN outside the surface; its transform).
 
     Raises:
-        InputError: the surface has no triangles.
-        ValueError: bad grid parameters, or over :data:`MAX_GRID_PIXELS`.
+        InputError: the surface has no triangles, bad grid parameters, a
+            grid over :data:`MAX_GRID_PIXELS`, or ``crs`` for a surface
+            without one (:class:`~breakline.errors.NoCrsError`).
     """
     spec = _resolve(surface, resolution, shape, bounds, crs)
     h, w = spec.shape
@@ -326,8 +327,9 @@ def write_geotiff(
         the grid written.
 
     Raises:
-        InputError: the surface has no triangles.
-        ValueError: bad grid parameters.
+        InputError: the surface has no triangles, bad grid parameters, or
+            ``crs`` for a surface without one
+            (:class:`~breakline.errors.NoCrsError`).
         OSError: the file cannot be written (rasterio's errors are OSErrors).
     """
     import rasterio
