@@ -53,8 +53,6 @@ above it.
 
 from __future__ import annotations
 
-from .atomic import write_bytes_atomic
-
 import math
 import os
 from collections.abc import Sequence
@@ -64,10 +62,12 @@ import numpy as np
 import numpy.typing as npt
 
 from . import crs as _crs
-from .errors import InputError
+from .atomic import write_bytes_atomic
+from .errors import InputError, NoCrsError
 
 if TYPE_CHECKING:
     from .surface import Surface
+    from .tin import Band
 
 __all__ = ["MAX_LEVELS", "contour_levels", "contours", "write_geojson"]
 
@@ -77,10 +77,10 @@ MAX_LEVELS = 100_000
 Line = tuple[npt.NDArray[np.float64], bool]
 
 
-def _positive(value: Any, name: str) -> float:
+def _positive(value: float, name: str) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        raise InputError(f"{name} must be a finite number > 0, got {value!r}")
     return v
 
 
@@ -96,15 +96,15 @@ def contour_levels(zmin: float, zmax: float, interval: float, base: float = 0.0)
     A level at ``zmin`` is left out: nothing is below it, so it has no line.
 
     Raises:
-        ValueError: interval not > 0, or more than :data:`MAX_LEVELS` levels.
+        InputError: interval not > 0, or more than :data:`MAX_LEVELS` levels.
     """
     step = _positive(interval, "interval")
     if not (math.isfinite(base) and math.isfinite(zmin) and math.isfinite(zmax)):
-        raise ValueError(f"base and the z range must be finite, got {base!r}, {zmin!r}..{zmax!r}")
+        raise InputError(f"base and the z range must be finite, got {base!r}, {zmin!r}..{zmax!r}")
     k0 = math.floor((zmin - base) / step)
     k1 = math.floor((zmax - base) / step)
     if k1 - k0 > MAX_LEVELS:
-        raise ValueError(
+        raise InputError(
             f"interval {interval!r} gives {k1 - k0} levels over z {zmin:g}..{zmax:g}; at most {MAX_LEVELS}"
         )
     lv = np.array([_tidy(base + k * step) for k in range(k0, k1 + 1)], dtype=np.float64)
@@ -115,9 +115,9 @@ def _is_index(levels: npt.NDArray[np.float64], interval: float | None, base: flo
     if every is None:
         return [False] * levels.size
     if isinstance(every, bool) or int(every) != every or every < 1:
-        raise ValueError(f"index_every must be an integer >= 1, got {every!r}")
+        raise InputError(f"index_every must be an integer >= 1, got {every!r}")
     if interval is None:
-        raise ValueError("index_every needs the interval the index contours are counted in")
+        raise InputError("index_every needs the interval the index contours are counted in")
     k = (levels - base) / interval
     kr = np.round(k)
     on_step = np.abs(k - kr) <= 1e-9 * np.maximum(1.0, np.abs(k))
@@ -128,10 +128,15 @@ def _tin_lines(surface: Surface, levels: npt.NDArray[np.float64]) -> list[list[L
     return [lines for _, lines in surface.tin.contours(levels)]
 
 
-def _raster_lines(surface: Surface, levels: npt.NDArray[np.float64], **grid: Any) -> list[list[Line]]:
+def _raster_lines(
+    surface: Surface,
+    levels: npt.NDArray[np.float64],
+    resolution: float | None,
+    shape: tuple[int, int] | None,
+) -> list[list[Line]]:
     from skimage.measure import find_contours
 
-    img, t = surface.grid(**grid)
+    img, t = surface.grid(resolution=resolution, shape=shape)
     out: list[list[Line]] = []
     for h in levels:
         lines: list[Line] = []
@@ -145,7 +150,7 @@ def _raster_lines(surface: Surface, levels: npt.NDArray[np.float64], **grid: Any
     return out
 
 
-def _tin_bands(surface: Surface, levels: npt.NDArray[np.float64]) -> list[list[list[npt.NDArray[np.float64]]]]:
+def _tin_bands(surface: Surface, levels: npt.NDArray[np.float64]) -> list[Band]:
     return surface.tin.contour_bands(levels)
 
 
@@ -158,7 +163,7 @@ def _band_features(
     rings = [r for band in bands for poly in band for r in poly]
     if crs is not None and rings and not (surface.crs is not None and _crs.as_crs(crs) == surface.crs):
         if surface.crs is None:
-            raise ValueError("this surface has no CRS, so crs= cannot be used")
+            raise NoCrsError()
         split = np.cumsum([r.shape[0] for r in rings])[:-1]
         moved = iter(np.split(_crs.transform_xy(np.concatenate(rings), surface.crs, crs), split))
         bands = [[[next(moved) for _ in poly] for poly in band] for band in bands]
@@ -198,7 +203,7 @@ def _nondegenerate(line: Line) -> bool:
     return bool(xy.shape[0] >= 2 and (xy != xy[0]).any())
 
 
-def _crs_member(crs: Any) -> dict[str, Any] | None:
+def _crs_member(crs: _crs.CrsLike) -> dict[str, Any] | None:
     c = _crs.as_crs(crs)
     if c == _crs.as_crs(_crs.WGS84):
         return None
@@ -242,31 +247,32 @@ def contours(
     Features are ordered by level (ascending), then as traced.
 
     Raises:
-        InputError: the surface has no triangles.
-        ValueError: bad interval / levels / index_every / method.
+        InputError: the surface has no triangles; bad interval / levels /
+            index_every / method; ``crs`` for a surface without one
+            (:class:`~breakline.errors.NoCrsError`).
     """
     if method not in ("tin", "raster"):
-        raise ValueError(f"unknown contour method {method!r}; use 'tin' or 'raster'")
+        raise InputError(f"unknown contour method {method!r}; use 'tin' or 'raster'")
     if method == "tin" and (resolution is not None or shape is not None):
-        raise ValueError("resolution and shape apply to method='raster' only")
+        raise InputError("resolution and shape apply to method='raster' only")
     if filled and method != "tin":
-        raise ValueError("filled bands are computed on the TIN only; use method='tin'")
+        raise InputError("filled bands are computed on the TIN only; use method='tin'")
     if filled and index_every is not None:
-        raise ValueError("index_every applies to contour lines, not to filled bands")
+        raise InputError("index_every applies to contour lines, not to filled bands")
     if surface.triangles.shape[0] == 0:
         raise InputError("the surface has no triangles, so it has no contours")
     base = float(base)
     if levels is not None:
         lv = np.unique(np.asarray(levels, dtype=np.float64).ravel())
         if not np.isfinite(lv).all():
-            raise ValueError("levels must be finite numbers")
+            raise InputError("levels must be finite numbers")
         step = _positive(interval, "interval") if interval is not None else None
     elif interval is not None:
         z = surface.tin.z[surface.triangles]
         step = _positive(interval, "interval")
         lv = contour_levels(float(z.min()), float(z.max()), step, base)
     else:
-        raise ValueError("give an interval or levels")
+        raise InputError("give an interval or levels")
     if filled:
         fc_bands: dict[str, Any] = {"type": "FeatureCollection", "features": _band_features(surface, lv, crs)}
         out_crs = crs if crs is not None else surface.crs
@@ -286,7 +292,7 @@ def contours(
     coords = [ln[0] for _, ln in kept]
     if crs is not None and coords and not (surface.crs is not None and _crs.as_crs(crs) == surface.crs):
         if surface.crs is None:
-            raise ValueError("this surface has no CRS, so crs= cannot be used")
+            raise NoCrsError()
         # one transformation for all lines, split back afterwards
         split = np.cumsum([c.shape[0] for c in coords])[:-1]
         coords = np.split(_crs.transform_xy(np.concatenate(coords), surface.crs, crs), split)
@@ -312,7 +318,7 @@ def contours(
     return fc
 
 
-def write_geojson(obj: Any, path: str | os.PathLike[str]) -> None:
+def write_geojson(obj: dict[str, Any], path: str | os.PathLike[str]) -> None:
     """Write a GeoJSON object (dict) to ``path`` with orjson (fast for big collections).
 
     Written to a temporary file beside ``path`` and renamed, so readers never

@@ -38,28 +38,33 @@ above) and only the vertices they use, renumbered in their order in
 
 from __future__ import annotations
 
-from .atomic import atomic_output
-
 import datetime as _dt
 import io
 import math
 import os
 import tempfile
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any, Literal
+from typing import IO, TYPE_CHECKING, Literal
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import numpy.typing as npt
 
+from .atomic import atomic_output
+from . import crs as _crs
+from .errors import InputError, NoCrsError
+from .options import MeshFormat, values
+
 if TYPE_CHECKING:
+    import pyvista as pv
+
     from .surface import Surface
 
 __all__ = ["FORMATS", "PrecisionWarning", "chain_edges", "surface_boundaries", "write_mesh"]
 
-FORMATS: tuple[str, ...] = ("ply", "vtp", "stl", "obj", "landxml", "geojson")
+FORMATS: tuple[str, ...] = values(MeshFormat)
 _ALIASES = {"xml": "landxml", "json": "geojson"}
 _PYVISTA = ("ply", "vtp", "stl", "obj")
 _FLOAT32 = ("ply", "stl")
@@ -94,7 +99,7 @@ def _offset(vertices: npt.NDArray[np.float64], offset: Offset) -> npt.NDArray[np
         return np.zeros(3)
     if isinstance(offset, str):
         if offset != "auto":
-            raise ValueError(f"offset must be 'auto', an (x, y, z) triple or None, got {offset!r}")
+            raise InputError(f"offset must be 'auto', an (x, y, z) triple or None, got {offset!r}")
         if vertices.shape[0] == 0:
             return np.zeros(3)
         # the lower-left corner of the bounding box, rounded down to 1000 units
@@ -102,7 +107,7 @@ def _offset(vertices: npt.NDArray[np.float64], offset: Offset) -> npt.NDArray[np
         return np.array([math.floor(lo[0] / 1000) * 1000, math.floor(lo[1] / 1000) * 1000, 0.0])
     o = np.asarray(offset, dtype=np.float64).ravel()
     if o.shape != (3,) or not np.isfinite(o).all():
-        raise ValueError(f"offset must be a finite (x, y, z) triple, got {offset!r}")
+        raise InputError(f"offset must be a finite (x, y, z) triple, got {offset!r}")
     return o
 
 
@@ -165,7 +170,7 @@ def chain_edges(edges: npt.ArrayLike) -> list[tuple[npt.NDArray[np.int64], bool]
 # ---------------------------------------------------------------------------
 
 
-def _polydata(surface: Surface, offset: Offset) -> tuple[Any, npt.NDArray[np.float64]]:
+def _polydata(surface: Surface, offset: Offset) -> tuple[pv.PolyData, npt.NDArray[np.float64]]:
     import pyvista as pv
 
     v, t, _ = _compact(surface)
@@ -243,7 +248,7 @@ def _coordinate_system(surface: Surface) -> str:
     return f"  <CoordinateSystem {' '.join(attrs)}/>\n"
 
 
-def _rows(template: str, rows: Iterator[tuple[Any, ...]] | list[tuple[Any, ...]]) -> str:
+def _rows(template: str, rows: Iterable[Sequence[object]]) -> str:
     return "".join([template.format(*r) for r in rows])
 
 
@@ -343,7 +348,7 @@ def write_landxml(
 # ---------------------------------------------------------------------------
 
 
-def write_geojson(surface: Surface, f: IO[bytes], crs: Any = None) -> None:
+def write_geojson(surface: Surface, f: IO[bytes], crs: _crs.CrsLike | None = None) -> None:
     """Stream the triangles as a GeoJSON FeatureCollection of Polygons with z.
 
     ``crs``: CRS of the output; default WGS84 lon/lat when the surface has
@@ -351,14 +356,12 @@ def write_geojson(surface: Surface, f: IO[bytes], crs: Any = None) -> None:
     """
     import orjson
 
-    from . import crs as _crs
-
     v = np.asarray(surface.vertices, dtype=np.float64)
     tris = np.asarray(surface.triangles, dtype=np.int64).reshape(-1, 3)
     target = crs if crs is not None else (_crs.WGS84 if surface.crs is not None else None)
     if target is not None:
         if surface.crs is None:
-            raise ValueError("this surface has no CRS, so crs= cannot be used")
+            raise NoCrsError()
         used = np.unique(tris)
         out = v.copy()
         out[used] = _crs.transform_xy(v[used], surface.crs, target)
@@ -398,7 +401,7 @@ def write_mesh(
     *,
     offset: Offset = None,
     name: str = "breakline",
-    crs: Any = None,
+    crs: _crs.CrsLike | None = None,
     timestamp: _dt.datetime | None = None,
 ) -> bytes | None:
     """Write the surface's TIN in ``format`` (see the module doc).
@@ -422,9 +425,9 @@ def write_mesh(
     fmt = str(format).lower().lstrip(".")
     fmt = _ALIASES.get(fmt, fmt)
     if fmt not in FORMATS:
-        raise ValueError(f"unknown mesh format {format!r}; supported: {', '.join(FORMATS)}")
+        raise InputError(f"unknown mesh format {format!r}; supported: {', '.join(FORMATS)}")
     if offset is not None and fmt not in _PYVISTA:
-        raise ValueError(f"offset is not supported for {fmt}")
+        raise InputError(f"offset is not supported for {fmt}")
     out = None if path is None else Path(path)
     if fmt in _PYVISTA:
         return _write_pyvista(surface, fmt, out, offset)

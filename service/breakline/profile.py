@@ -9,29 +9,19 @@ reproduces the TIN along the line (kinks included), whatever the spacing.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from . import crs as _crs
-from .errors import InputError
+from .errors import InputError, NoCrsError
+from .validation import finite, xy_array
 
 if TYPE_CHECKING:
     from .surface import Surface
 
 FloatArray = npt.NDArray[np.float64]
-
-
-def _line(line: npt.ArrayLike) -> FloatArray:
-    pts = np.asarray(line, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] < 2 or pts.shape[0] < 2:
-        raise InputError(f"a profile line needs (k >= 2, 2) coordinates, got shape {pts.shape}")
-    bad = np.flatnonzero(~np.isfinite(pts[:, :2]).all(axis=1))
-    if bad.size:
-        i = int(bad[0])
-        raise InputError(f"profile line coordinate {i} is not finite: {pts[i, :2].tolist()}")
-    return np.ascontiguousarray(pts[:, :2])
 
 
 def _edge_crossings(
@@ -48,7 +38,8 @@ def _edge_crossings(
     t[ok] = (w[ok, 0] * e[ok, 1] - w[ok, 1] * e[ok, 0]) / den[ok]
     u[ok] = (w[ok, 0] * d[1] - w[ok, 1] * d[0]) / den[ok]
     hit = ok & (t > 0) & (t < 1) & (u >= 0) & (u <= 1)
-    return t[hit]
+    crossings: FloatArray = t[hit]
+    return crossings
 
 
 def profile(
@@ -57,7 +48,7 @@ def profile(
     spacing: float | None = None,
     crs: _crs.CrsLike | None = None,
     method: str = "linear",
-) -> dict[str, Any]:
+) -> dict[str, FloatArray]:
     """Distance along ``line``, x, y and z of the surface (see module docstring).
 
     Args:
@@ -78,10 +69,13 @@ def profile(
         InputError: fewer than two vertices, a non-finite coordinate (named
             by index), or a spacing that is not a positive number.
     """
-    pts = _line(line)
+    pts = finite(xy_array(line, "profile line", min_rows=2, rows="k"), "profile line")
     if spacing is not None and not (np.isfinite(spacing) and spacing > 0):
         raise InputError(f"profile spacing must be a positive number, got {spacing!r}")
-    work = pts if crs is None else _crs.transform_xy(pts, crs, surface.crs)
+    if crs is not None and surface.crs is None:
+        raise NoCrsError()
+    own = surface.crs
+    work = pts if crs is None or own is None else _crs.transform_xy(pts, crs, own)
     tris = surface.triangles
     vxy = np.ascontiguousarray(surface.vertices[:, :2])
     corner = vxy[tris] if tris.shape[0] else np.empty((0, 3, 2))
@@ -108,7 +102,7 @@ def profile(
     xy = np.concatenate(pieces)
     z = surface.elevations(xy, method=method)
 
-    out_xy = xy if crs is None else _crs.transform_xy(xy, surface.crs, crs)
+    out_xy = xy if crs is None or own is None else _crs.transform_xy(xy, own, crs)
     if crs is not None and _crs.is_geographic(_crs.as_crs(crs)):
         from geographiclib.geodesic import Geodesic
 

@@ -43,21 +43,25 @@ from __future__ import annotations
 import math
 import os
 import secrets
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 from affine import Affine
 
 from . import crs as _crs
-from .errors import InputError
+from .errors import InputError, NoCrsError
 from .progress import ProgressHook, report
 
 if TYPE_CHECKING:
+    import pyproj
+    from rasterio.crs import CRS as RasterioCrs
+
     from .surface import Surface
+    from .tin import Tin
 
 __all__ = ["DEFAULT_SIZE", "Bounds", "GridSpec", "grid", "grid_spec", "surface_bounds", "write_geotiff"]
 
@@ -101,13 +105,13 @@ class GridSpec:
         return np.column_stack([xx.ravel(), yy.ravel()])
 
 
-def _finite_bounds(bounds: Any) -> Bounds:
+def _finite_bounds(bounds: Sequence[float]) -> Bounds:
     try:
         b = tuple(float(v) for v in bounds)
     except (TypeError, ValueError):
-        raise ValueError(f"bounds must be (xmin, ymin, xmax, ymax), got {bounds!r}") from None
+        raise InputError(f"bounds must be (xmin, ymin, xmax, ymax), got {bounds!r}") from None
     if len(b) != 4 or not all(math.isfinite(v) for v in b) or b[0] > b[2] or b[1] > b[3]:
-        raise ValueError(f"bounds must be finite (xmin, ymin, xmax, ymax) with min <= max, got {bounds!r}")
+        raise InputError(f"bounds must be finite (xmin, ymin, xmax, ymax) with min <= max, got {bounds!r}")
     return (b[0], b[1], b[2], b[3])
 
 
@@ -132,40 +136,40 @@ def grid_spec(
         snap: with a resolution, snap ``bounds`` outward to its multiples.
 
     Raises:
-        ValueError: both or invalid resolution / shape, a zero extent
+        InputError: both or invalid resolution / shape, a zero extent
             without a resolution, or a grid over 2**31 - 1 pixels a side.
     """
     xmin, ymin, xmax, ymax = _finite_bounds(bounds)
     if resolution is not None and shape is not None:
-        raise ValueError("give a resolution or a shape, not both")
+        raise InputError("give a resolution or a shape, not both")
     dx, dy = xmax - xmin, ymax - ymin
     if shape is not None:
         h, w = (int(v) for v in shape)
         if h < 1 or w < 1:
-            raise ValueError(f"shape must be (rows, cols) >= 1, got {shape!r}")
+            raise InputError(f"shape must be (rows, cols) >= 1, got {shape!r}")
         if not (dx > 0 and dy > 0):
-            raise ValueError(f"bounds {bounds!r} have zero extent; give a resolution")
+            raise InputError(f"bounds {bounds!r} have zero extent; give a resolution")
         spec = GridSpec(Affine(dx / w, 0.0, xmin, 0.0, -dy / h, ymax), (h, w))
     else:
         if resolution is None:
             if not max(dx, dy) > 0:
-                raise ValueError(f"bounds {bounds!r} have zero extent; give a resolution")
+                raise InputError(f"bounds {bounds!r} have zero extent; give a resolution")
             res, snap = max(dx, dy) / DEFAULT_SIZE, False
         else:
             res = float(resolution)
             if not (math.isfinite(res) and res > 0):
-                raise ValueError(f"resolution must be a finite number > 0, got {resolution!r}")
+                raise InputError(f"resolution must be a finite number > 0, got {resolution!r}")
         if snap:
             xmin, ymax = math.floor(xmin / res) * res, math.ceil(ymax / res) * res
             xmax, ymin = math.ceil(xmax / res) * res, math.floor(ymin / res) * res
         w, h = _pixels(xmax - xmin, res), _pixels(ymax - ymin, res)
         spec = GridSpec(Affine(res, 0.0, xmin, 0.0, -res, ymax), (h, w))
     if max(spec.shape) > 2**31 - 1:
-        raise ValueError(f"a grid of {spec.shape[0]} x {spec.shape[1]} pixels is too large")
+        raise InputError(f"a grid of {spec.shape[0]} x {spec.shape[1]} pixels is too large")
     return spec
 
 
-def _tin(surface: Surface) -> Any:
+def _tin(surface: Surface) -> Tin:
     if surface.triangles.shape[0] == 0:
         raise InputError("the surface has no triangles, so it has no raster")
     return surface.tin
@@ -190,21 +194,24 @@ def surface_bounds(surface: Surface, crs: _crs.CrsLike | None = None) -> Bounds:
     """
     _tin(surface)
     xy = _boundary_xy(surface)
-    if crs is not None and not _same_crs(surface, crs):
-        xy = _crs.transform_xy(xy, surface.crs, crs)
+    move = _reprojection(surface, crs)
+    if move is not None:
+        xy = _crs.transform_xy(xy, *move)
         xy = xy[np.isfinite(xy).all(axis=1)]
         if xy.shape[0] == 0:
-            raise InputError(f"the surface cannot be projected to {_crs.as_crs(crs).to_string()}")
+            raise InputError(f"the surface cannot be projected to {move[1].to_string()}")
     lo, hi = xy.min(axis=0), xy.max(axis=0)
     return (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
 
 
-def _same_crs(surface: Surface, crs: _crs.CrsLike | None) -> bool:
+def _reprojection(surface: Surface, crs: _crs.CrsLike | None) -> tuple[pyproj.CRS, pyproj.CRS] | None:
+    """(the surface's CRS, ``crs``) when ``crs`` is another CRS than the surface's, else None."""
     if crs is None:
-        return True
+        return None
     if surface.crs is None:
-        raise ValueError("this surface has no CRS, so crs= cannot be used")
-    return bool(_crs.as_crs(crs) == surface.crs)
+        raise NoCrsError()
+    target = _crs.as_crs(crs)
+    return None if target == surface.crs else (surface.crs, target)
 
 
 def _resolve(
@@ -225,13 +232,15 @@ Sampler = Callable[[tuple[int, int]], npt.NDArray[np.float32]]
 def _sampler(surface: Surface, spec: GridSpec, crs: _crs.CrsLike | None) -> Sampler:
     """rows (begin, end) -> float32 (end - begin, cols) pixels of ``spec``."""
     tin = _tin(surface)
-    if _same_crs(surface, crs):
+    move = _reprojection(surface, crs)
+    if move is None:
         return lambda rows: tin.rasterize(spec.transform, spec.shape, rows=rows)
     import pyproj
 
     # Pixel centres in the output CRS, taken back to the surface's CRS
     # and interpolated there: the surface is never resampled twice.
-    back = pyproj.Transformer.from_crs(_crs.as_crs(crs), surface.crs, always_xy=True)
+    source, target = move
+    back = pyproj.Transformer.from_crs(target, source, always_xy=True)
 
     def sample(rows: tuple[int, int]) -> npt.NDArray[np.float32]:
         w = spec.shape[1]
@@ -268,17 +277,18 @@ def grid(
         (float32 (rows, cols) array, NaN outside the surface; its transform).
 
     Raises:
-        InputError: the surface has no triangles.
-        ValueError: bad grid parameters, or over :data:`MAX_GRID_PIXELS`.
+        InputError: the surface has no triangles, bad grid parameters, a
+            grid over :data:`MAX_GRID_PIXELS`, or ``crs`` for a surface
+            without one (:class:`~breakline.errors.NoCrsError`).
     """
     spec = _resolve(surface, resolution, shape, bounds, crs)
     h, w = spec.shape
     if h * w > MAX_GRID_PIXELS:
-        raise ValueError(f"a {h} x {w} grid is too large for memory; write it with to_geotiff")
+        raise InputError(f"a {h} x {w} grid is too large for memory; write it with to_geotiff")
     return _sampler(surface, spec, crs)((0, h)), spec.transform
 
 
-def _rio_crs(surface: Surface, crs: _crs.CrsLike | None) -> Any:
+def _rio_crs(surface: Surface, crs: _crs.CrsLike | None) -> RasterioCrs | None:
     from rasterio.crs import CRS
 
     target = _crs.as_crs(crs) if crs is not None else surface.crs
@@ -317,8 +327,9 @@ def write_geotiff(
         the grid written.
 
     Raises:
-        InputError: the surface has no triangles.
-        ValueError: bad grid parameters.
+        InputError: the surface has no triangles, bad grid parameters, or
+            ``crs`` for a surface without one
+            (:class:`~breakline.errors.NoCrsError`).
         OSError: the file cannot be written (rasterio's errors are OSErrors).
     """
     import rasterio
@@ -331,7 +342,7 @@ def write_geotiff(
     step = _TILE * max(1, _WINDOW_BYTES // (_TILE * w * 4))
     windows = [(r, min(h, r + step)) for r in range(0, h, step)]
     out = Path(path)
-    profile: dict[str, Any] = {
+    profile: dict[str, object] = {
         "driver": "GTiff",
         "width": w,
         "height": h,
