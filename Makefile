@@ -15,7 +15,7 @@ PIPFLAGS ?=
 # package can be built with --no-build-isolation into the persistent build
 # dir build/{wheel_tag} (incremental rebuilds; an isolated build env would
 # change paths on every build and force full reconfigures).
-BUILD_REQS := "scikit-build-core>=0.11" "nanobind>=2.4" "cmake>=3.26" "ninja>=1.11"
+BUILD_REQS := "scikit-build-core>=0.11" "nanobind==3.1.0" "cmake>=3.26" "ninja>=1.11"
 
 # Prefer the venv's cmake/ninja/ctest over anything on the system.
 export PATH := $(abspath $(VENV))/bin:$(PATH)

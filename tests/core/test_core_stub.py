@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
-CHECKED_IN = Path(__file__).resolve().parents[1] / "service" / "breakline" / "_core.pyi"
+CHECKED_IN = Path(__file__).resolve().parents[2] / "service" / "breakline" / "_core.pyi"
 
 
 def _installed_stub() -> Path:
