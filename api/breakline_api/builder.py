@@ -1,7 +1,7 @@
-"""Between HTTP bodies and :mod:`breakline`: parse, check limits, build, summarise.
+"""From a GeoJSON body to a :class:`breakline.Surface` and the summary its record stores.
 
-Blocking functions (JSON parsing of large bodies, triangulation): call them
-from a worker thread (``run_in_threadpool``), never on the event loop.
+Blocking functions (triangulation): call them from a worker thread
+(``run_in_threadpool``), never on the event loop.
 """
 
 from __future__ import annotations
@@ -9,51 +9,24 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import functools
-import json
-from datetime import UTC, datetime
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-import orjson
+import pyproj
+from breakline import Surface
 
-from .errors import Problem, client_errors
+from .errors import Problem
+from .http import parse_json
 
 __all__ = [
     "build_surface",
     "count_positions",
     "crs_string",
-    "parse_json",
-    "rfc3339_now",
+    "give_back_free_memory",
+    "rebuild",
     "summary",
 ]
-
-
-def parse_json(body: bytes, what: str = "request body") -> Any:
-    """JSON from bytes; 400 problem naming line and column if it is not JSON.
-
-    orjson first (fast); if it refuses, the stdlib parser, which also takes
-    ``NaN``/``Infinity`` tokens, so that non-finite coordinates are reported
-    by the GeoJSON reader with their feature and coordinate index.
-    """
-    if not body.strip():
-        raise Problem(400, "invalid-json", f"{what} is empty; expected a JSON document", title="Invalid JSON")
-    try:
-        return orjson.loads(body)
-    except orjson.JSONDecodeError:
-        pass
-    try:
-        return json.loads(body)
-    except UnicodeDecodeError as exc:
-        raise Problem(400, "invalid-json", f"{what} is not UTF-8: {exc}", title="Invalid JSON") from None
-    except json.JSONDecodeError as exc:
-        raise Problem(
-            400,
-            "invalid-json",
-            f"{what} is not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno} (byte {exc.pos})",
-            title="Invalid JSON",
-        ) from None
-    except RecursionError:
-        raise Problem(400, "invalid-json", f"{what} is nested too deeply", title="Invalid JSON") from None
 
 
 def count_positions(obj: Any) -> int:
@@ -90,30 +63,35 @@ def count_positions(obj: Any) -> int:
     return n
 
 
-def build_surface(obj: Any, options: dict[str, Any]) -> Any:
-    """``Surface.from_geojson`` with the stored options (``crs`` + build options)."""
-    from breakline import Surface
+def check_geojson_object(obj: Any) -> dict[str, Any]:
+    """``obj`` (a parsed body) if it is a JSON object; else the 422 problem."""
+    if not isinstance(obj, dict):
+        raise Problem(
+            422,
+            "invalid-geojson",
+            f"request body: expected a GeoJSON FeatureCollection object, got a JSON {type(obj).__name__}",
+            title="Invalid GeoJSON",
+        )
+    return obj
 
+
+def build_surface(obj: Any, options: dict[str, Any]) -> Surface:
+    """``Surface.from_geojson`` with the stored options (``crs`` + build options)."""
     opts = dict(options)
     crs = opts.pop("crs", None)
-    with client_errors():
-        if not isinstance(obj, dict):
-            raise Problem(
-                422,
-                "invalid-geojson",
-                f"request body: expected a GeoJSON FeatureCollection object, got a JSON {type(obj).__name__}",
-                title="Invalid GeoJSON",
-            )
-        return Surface.from_geojson(obj, crs=crs, **opts)
+    return Surface.from_geojson(check_geojson_object(obj), crs=crs, **opts)
 
 
 @functools.cache
-def _malloc_trim() -> Any:
+def _malloc_trim() -> Callable[[int], int] | None:
     name = ctypes.util.find_library("c")
+    if not name:
+        return None
     try:
-        return ctypes.CDLL(name).malloc_trim if name else None
+        trim: Callable[[int], int] = ctypes.CDLL(name).malloc_trim
     except (OSError, AttributeError):  # not glibc
         return None
+    return trim
 
 
 def give_back_free_memory() -> None:
@@ -129,12 +107,12 @@ def give_back_free_memory() -> None:
         trim(0)
 
 
-def rebuild(source: bytes, options: dict[str, Any]) -> Any:
+def rebuild(source: bytes, options: dict[str, Any]) -> Surface:
     """Store builder: the surface from its stored request body and options."""
     return build_surface(parse_json(source), options)
 
 
-def crs_string(crs: Any) -> str | None:
+def crs_string(crs: pyproj.CRS | None) -> str | None:
     """``"EPSG:n"`` when the CRS is an EPSG one, else its WKT2; None for no CRS."""
     if crs is None:
         return None
@@ -144,11 +122,7 @@ def crs_string(crs: Any) -> str | None:
     return str(crs.to_wkt())
 
 
-def rfc3339_now() -> str:
-    return datetime.now(UTC).isoformat(timespec="microseconds").replace("+00:00", "Z")
-
-
-def summary(surface: Any) -> dict[str, Any]:
+def summary(surface: Surface) -> dict[str, Any]:
     """Counts, bbox and z range of a surface (of the vertices its triangles use)."""
     tris = np.asarray(surface.triangles)
     bbox = z_range = None

@@ -1,7 +1,9 @@
 """``breakline serve``: run the HTTP API with uvicorn.
 
-:func:`serve_main` is the entry point; :func:`add_serve_parser` adds the
-same options to another parser (the ``breakline`` CLI's subcommands).
+:func:`register` adds the ``serve`` command to the ``breakline`` CLI: this
+package registers it in the ``breakline.commands`` entry-point group, so
+the ``breakline`` package finds it without importing this one.
+:func:`serve_main` runs it on its own (``python -m breakline_api.cli``).
 Settings come from the ``BREAKLINE_*`` environment; the options given here
 override them. The server binds 127.0.0.1 unless ``--host`` says otherwise.
 
@@ -23,9 +25,12 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-__all__ = ["add_serve_arguments", "run_serve", "serve_main"]
+if TYPE_CHECKING:
+    from .settings import Settings
+
+__all__ = ["add_serve_arguments", "register", "run_serve", "serve_main"]
 
 
 def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -64,12 +69,13 @@ def find_demo() -> Path | None:
     return next((p for p in candidates if p.is_file()), None)
 
 
-def load_demo(settings: object) -> str | None:
+def load_demo(settings: Settings) -> str | None:
     """Build the demo surface into an empty data dir; its id, or None (not needed, or no demo file)."""
-    from . import builder
+    from . import builder, operations
+    from .http import parse_json
     from .store import SurfaceStore
 
-    store = SurfaceStore(settings.data_dir, builder=builder.rebuild)  # type: ignore[attr-defined]
+    store = SurfaceStore(settings.data_dir, builder=builder.rebuild)
     if store.count():
         print(f"breakline serve --demo: {store.count()} surface(s) stored already; no demo loaded", file=sys.stderr)
         return None
@@ -78,12 +84,9 @@ def load_demo(settings: object) -> str | None:
         print(f"breakline serve --demo: {DEMO_RELATIVE} not found; starting without the demo", file=sys.stderr)
         return None
     body = path.read_bytes()
-    obj = builder.parse_json(body)
+    obj = builder.check_geojson_object(parse_json(body))
     surface = builder.build_surface(obj, {})
-    name = obj.get("name") if isinstance(obj.get("name"), str) else "demo valley"
-    rec = store.create(
-        surface, body, {**builder.summary(surface), "name": name, "created": builder.rfc3339_now(), "options": {}}
-    )
+    rec = operations.store_built(store, surface, body, obj, {}, default_name="demo valley")
     print(f"breakline serve --demo: loaded {path} as surface {rec.id}", file=sys.stderr)
     return rec.id
 
@@ -126,6 +129,17 @@ def run_serve(args: argparse.Namespace) -> int:
     os.environ["BREAKLINE_MAX_BODY_BYTES"] = str(settings.max_body_bytes)
     uvicorn.run("breakline_api.main:create_app", factory=True, workers=workers, **options)
     return 0
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``serve`` to the ``breakline`` CLI's subcommands (the ``breakline.commands`` entry point)."""
+    srv = subparsers.add_parser(
+        "serve",
+        help="run the HTTP API (settings from BREAKLINE_* environment variables)",
+        description="Run the Breakline HTTP API with uvicorn; binds 127.0.0.1 unless --host is given.",
+    )
+    add_serve_arguments(srv)
+    srv.set_defaults(func=run_serve)
 
 
 def serve_main(argv: Sequence[str] | None = None) -> int:

@@ -1,4 +1,4 @@
-"""Request dependencies: the app's settings, store and metrics (``Annotated`` aliases).
+"""Request dependencies: the app's settings, store, metrics and jobs (``Annotated`` aliases).
 
 The getters are ``async`` on purpose: FastAPI runs a plain ``def``
 dependency in the thread pool, a hop per dependency per request.
@@ -10,25 +10,35 @@ from typing import Annotated
 
 from fastapi import Depends, Request
 
+from .jobs.queue import JobQueue
 from .metrics import Metrics
 from .settings import Settings
 from .store import SurfaceStore
 
-__all__ = ["MetricsDep", "SettingsDep", "StoreDep"]
+__all__ = ["JobsDep", "MetricsDep", "SettingsDep", "StoreDep"]
 
 
 async def get_settings(request: Request) -> Settings:
-    return request.app.state.settings  # type: ignore[no-any-return]
+    settings: Settings = request.app.state.settings
+    return settings
 
 
 async def get_store(request: Request) -> SurfaceStore:
-    return request.app.state.store  # type: ignore[no-any-return]
+    store: SurfaceStore = request.app.state.store
+    return store
 
 
 async def get_metrics(request: Request) -> Metrics:
-    return request.app.state.metrics  # type: ignore[no-any-return]
+    metrics: Metrics = request.app.state.metrics
+    return metrics
+
+
+async def get_jobs(request: Request) -> JobQueue:
+    jobs: JobQueue = request.app.state.jobs
+    return jobs
 
 
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 StoreDep = Annotated[SurfaceStore, Depends(get_store)]
 MetricsDep = Annotated[Metrics, Depends(get_metrics)]
+JobsDep = Annotated[JobQueue, Depends(get_jobs)]

@@ -1,11 +1,13 @@
 """Every error as ``application/problem+json`` (RFC 9457).
 
-Routes raise :class:`Problem` (or a subclass); service errors
-(:class:`breakline.InputError`, bad options as ``ValueError``) are turned
-into problems at the call site by :func:`client_errors`; the handlers
-installed by :func:`install` also map Starlette/FastAPI HTTP errors and
-request validation errors, and turn anything unexpected into a 500 problem
-that does not leak internals (the traceback goes to the log).
+Routes raise :class:`Problem` (or a subclass). The handlers installed by
+:func:`install` map the rest: the library's bad-input errors
+(:class:`breakline.errors.BreaklineError`) to 422, request validation
+errors (FastAPI's and pydantic's) to 422 naming every failing location,
+Starlette/FastAPI HTTP errors to their status; anything else is a bug or a
+server fault, not the client's: a 500 problem that does not leak internals,
+whose ``request_id`` member (and ``X-Request-ID`` header) names the log
+line with the traceback.
 
 Body members: ``type`` (a URN naming the kind of problem), ``title`` (the
 same for every occurrence of that kind), ``status``, ``detail`` (this
@@ -16,23 +18,31 @@ Validation problems add ``errors``: every failing location.
 from __future__ import annotations
 
 import logging
+import re
+import uuid
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from http import HTTPStatus
 from typing import Any
 
+from breakline.errors import BreaklineError
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from pydantic import ValidationError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 __all__ = [
     "PROBLEM_JSON",
     "BodyTooLarge",
     "Problem",
-    "client_errors",
+    "input_problem",
     "install",
+    "problem_body",
     "problem_response",
+    "request_id",
+    "validation_problem",
+    "value_errors_as_input",
 ]
 
 log = logging.getLogger("breakline_api")
@@ -136,21 +146,40 @@ def validation_problem(errors: Sequence[Any], instance: str) -> JSONResponse:
     )
 
 
+def problem_body(exc: Problem, instance: str) -> dict[str, Any]:
+    """The problem+json body of ``exc`` at ``instance`` (a request path, or a job's URL)."""
+    return _body(exc.status_code, exc.kind, exc.title, str(exc.detail), instance, exc.extra)
+
+
+def input_problem(exc: BreaklineError) -> Problem:
+    """422 for the library's bad-input errors; their messages name what is wrong and where."""
+    return Problem(422, "invalid-input", str(exc), title="Invalid input")
+
+
 @contextmanager
-def client_errors(kind: str = "invalid-input", status: int = 422) -> Iterator[None]:
-    """Turn service input errors raised in the block into a problem.
+def value_errors_as_input() -> Iterator[None]:
+    """422 for a plain ``ValueError`` raised in the block by a library call that means bad input.
 
-    ``InputError`` and ``ValueError`` from the service mean the request's
-    data or options are wrong; their messages name what and where.
+    Only around the calls whose bad-input errors are not yet
+    :class:`~breakline.errors.BreaklineError`; anywhere else a ``ValueError``
+    is a bug (500).
     """
-    from breakline.errors import InputError
-
     try:
         yield
     except Problem:
         raise
-    except (InputError, ValueError) as exc:
-        raise Problem(status, kind, str(exc), title="Invalid input") from exc
+    except ValueError as exc:
+        raise Problem(422, "invalid-input", str(exc), title="Invalid input") from exc
+
+
+#: an X-Request-ID a client (or a proxy) sent that is safe to log and echo
+_REQUEST_ID = re.compile(r"^[A-Za-z0-9._:-]{1,128}$")
+
+
+def request_id(request: Request) -> str:
+    """The request's ``X-Request-ID`` if it is a plain token, else a new random id (32 hex digits)."""
+    given = request.headers.get("x-request-id")
+    return given if given is not None and _REQUEST_ID.match(given) else uuid.uuid4().hex
 
 
 def install(app: FastAPI) -> None:
@@ -178,23 +207,27 @@ def install(app: FastAPI) -> None:
     async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
         return validation_problem(exc.errors(), _instance(request))
 
+    @app.exception_handler(ValidationError)
+    async def _model(request: Request, exc: ValidationError) -> JSONResponse:
+        return validation_problem(exc.errors(include_url=False, include_input=False), _instance(request))
+
+    @app.exception_handler(BreaklineError)
+    async def _input(request: Request, exc: BreaklineError) -> JSONResponse:
+        problem = input_problem(exc)
+        return problem_response(422, problem.kind, str(problem.detail), _instance(request), problem.title)
+
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
-        log.exception("unhandled error on %s %s", request.method, request.url.path)
+        # a bug or a server fault, never the client's: the trace goes to the log under the id the client gets
+        rid = request_id(request)
+        log.error("unhandled error on %s %s (request id %s)", request.method, request.url.path, rid, exc_info=exc)
         return problem_response(
             500,
             "internal-error",
-            "the server failed to process the request; the error is logged",
+            f"the server failed to process the request; the error is logged with request id {rid}",
             _instance(request),
+            headers={"X-Request-ID": rid},
+            extra={"request_id": rid},
         )
 
 
-def check_point_limit(n: int, limit: int, where: str, noun: str, per: str, setting: str) -> None:
-    """Refuse (413, before any work) a request carrying more than ``limit`` points."""
-    if n > limit:
-        raise Problem(
-            413,
-            "too-many-points",
-            f"{where}: {n} {noun} exceed the limit of {limit} per {per} ({setting})",
-            title="Too many points",
-        )

@@ -26,10 +26,13 @@ from starlette.middleware import Middleware
 
 from . import __version__, errors
 from .builder import rebuild
+from .db import Database
+from .jobs.queue import JobFiles, JobQueue
+from .jobs.runners import JobRunners
+from .jobs.worker import JobWorkers, Liveness
 from .metrics import Metrics, MetricsMiddleware
 from .middleware import PUBLIC_PATHS, ApiKeyMiddleware, BodyLimitMiddleware
-from .jobs import JobManager, make_runners
-from .routes import health, jobs, surfaces
+from .routes import evaluation, health, jobs, products, surfaces
 from .settings import Settings
 from .store import SurfaceStore
 
@@ -55,20 +58,22 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         per_process=True,
     )
 
-    manager = JobManager(
-        settings.data_dir,
-        make_runners(store, settings, metrics),
+    db = Database.in_dir(settings.data_dir)
+    files = JobFiles(settings.data_dir / "jobs")
+    queue = JobQueue(db, files, max_queued=settings.max_queued_jobs, max_running=settings.max_running_jobs)
+    liveness = Liveness(db)
+    workers = JobWorkers(
+        queue,
+        JobRunners(store, files, settings, metrics),
+        liveness,
         workers=settings.job_workers,
-        max_queued=settings.max_queued_jobs,
-        max_running=settings.max_running_jobs,
         retention=settings.job_retention_seconds,
         cleanup_interval=settings.job_cleanup_seconds,
     )
-    manager.discard_surface = store.delete
     # counters summed over the server processes sharing the data dir (rows in its SQLite database)
-    metrics.share(store.db_path, manager.owner, manager.process_gone)
+    metrics.share(db, liveness.owner, liveness.process_gone)
     for status in ("queued", "running"):
-        metrics.gauge(f"breakline_jobs_{status}", f"Jobs {status}.", lambda s=status: manager.count(s))
+        metrics.gauge(f"breakline_jobs_{status}", f"Jobs {status}.", lambda s=status: queue.count(s))
 
     # point evaluations (elevations, profile) run here, first come first served:
     # a few threads keep both cores busy (the core releases the GIL) without
@@ -77,7 +82,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        manager.start()  # restart recovery, then the workers
+        workers.start()  # restart recovery, then the workers
         await run_in_threadpool(metrics.start)  # the background flushes of this process's counters
         # Everything allocated so far (modules, the app, its routes and
         # schemas) lives as long as the process: keep it out of the cyclic
@@ -88,7 +93,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         try:
             yield
         finally:
-            manager.stop()
+            workers.stop()
             metrics.stop()  # this process's final counters
             eval_pool.shutdown(wait=False, cancel_futures=True)
 
@@ -129,11 +134,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.store = store
     app.state.metrics = metrics
-    app.state.jobs = manager
+    app.state.jobs = queue
     app.state.eval_pool = eval_pool
     errors.install(app)
     app.include_router(health.router)
     app.include_router(surfaces.router)
+    app.include_router(evaluation.router)
+    app.include_router(products.router)
     app.include_router(jobs.router)
 
     if settings.auth_enabled:

@@ -44,12 +44,12 @@ import math
 import sqlite3
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import closing, contextmanager
-from pathlib import Path
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from .db import METRICS, Database
 
 __all__ = ["CONTENT_TYPE", "Histogram", "Metrics", "MetricsMiddleware", "MetricsUnavailable"]
 
@@ -58,13 +58,6 @@ log = logging.getLogger("breakline_api.metrics")
 CONTENT_TYPE = "text/plain; version=0.0.4; charset=utf-8"
 _BUCKETS = (0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0, 30.0, 60.0)
 
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS metric_samples (
-    owner TEXT PRIMARY KEY,
-    updated REAL NOT NULL,
-    data TEXT NOT NULL
-);
-"""
 #: the row holding the sums of the rows of processes that exited
 RETIRED = "retired"
 _VERSION = 1
@@ -199,7 +192,7 @@ class Metrics:
         self.gauges: dict[str, tuple[str, Callable[[], float]]] = {}
         self._per_process: set[str] = set()
         # shared mode (see share())
-        self.db_path: Path | None = None
+        self.db: Database | None = None
         self.owner = ""
         self._gone: Callable[[str], bool] = lambda owner: False
         self._flush_lock = threading.Lock()
@@ -223,22 +216,15 @@ class Metrics:
 
     # ------------------------------------------------------------ sharing
 
-    def share(self, db_path: str | Path, owner: str, gone: Callable[[str], bool]) -> None:
-        """Aggregate over the processes sharing ``db_path``; ``owner`` names this process.
+    def share(self, db: Database, owner: str, gone: Callable[[str], bool]) -> None:
+        """Aggregate over the processes sharing ``db``; ``owner`` names this process.
 
         ``gone(owner)`` is True for a process known to have exited (its row
         is then folded into the ``retired`` row and its gauges no longer count).
         """
-        self.db_path, self.owner, self._gone = Path(db_path), owner, gone
-        with self._db() as db:
-            db.executescript(_SCHEMA)
-
-    @contextmanager
-    def _db(self) -> Iterator[sqlite3.Connection]:
-        assert self.db_path is not None
         # short timeout: a scrape rather fails than hangs past the scraper's timeout
-        with closing(sqlite3.connect(self.db_path, timeout=5, isolation_level=None)) as conn:
-            yield conn
+        self.db, self.owner, self._gone = db.with_timeout(5.0), owner, gone
+        self.db.create(METRICS, wal=False)
 
     def _layouts(self) -> dict[str, tuple[float, ...]]:
         return {h.name: h.buckets for h in self.histograms}
@@ -270,13 +256,13 @@ class Metrics:
         Under a lock, snapshot and write in one step: a row never goes back
         to older values (two flushes cannot write in the other order).
         """
-        if self.db_path is None:
+        if self.db is None:
             return False
         with self._flush_lock:
             data = json.dumps(self.snapshot(final), separators=(",", ":"))
             if data == self._written:
                 return False
-            with self._db() as db:
+            with self.db.transaction() as db:
                 db.execute(
                     "INSERT INTO metric_samples (owner, updated, data) VALUES (?, ?, ?) "
                     "ON CONFLICT (owner) DO UPDATE SET updated = excluded.updated, data = excluded.data",
@@ -287,45 +273,36 @@ class Metrics:
 
     def compact(self) -> int:
         """Fold the rows of exited processes into the ``retired`` row (one transaction); their number."""
-        if self.db_path is None:
+        if self.db is None:
             return 0
-        with self._db() as db:
-            db.execute("BEGIN IMMEDIATE")
-            try:
-                rows = db.execute("SELECT owner, data FROM metric_samples").fetchall()
-                dead = [(o, d) for o, d in rows if o not in (RETIRED, self.owner) and self._gone(o)]
-                if not dead:
-                    db.execute("ROLLBACK")
+        with self.db.write() as db:  # nothing is written before a return: committing it is rolling back
+            rows = db.execute("SELECT owner, data FROM metric_samples").fetchall()
+            dead = [(o, d) for o, d in rows if o not in (RETIRED, self.owner) and self._gone(o)]
+            if not dead:
+                return 0
+            totals = _Totals(self._layouts())
+            retired = next((json.loads(d) for o, d in rows if o == RETIRED), None)
+            if retired is not None:
+                if not totals.compatible(retired):  # written by another version: leave everything as it is
                     return 0
-                totals = _Totals(self._layouts())
-                retired = next((json.loads(d) for o, d in rows if o == RETIRED), None)
-                if retired is not None:
-                    if not totals.compatible(retired):  # written by another version: leave everything as it is
-                        db.execute("ROLLBACK")
-                        return 0
-                    totals.add(retired, gauges=False)
-                folded = []
-                for owner, data in dead:
-                    snap = json.loads(data)
-                    if totals.compatible(snap):  # else: left as it is (still summed where compatible)
-                        totals.add(snap, gauges=False)
-                        folded.append(owner)
-                db.execute(
-                    "INSERT INTO metric_samples (owner, updated, data) VALUES (?, ?, ?) "
-                    "ON CONFLICT (owner) DO UPDATE SET updated = excluded.updated, data = excluded.data",
-                    (RETIRED, time.time(), json.dumps(totals.snapshot(), separators=(",", ":"))),
-                )
-                db.executemany("DELETE FROM metric_samples WHERE owner = ?", [(o,) for o in folded])
-                db.execute("COMMIT")
-            except BaseException:
-                if db.in_transaction:
-                    db.execute("ROLLBACK")
-                raise
+                totals.add(retired, gauges=False)
+            folded = []
+            for owner, data in dead:
+                snap = json.loads(data)
+                if totals.compatible(snap):  # else: left as it is (still summed where compatible)
+                    totals.add(snap, gauges=False)
+                    folded.append(owner)
+            db.execute(
+                "INSERT INTO metric_samples (owner, updated, data) VALUES (?, ?, ?) "
+                "ON CONFLICT (owner) DO UPDATE SET updated = excluded.updated, data = excluded.data",
+                (RETIRED, time.time(), json.dumps(totals.snapshot(), separators=(",", ":"))),
+            )
+            db.executemany("DELETE FROM metric_samples WHERE owner = ?", [(o,) for o in folded])
         return len(folded)
 
     def start(self) -> None:
         """Fold exited processes' rows, write this process's row, then flush in the background."""
-        if self.db_path is None or self._thread is not None:
+        if self.db is None or self._thread is not None:
             return
         try:
             self.compact()
@@ -362,12 +339,12 @@ class Metrics:
     def _totals(self) -> _Totals:
         """Sums over every process: this one's row written now, then all rows read."""
         totals = _Totals(self._layouts())
-        if self.db_path is None:
+        if self.db is None:
             totals.add(self.snapshot())
             return totals
         try:
             self.flush()
-            with self._db() as db:
+            with self.db.transaction() as db:
                 rows = db.execute("SELECT owner, data FROM metric_samples ORDER BY owner").fetchall()
         except sqlite3.Error as exc:
             raise MetricsUnavailable(str(exc)) from exc

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
+from breakline.options import CrossingZ, DuplicateZ, ElevationMethod, Engine
 from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = [
+    "ELEVATIONS_EXAMPLES",
     "ElevationsRequest",
     "ElevationsResponse",
+    "PROFILE_EXAMPLE",
     "BuildOptions",
     "BuildParams",
     "ContoursParams",
@@ -47,6 +50,18 @@ GEOJSON_EXAMPLE: dict[str, Any] = {
             "geometry": {"type": "Polygon", "coordinates": [[[40, 55], [60, 55], [50, 70], [40, 55]]]},
         },
     ],
+}
+
+
+#: elevations request bodies: in the surface's CRS, and in lon/lat
+ELEVATIONS_EXAMPLES: list[dict[str, Any]] = [
+    {"points": [[2600010.0, 1200020.0], [2600050.5, 1200075.25]]},
+    {"points": [[8.216, 46.999]], "crs": "EPSG:4326", "method": "linear"},
+]
+
+PROFILE_EXAMPLE: dict[str, Any] = {
+    "line": {"type": "LineString", "coordinates": [[2600010.0, 1200020.0], [2600500.0, 1200300.0]]},
+    "spacing": 10.0,
 }
 
 
@@ -99,12 +114,7 @@ class ElevationsRequest(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         allow_inf_nan=False,
-        json_schema_extra={
-            "examples": [
-                {"points": [[2600010.0, 1200020.0], [2600050.5, 1200075.25]]},
-                {"points": [[8.216, 46.999]], "crs": "EPSG:4326", "method": "linear"},
-            ]
-        },
+        json_schema_extra={"examples": ELEVATIONS_EXAMPLES},
     )
 
     points: list[tuple[float, float]] = Field(description="[x, y] pairs (finite numbers)")
@@ -127,14 +137,7 @@ class ProfileRequest(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         allow_inf_nan=False,
-        json_schema_extra={
-            "examples": [
-                {
-                    "line": {"type": "LineString", "coordinates": [[2600010.0, 1200020.0], [2600500.0, 1200300.0]]},
-                    "spacing": 10.0,
-                }
-            ]
-        },
+        json_schema_extra={"examples": [PROFILE_EXAMPLE]},
     )
 
     line: LineString
@@ -201,7 +204,7 @@ class ContoursParams(BaseModel):
     interval: float = Field(gt=0, description="spacing of the levels (z units)")
     base: float = Field(default=0.0, description="the level the interval counts from")
     index_every: int | None = Field(default=None, ge=1, description="mark every k-th level as index")
-    method: Literal["tin", "raster"] = Field(default="tin", description="tin: exact; raster: on a grid")
+    method: ElevationMethod = Field(default=ElevationMethod.TIN, description="tin: exact; raster: on a grid")
     crs: str | None = Field(default=None, description="CRS of the output coordinates")
 
 
@@ -220,12 +223,12 @@ class BuildOptions(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     crs: str | None = None
-    duplicate_z: Literal["mean", "first", "min", "max"] = "mean"
-    crossing_z: Literal["first", "mean", "error"] = "first"
+    duplicate_z: DuplicateZ = DuplicateZ.MEAN
+    crossing_z: CrossingZ = CrossingZ.FIRST
     crossing_tolerance: float = Field(default=1e-3, ge=0)
     shore_distance: float | None = Field(default=None, ge=0)
     max_edge_length: float | None = Field(default=None, gt=0)
-    engine: Literal["auto", "incremental", "chew"] = "auto"
+    engine: Engine = Engine.AUTO
 
 
 class BuildParams(BaseModel):

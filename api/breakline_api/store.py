@@ -34,47 +34,31 @@ import json
 import logging
 import os
 import re
-import sqlite3
 import threading
 import uuid
 from collections import OrderedDict
-from collections.abc import Callable, Iterator
-from contextlib import closing, contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from breakline import Surface
 from breakline.atomic import write_bytes_atomic
+
+from .db import DB_NAME, SURFACES, Database
 
 __all__ = ["SurfaceRecord", "SurfaceStore", "surface_nbytes"]
 
 log = logging.getLogger("breakline_api.store")
 
 _ID = re.compile(r"^[0-9a-f]{32}$")
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS surfaces (
-    id TEXT PRIMARY KEY,
-    name TEXT,
-    created TEXT NOT NULL,
-    crs TEXT,
-    vertices INTEGER NOT NULL,
-    triangles INTEGER NOT NULL,
-    constrained_edges INTEGER NOT NULL,
-    bbox TEXT,
-    z_range TEXT,
-    warnings TEXT NOT NULL,
-    options TEXT NOT NULL,
-    binary INTEGER NOT NULL,
-    source_bytes INTEGER NOT NULL
-);
-CREATE INDEX IF NOT EXISTS surfaces_created ON surfaces (created, id);
-"""
 _COLUMNS = (
     "id, name, created, crs, vertices, triangles, constrained_edges, bbox, z_range, warnings, options, binary, "
     "source_bytes"
 )
 
-Builder = Callable[[bytes, dict[str, Any]], Any]
+#: ``builder(source_bytes, options) -> Surface``: rebuilds a surface from its stored source
+Builder = Callable[[bytes, dict[str, Any]], Surface]
 
 
 @dataclass(frozen=True)
@@ -115,13 +99,10 @@ class SurfaceRecord:
         )
 
 
-def surface_nbytes(surface: Any) -> int:
+def surface_nbytes(surface: Surface) -> int:
     """Bytes of a surface's arrays (its evaluation TIN roughly doubles them)."""
-    n = 0
-    for name in ("vertices", "triangles", "neighbors", "constrained_edges"):
-        a = getattr(surface, name, None)
-        n += int(getattr(a, "nbytes", 0))
-    return 2 * n
+    arrays = (surface.vertices, surface.triangles, surface.neighbors, surface.constrained_edges)
+    return 2 * sum(int(a.nbytes) for a in arrays)
 
 
 class _LRU:
@@ -129,11 +110,11 @@ class _LRU:
 
     def __init__(self, max_bytes: int) -> None:
         self.max_bytes = max_bytes
-        self._items: OrderedDict[str, tuple[Any, int]] = OrderedDict()
+        self._items: OrderedDict[str, tuple[Surface, int]] = OrderedDict()
         self._bytes = 0
         self._lock = threading.Lock()
 
-    def get(self, key: str) -> Any | None:
+    def get(self, key: str) -> Surface | None:
         with self._lock:
             item = self._items.get(key)
             if item is None:
@@ -141,7 +122,7 @@ class _LRU:
             self._items.move_to_end(key)
             return item[0]
 
-    def put(self, key: str, value: Any, nbytes: int) -> None:
+    def put(self, key: str, value: Surface, nbytes: int) -> None:
         with self._lock:
             old = self._items.pop(key, None)
             if old is not None:
@@ -206,22 +187,16 @@ class SurfaceStore:
         self.data_dir = Path(data_dir)
         self.files = self.data_dir / "surfaces"
         self.files.mkdir(parents=True, exist_ok=True)
-        self.db_path = self.data_dir / "breakline.sqlite3"
+        self.db_path = self.data_dir / DB_NAME
         self._builder = builder
         self._cache = _LRU(cache_bytes)
         self._records = _Records()
         self._load_locks: dict[str, threading.Lock] = {}
         self._locks_lock = threading.Lock()
-        with self._db() as db:
-            db.execute("PRAGMA journal_mode=WAL")
-            db.executescript(_SCHEMA)
+        self._db = Database(self.db_path)
+        self._db.create(SURFACES)
 
     # ------------------------------------------------------------ internals
-
-    @contextmanager
-    def _db(self) -> Iterator[sqlite3.Connection]:
-        with closing(sqlite3.connect(self.db_path, timeout=30)) as conn, conn:  # one transaction
-            yield conn
 
     def _paths(self, surface_id: str) -> tuple[Path, Path]:
         return self.files / f"{surface_id}.geojson", self.files / f"{surface_id}.brk"
@@ -232,7 +207,7 @@ class SurfaceStore:
 
     # ------------------------------------------------------------------ API
 
-    def create(self, surface: Any, source: bytes, record: dict[str, Any]) -> SurfaceRecord:
+    def create(self, surface: Surface, source: bytes, record: dict[str, Any]) -> SurfaceRecord:
         """Persist a built surface, its source and metadata; returns the record.
 
         ``record`` holds every :class:`SurfaceRecord` field but ``id``,
@@ -241,16 +216,15 @@ class SurfaceStore:
         surface_id = uuid.uuid4().hex
         src, brk = self._paths(surface_id)
         write_bytes_atomic(src, source)
-        binary = callable(getattr(surface, "save", None))
-        if binary:
-            try:
-                surface.save(brk)  # atomic itself (temp file + fsync + rename)
-            except Exception:
-                log.exception("could not save surface %s; it will be rebuilt from its source", surface_id)
-                binary = False
+        binary = True
+        try:
+            surface.save(brk)  # atomic itself (temp file + fsync + rename)
+        except Exception:
+            log.exception("could not save surface %s; it will be rebuilt from its source", surface_id)
+            binary = False
         rec = SurfaceRecord(id=surface_id, binary=binary, source_bytes=len(source), **record)
         try:
-            with self._db() as db:
+            with self._db.transaction() as db:
                 db.execute(
                     f"INSERT INTO surfaces ({_COLUMNS}) VALUES ({', '.join('?' * 13)})",
                     (
@@ -278,7 +252,7 @@ class SurfaceStore:
         return rec
 
     @staticmethod
-    def _file_backed(surface: Any, brk: Path) -> Any:
+    def _file_backed(surface: Surface, brk: Path) -> Surface:
         """The surface read back from its file, whose read-only maps the OS
         shares between worker processes (and the TIN index reads in place),
         so this process keeps no private copy of what it built; the built
@@ -305,7 +279,7 @@ class SurfaceStore:
         rec = self._records.get(surface_id)
         if rec is not None:
             return rec if self._still_stored(surface_id) else None
-        with self._db() as db:
+        with self._db.transaction() as db:
             row = db.execute(f"SELECT {_COLUMNS} FROM surfaces WHERE id = ?", (surface_id,)).fetchone()
         if not row:
             return None
@@ -315,7 +289,7 @@ class SurfaceStore:
 
     def list(self, limit: int = 100, offset: int = 0) -> tuple[list[SurfaceRecord], int]:
         """Records oldest first (``limit``, ``offset``), and the total count."""
-        with self._db() as db:
+        with self._db.transaction() as db:
             rows = db.execute(
                 f"SELECT {_COLUMNS} FROM surfaces ORDER BY created, id LIMIT ? OFFSET ?", (limit, offset)
             ).fetchall()
@@ -323,14 +297,14 @@ class SurfaceStore:
         return [SurfaceRecord._from_row(r) for r in rows], int(total)
 
     def count(self) -> int:
-        with self._db() as db:
+        with self._db.transaction() as db:
             return int(db.execute("SELECT COUNT(*) FROM surfaces").fetchone()[0])
 
     def delete(self, surface_id: str) -> bool:
         """Remove a surface; False if there is none with that id."""
         if not self.valid_id(surface_id):
             return False
-        with self._db() as db:
+        with self._db.transaction() as db:
             gone = db.execute("DELETE FROM surfaces WHERE id = ?", (surface_id,)).rowcount > 0
         self._records.pop(surface_id)
         self._cache.pop(surface_id)
@@ -345,7 +319,7 @@ class SurfaceStore:
             except FileNotFoundError:
                 pass
 
-    def load(self, surface_id: str) -> Any | None:
+    def load(self, surface_id: str) -> Surface | None:
         """The surface (cached, loaded or rebuilt); None if there is none with that id."""
         s = self._cache.get(surface_id)
         if s is not None:
@@ -369,14 +343,11 @@ class SurfaceStore:
                 with self._locks_lock:
                     self._load_locks.pop(surface_id, None)
 
-    def _read(self, rec: SurfaceRecord) -> Any:
-        from breakline import Surface
-
+    def _read(self, rec: SurfaceRecord) -> Surface:
         src, brk = self._paths(rec.id)
-        loader = getattr(Surface, "load", None)
-        if rec.binary and callable(loader) and brk.exists():
+        if rec.binary and brk.exists():
             try:
-                return loader(brk)
+                return Surface.load(brk)
             except Exception:
                 log.warning("surface %s: cannot load %s; rebuilding from its source", rec.id, brk, exc_info=True)
         return self._builder(src.read_bytes(), rec.options)

@@ -11,6 +11,12 @@ work when stderr is a terminal (``--quiet`` turns it off).
 one in its header); outputs are in the surface's working CRS (the
 inputs' projected CRS, or the UTM zone for lon/lat input) unless
 ``--out-crs`` says otherwise.
+
+More commands come from other installed packages, as entry points in the
+``breakline.commands`` group (``breakline serve`` from ``breakline_api``):
+each names a ``register(subparsers)`` callable that adds its subparser and
+sets ``func`` (parsed args -> exit status). This package never imports
+them otherwise, so it does not depend on them.
 """
 
 from __future__ import annotations
@@ -20,8 +26,14 @@ import csv
 import math
 import sys
 from collections.abc import Callable, Sequence
+from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
+
+from .options import ElevationMethod, Engine, MeshFormat, values
+
+#: the entry-point group of the commands other packages add
+COMMANDS_GROUP = "breakline.commands"
 
 # Status for every user error (argparse uses it for bad usage too).
 EXIT_USAGE = 2
@@ -218,15 +230,12 @@ def _cmd_sample(args: argparse.Namespace) -> int:
     return 0
 
 
-MESH_FORMATS = ("ply", "vtp", "stl", "obj", "landxml", "geojson")  # breakline.meshes.FORMATS, without importing it
-
-
 def _cmd_mesh(args: argparse.Namespace) -> int:
     fmt = args.format
     if fmt is None:
         ext = Path(args.output).suffix.lower().lstrip(".")
         fmt = {"xml": "landxml", "json": "geojson"}.get(ext, ext)
-        if fmt not in MESH_FORMATS:
+        if fmt not in values(MeshFormat):
             raise ValueError(f"cannot tell the mesh format from {args.output!r}; give --format")
     surface = _surface(args)
     surface.mesh(fmt, args.output, **({"offset": "auto"} if args.offset_auto else {}))
@@ -263,8 +272,8 @@ def _add_inputs(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--engine",
-        choices=("auto", "incremental", "chew"),
-        default="auto",
+        choices=values(Engine),
+        default=Engine.AUTO.value,
         help="CDT engine: auto (default: incremental, switching to chew when the breaklines cross many "
         "Delaunay edges), incremental, or chew (divide and conquer; much faster with many long breaklines "
         "across dense points)",
@@ -272,10 +281,28 @@ def _add_inputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, warnings or summary")
 
 
-def _cmd_serve(args: argparse.Namespace) -> int:
-    from breakline_api.cli import run_serve
+def _add_plugins(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The commands of the installed ``breakline.commands`` entry points (see the module doc).
 
-    return run_serve(args)
+    A plugin that fails to load still shows as a command, which then
+    reports why it is unavailable (exit 2) instead of breaking the others.
+    """
+    for ep in sorted(entry_points(group=COMMANDS_GROUP), key=lambda e: e.name):
+        try:
+            register = ep.load()
+            register(sub)
+        except Exception as exc:  # a broken or partly installed plugin
+            reason = f"{type(exc).__name__}: {exc}"
+            broken = sub.add_parser(ep.name, help=f"(unavailable: {reason})", add_help=False)
+            broken.add_argument("rest", nargs=argparse.REMAINDER)
+            broken.set_defaults(func=_unavailable(ep.name, reason))
+
+
+def _unavailable(name: str, reason: str) -> Callable[[argparse.Namespace], int]:
+    def run(args: argparse.Namespace) -> int:
+        raise OSError(f"the command {name!r} is installed but cannot be loaded ({reason})")
+
+    return run
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -329,8 +356,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     con.add_argument(
         "--method",
-        choices=("tin", "raster"),
-        default="tin",
+        choices=values(ElevationMethod),
+        default=ElevationMethod.TIN.value,
         help="tin: exact on the TIN (default); raster: marching squares on a grid",
     )
     con.add_argument("--resolution", type=_positive_float, metavar="R", help="grid pixel size for --method raster")
@@ -363,7 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
     mesh.add_argument("-o", "--output", required=True, metavar="OUT", help="output mesh file")
     mesh.add_argument(
         "--format",
-        choices=MESH_FORMATS,
+        choices=values(MeshFormat),
         help="mesh format; default from the output's extension (.xml: landxml, .json: geojson)",
     )
     mesh.add_argument(
@@ -385,15 +412,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pre.add_argument("--interval", type=_positive_float, metavar="I", help="contour interval; default a nice one")
     pre.set_defaults(func=_cmd_preview)
-    from breakline_api.cli import add_serve_arguments
-
-    srv = sub.add_parser(
-        "serve",
-        help="run the HTTP API (settings from BREAKLINE_* environment variables)",
-        description="Run the Breakline HTTP API with uvicorn; binds 127.0.0.1 unless --host is given.",
-    )
-    add_serve_arguments(srv)
-    srv.set_defaults(func=_cmd_serve)
+    _add_plugins(sub)
     return parser
 
 

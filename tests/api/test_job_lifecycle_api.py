@@ -94,18 +94,19 @@ def test_contours_and_build_progress_is_monotone_and_reaches_1(client: Any, demo
 
 
 def test_contour_batches_report_each_step_and_equal_one_call(demo: dict[str, Any]) -> None:
-    from breakline_api.jobs import CONTOUR_BATCHES, _contours_in_batches, _fraction
+    from breakline_api.jobs.progress import fraction
+    from breakline_api.jobs.runners import CONTOUR_BATCHES, contours_in_batches
 
     surface = Surface.from_geojson(demo)
     steps: list[tuple[str, int, int]] = []
     params = {"interval": 0.5, "base": 0.25, "index_every": 4, "method": "tin", "crs": None}
-    fc = _contours_in_batches(surface, params, lambda stage, done, total: steps.append((stage, done, total)))
+    fc = contours_in_batches(surface, params, lambda stage, done, total: steps.append((stage, done, total)))
     assert fc == surface.contours(**params)
     assert len(steps) == CONTOUR_BATCHES
     assert [d for _, d, _ in steps] == list(range(1, CONTOUR_BATCHES + 1))
     # the overall fraction over a contours job's stages never decreases and ends at 1
     sequence = [("load", 0, 1), ("load", 1, 1), *steps, ("write", 0, 1), ("write", 1, 1)]
-    fractions = [_fraction("contours", *s) for s in sequence]
+    fractions = [fraction("contours", *s) for s in sequence]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0 and 0.05 < fractions[3] < 0.95
-    build = [_fraction("build", *s) for s in (("parse", 0, 1), ("parse", 1, 1), ("triangulate", 1, 1), ("store", 1, 1))]
+    build = [fraction("build", *s) for s in (("parse", 0, 1), ("parse", 1, 1), ("triangulate", 1, 1), ("store", 1, 1))]
     assert build == sorted(build) and build[-1] == 1.0

@@ -2,77 +2,36 @@
 
 from __future__ import annotations
 
-import math
+from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import orjson
-from fastapi import APIRouter, Depends, Query, Request, Response
+from fastapi import APIRouter, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
+from fastapi.exceptions import RequestValidationError
+from pydantic import BaseModel, ValidationError
 from starlette.responses import FileResponse
 
-from ..deps import StoreDep
+from .. import operations
+from ..deps import JobsDep, StoreDep
 from ..errors import Problem
-from ..jobs import JobManager, JobRecord, QueueFull
-from ..schemas import BuildParams, ContoursParams, DemParams, JobPublic, JobRequest, JobsPublic, SurfacePublic
+from ..http import COG, check_json_type, parse_model, problems
+from ..jobs.queue import FINISHED, JobQueue, JobRecord
+from ..presenters import JOBS_PATH, job_accepted, job_public, job_url, surface_public, surface_url
+from ..schemas import BuildParams, ContoursParams, DemParams, JobPublic, JobRequest, JobsPublic
 from ..store import SurfaceStore
-from .surfaces import COG, MAX_CONTOUR_LEVELS, _check_json_type, _parse_model, _problems, _public
 
-router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
+router = APIRouter(prefix=JOBS_PATH, tags=["jobs"])
 
-
-async def get_jobs(request: Request) -> JobManager:
-    return request.app.state.jobs  # type: ignore[no-any-return]
-
-
-JobsDep = Annotated[JobManager, Depends(get_jobs)]
-
-
-def job_public(rec: JobRecord) -> JobPublic:
-    return JobPublic(
-        id=rec.id,
-        type=rec.type,  # type: ignore[arg-type]
-        surface=rec.surface,
-        params=rec.params,
-        status=rec.status,  # type: ignore[arg-type]
-        progress=rec.progress,
-        stage=rec.stage,
-        created=rec.created,
-        started=rec.started,
-        finished=rec.finished,
-        cancel_requested=rec.cancel_requested,
-        error=rec.error,
-        result=f"{router.prefix}/{rec.id}/result" if rec.status == "succeeded" else None,
-    )
-
-
-def accepted(rec: JobRecord) -> Response:
-    """202 with the job and its Location."""
-    return Response(
-        job_public(rec).model_dump_json(),
-        status_code=202,
-        media_type="application/json",
-        headers={"Location": f"{router.prefix}/{rec.id}"},
-    )
-
-
-def submit(jobs: JobManager, type_: str, surface: str | None, params: dict[str, Any], inputs: bytes | None) -> JobRecord:
-    try:
-        return jobs.submit(type_, surface, params, inputs)
-    except QueueFull:
-        raise Problem(
-            429,
-            "too-many-jobs",
-            f"{jobs.max_queued} jobs are waiting already (BREAKLINE_MAX_QUEUED_JOBS); retry later",
-            title="Too many jobs",
-            headers={"Retry-After": "5"},
-        ) from None
+#: the params model of each job type
+_PARAMS: dict[str, type[BaseModel]] = {"contours": ContoursParams, "dem": DemParams, "build": BuildParams}
 
 
 def _not_found(job_id: str) -> Problem:
     return Problem(404, "job-not-found", f"no job with id {job_id!r}", title="Job not found")
 
 
-async def _job_or_404(jobs: JobManager, job_id: str) -> JobRecord:
+async def _job_or_404(jobs: JobQueue, job_id: str) -> JobRecord:
     rec = await run_in_threadpool(jobs.get, job_id) if SurfaceStore.valid_id(job_id) else None
     if rec is None:
         raise _not_found(job_id)
@@ -81,36 +40,21 @@ async def _job_or_404(jobs: JobManager, job_id: str) -> JobRecord:
 
 def _prepare(req: JobRequest, store: SurfaceStore) -> tuple[dict[str, Any], bytes | None]:
     """Validated params (what the row stores) and the input file (build); blocking."""
-    from fastapi.exceptions import RequestValidationError
-    from pydantic import ValidationError
-
-    models = {"contours": ContoursParams, "dem": DemParams, "build": BuildParams}
     try:
-        p = models[req.type].model_validate(req.params)
+        p = _PARAMS[req.type].model_validate(req.params)
     except ValidationError as exc:
         errs = exc.errors(include_url=False, include_input=False)
         raise RequestValidationError([{**e, "loc": ("body", "params", *e["loc"])} for e in errs]) from None
-    if req.type == "build":
-        assert isinstance(p, BuildParams)
+    if isinstance(p, BuildParams):
         if req.surface is not None:
             raise Problem(422, "invalid-input", "body.surface: a build job takes no surface", title="Invalid input")
-        return {"options": p.options.model_dump()}, orjson.dumps(p.geojson)
+        return {"options": p.options.model_dump(mode="json")}, orjson.dumps(p.geojson)
     if req.surface is None:
         raise Problem(422, "invalid-input", f"body.surface: a {req.type} job needs a surface id", title="Invalid input")
-    rec = store.get(req.surface)
-    if rec is None:
-        raise Problem(404, "surface-not-found", f"no surface with id {req.surface!r}", title="Surface not found")
-    params = p.model_dump()
-    if isinstance(p, ContoursParams) and rec.z_range is not None:
-        levels = math.floor((rec.z_range[1] - p.base) / p.interval) - math.ceil((rec.z_range[0] - p.base) / p.interval)
-        if levels + 1 > MAX_CONTOUR_LEVELS:
-            raise Problem(
-                422,
-                "too-many-levels",
-                f"params.interval: {p.interval} gives {levels + 1} levels, more than the limit of {MAX_CONTOUR_LEVELS}",
-                title="Too many contour levels",
-            )
-    return params, None
+    rec = operations.stored_record(store, req.surface)
+    if isinstance(p, ContoursParams):
+        operations.check_contour_levels(rec.z_range, p.interval, p.base, "params.interval")
+    return p.model_dump(mode="json"), None
 
 
 @router.post(
@@ -126,19 +70,19 @@ def _prepare(req: JobRequest, store: SurfaceStore) -> tuple[dict[str, Any], byte
     ),
     responses={
         202: {"headers": {"Location": {"description": "the job's URL", "schema": {"type": "string"}}}},
-        **_problems(400, 401, 404, 413, 415, 422, 429),
+        **problems(400, 401, 404, 413, 415, 422, 429),
     },
     openapi_extra={
         "requestBody": {"required": True, "content": {"application/json": {"schema": JobRequest.model_json_schema()}}}
     },
 )
 async def create_job(request: Request, store: StoreDep, jobs: JobsDep) -> Response:
-    _check_json_type(request)
+    check_json_type(request)
     body = await request.body()
-    req = await run_in_threadpool(_parse_model, JobRequest, body)
+    req = await run_in_threadpool(parse_model, JobRequest, body)
     params, inputs = await run_in_threadpool(_prepare, req, store)
-    rec = await run_in_threadpool(submit, jobs, req.type, req.surface, params, inputs)
-    return accepted(rec)
+    rec = await run_in_threadpool(jobs.submit, req.type, req.surface, params, inputs)
+    return job_accepted(rec)
 
 
 @router.get(
@@ -146,7 +90,7 @@ async def create_job(request: Request, store: StoreDep, jobs: JobsDep) -> Respon
     response_model=JobsPublic,
     summary="List jobs",
     description="Jobs newest first (by `created`), optionally only those with `status`; `count` is their total.",
-    responses=_problems(401, 422),
+    responses=problems(401, 422),
 )
 async def list_jobs(
     jobs: JobsDep,
@@ -161,7 +105,7 @@ async def list_jobs(
     return JobsPublic(data=[job_public(r) for r in recs], count=total)
 
 
-@router.get("/{job_id}", response_model=JobPublic, summary="A job's state", responses=_problems(401, 404))
+@router.get("/{job_id}", response_model=JobPublic, summary="A job's state", responses=problems(401, 404))
 async def get_job(job_id: str, jobs: JobsDep) -> JobPublic:
     return job_public(await _job_or_404(jobs, job_id))
 
@@ -176,11 +120,11 @@ async def get_job(job_id: str, jobs: JobsDep) -> JobPublic:
         "interrupted, they run to the end and their result is discarded. The job ends `cancelled`. "
         "409 if the job has finished already."
     ),
-    responses={202: {"model": JobPublic}, **_problems(401, 404, 409)},
+    responses={202: {"model": JobPublic}, **problems(401, 404, 409)},
 )
 async def cancel_job(job_id: str, jobs: JobsDep) -> Response:
     rec = await _job_or_404(jobs, job_id)
-    if rec.status in ("succeeded", "failed", "cancelled"):
+    if rec.status in FINISHED:
         raise Problem(409, "job-finished", f"job {job_id} has finished ({rec.status})", title="Job finished")
     rec = await run_in_threadpool(jobs.cancel, job_id)
     assert rec is not None
@@ -188,15 +132,15 @@ async def cancel_job(job_id: str, jobs: JobsDep) -> Response:
     return Response(job_public(rec).model_dump_json(), status_code=status, media_type="application/json")
 
 
-def _result_file(jobs: JobManager, rec: JobRecord) -> Any:
+def _result_file(jobs: JobQueue, rec: JobRecord) -> Path:
     assert rec.result is not None
-    path = jobs.path(rec.result["file"])
+    path = jobs.files.path(rec.result["file"])
     if not path.exists():
         raise Problem(410, "result-gone", f"the result of job {rec.id} is no longer stored", title="Result gone")
     return path
 
 
-async def _succeeded(jobs: JobManager, job_id: str) -> JobRecord:
+async def _succeeded(jobs: JobQueue, job_id: str) -> JobRecord:
     rec = await _job_or_404(jobs, job_id)
     if rec.status != "succeeded":
         detail = f"job {job_id} is {rec.status}"
@@ -215,7 +159,7 @@ async def _succeeded(jobs: JobManager, job_id: str) -> JobRecord:
         "metadata, `Location: /v1/surfaces/{id}`. 409 while the job is not `succeeded`."
     ),
     response_class=Response,
-    responses={200: {"content": {"application/geo+json": {}, "application/json": {}}}, **_problems(401, 404, 409, 410)},
+    responses={200: {"content": {"application/geo+json": {}, "application/json": {}}}, **problems(401, 404, 409, 410)},
 )
 async def job_result(job_id: str, jobs: JobsDep, store: StoreDep) -> Response:
     rec = await _succeeded(jobs, job_id)
@@ -226,7 +170,7 @@ async def job_result(job_id: str, jobs: JobsDep, store: StoreDep) -> Response:
     if rec.type == "dem":
         _result_file(jobs, rec)
         ref = {
-            "href": f"{router.prefix}/{job_id}/result/file",
+            "href": f"{job_url(job_id)}/result/file",
             "media_type": COG,
             **{k: v for k, v in rec.result.items() if k != "file"},
         }
@@ -235,15 +179,15 @@ async def job_result(job_id: str, jobs: JobsDep, store: StoreDep) -> Response:
     srec = await run_in_threadpool(store.get, sid)
     if srec is None:
         raise Problem(410, "result-gone", f"surface {sid} built by job {job_id} was deleted", title="Result gone")
-    body: SurfacePublic = _public(srec)
-    return Response(body.model_dump_json(), media_type="application/json", headers={"Location": f"/v1/surfaces/{sid}"})
+    body = surface_public(srec)
+    return Response(body.model_dump_json(), media_type="application/json", headers={"Location": surface_url(sid)})
 
 
 @router.get(
     "/{job_id}/result/file",
     summary="The COG of a succeeded dem job",
     response_class=Response,
-    responses={200: {"content": {COG: {}}}, **_problems(401, 404, 409, 410)},
+    responses={200: {"content": {COG: {}}}, **problems(401, 404, 409, 410)},
 )
 async def job_result_file(job_id: str, jobs: JobsDep) -> Response:
     rec = await _succeeded(jobs, job_id)
@@ -251,5 +195,3 @@ async def job_result_file(job_id: str, jobs: JobsDep) -> Response:
         raise Problem(404, "not-found", f"job {job_id} ({rec.type}) has no result file; see its result")
     return FileResponse(_result_file(jobs, rec), media_type=COG, filename=f"{rec.surface}-{job_id}.tif")
 
-
-__all__ = ["JobsDep", "accepted", "router", "submit"]

@@ -1,0 +1,257 @@
+"""``/v1/surfaces/{id}/contours``, ``/dem``, ``/mesh`` and ``/preview.png``: products made from a stored surface."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import orjson
+from breakline import Surface
+from breakline.options import ElevationMethod, MeshFormat
+from fastapi import APIRouter, Query, Response
+from fastapi.concurrency import run_in_threadpool
+from starlette.background import BackgroundTask
+from starlette.responses import FileResponse
+
+from .. import operations
+from ..deps import SettingsDep, StoreDep
+from ..errors import Problem, value_errors_as_input
+from ..http import COG, problems
+from ..presenters import SURFACES_PATH
+
+router = APIRouter(prefix=SURFACES_PATH, tags=["surfaces"])
+
+
+# ---------------------------------------------------------------- contours
+
+
+def _contours(surface: Surface, kwargs: dict[str, Any]) -> bytes:
+    try:
+        with value_errors_as_input():  # until the library raises InputError here (filled bands on a raster)
+            fc = surface.contours(**kwargs)
+    except ImportError as exc:
+        raise Problem(
+            501,
+            "not-available",
+            f"method={kwargs['method']!r} needs a package that is not installed on this server ({exc.name})",
+        ) from exc
+    return orjson.dumps(fc, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+@router.get(
+    "/{surface_id}/contours",
+    summary="Contour lines (GeoJSON)",
+    description=(
+        "Contour lines every `interval` z units from `base`, as a GeoJSON FeatureCollection of "
+        "LineStrings with properties `elevation`, `index`, `closed`; coordinates in `crs` "
+        "(default the surface's CRS)."
+    ),
+    responses={
+        200: {
+            "content": {
+                "application/geo+json": {
+                    "example": {
+                        "type": "FeatureCollection",
+                        "features": [
+                            {
+                                "type": "Feature",
+                                "geometry": {"type": "LineString", "coordinates": [[0.0, 5.0], [5.0, 0.0]]},
+                                "properties": {"elevation": 10.0, "index": False, "closed": False},
+                            }
+                        ],
+                    }
+                }
+            }
+        },
+        **problems(401, 404, 422, 501),
+    },
+    response_class=Response,
+)
+async def contours(
+    surface_id: str,
+    store: StoreDep,
+    interval: Annotated[float, Query(gt=0, allow_inf_nan=False, description="spacing of the levels (z units)")],
+    base: Annotated[float, Query(allow_inf_nan=False, description="the level the interval counts from")] = 0.0,
+    index_every: Annotated[int | None, Query(ge=1, description="mark every k-th level as index")] = None,
+    method: Annotated[
+        ElevationMethod, Query(description="tin: exact; raster: on a grid")
+    ] = ElevationMethod.TIN,
+    crs: Annotated[str | None, Query(description="CRS of the output coordinates")] = None,
+    filled: Annotated[
+        bool,
+        Query(description="filled bands between levels (Polygon/MultiPolygon, elevation_min/max); tin only"),
+    ] = False,
+) -> Response:
+    rec = await run_in_threadpool(operations.stored_record, store, surface_id)
+    operations.check_contour_levels(rec.z_range, interval, base, "query.interval")
+    surface = await run_in_threadpool(operations.stored_surface, store, surface_id)
+    kwargs: dict[str, Any] = {
+        "interval": interval, "base": base, "index_every": index_every, "method": method.value, "crs": crs
+    }
+    if filled:
+        kwargs["filled"] = True
+    content = await run_in_threadpool(_contours, surface, kwargs)
+    return Response(content, media_type="application/geo+json")
+
+
+# ---------------------------------------------------------------- DEM
+
+
+def _dem(surface: Surface, resolution: float | None, crs: str | None, max_cells: int, tmp_dir: Path) -> Path:
+    """Write the COG to a temporary file (refused first if over the pixel limit)."""
+    tmp_dir.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(prefix="dem-", suffix=".tif", dir=tmp_dir)
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        operations.write_dem(surface, tmp, resolution, crs, max_cells, "query.resolution")
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return tmp
+
+
+@router.get(
+    "/{surface_id}/dem",
+    summary="DEM as a Cloud-Optimized GeoTIFF",
+    description=(
+        "The surface sampled at pixel centres on a north-up grid, float32, nodata NaN outside the "
+        "surface; `resolution` in the units of `crs` (default the surface's CRS; without a "
+        "resolution about 1000 pixels on the long side). Streamed as a COG."
+    ),
+    responses={200: {"content": {COG: {}}}, **problems(401, 404, 422, 501)},
+    response_class=Response,
+)
+async def dem(
+    surface_id: str,
+    settings: SettingsDep,
+    store: StoreDep,
+    resolution: Annotated[
+        float | None, Query(gt=0, allow_inf_nan=False, description="pixel size in `crs` units", examples=[1.0])
+    ] = None,
+    crs: Annotated[str | None, Query(description="CRS of the raster", examples=["EPSG:2056"])] = None,
+) -> Response:
+    await run_in_threadpool(operations.stored_record, store, surface_id)
+    surface = await run_in_threadpool(operations.stored_surface, store, surface_id)
+    tmp = await run_in_threadpool(_dem, surface, resolution, crs, settings.max_raster_cells, settings.data_dir / "tmp")
+
+    def cleanup() -> None:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+
+    return FileResponse(
+        tmp,
+        media_type=COG,
+        filename=f"{surface_id}.tif",
+        background=BackgroundTask(cleanup),
+    )
+
+
+# ---------------------------------------------------------------- mesh
+
+#: media type and file extension of each mesh format. PLY and VTP have no
+#: registered media type: application/octet-stream (binary PLY; VTK XML
+#: PolyData with appended binary data). STL and OBJ: the IANA ``model/``
+#: types. LandXML has no registered type: application/xml.
+MESH_TYPES: dict[str, tuple[str, str]] = {
+    "ply": ("application/octet-stream", "ply"),
+    "vtp": ("application/octet-stream", "vtp"),
+    "stl": ("model/stl", "stl"),
+    "obj": ("model/obj", "obj"),
+    "landxml": ("application/xml", "xml"),
+    "geojson": ("application/geo+json", "geojson"),
+}
+
+
+def _mesh(surface: Surface, fmt: str, kwargs: dict[str, Any]) -> bytes:
+    try:
+        data = surface.mesh(fmt, **kwargs)
+    except ImportError as exc:
+        raise Problem(501, "not-available", f"format={fmt!r} needs {exc.name}, not installed on this server") from exc
+    assert data is not None
+    return bytes(data)
+
+
+@router.get(
+    "/{surface_id}/mesh",
+    summary="The TIN as a mesh file",
+    description=(
+        "The surface's triangles (and only the vertices they use) as a file: `ply` (binary, float32, "
+        "`application/octet-stream`), `vtp` (VTK XML PolyData, float64, `application/octet-stream`), "
+        "`stl` (binary, float32, `model/stl`), `obj` (text, `model/obj`), `landxml` (LandXML 1.2 TIN "
+        "with breaklines, `application/xml`) or `geojson` (one Polygon per triangle, WGS84 lon/lat when "
+        "the surface has a CRS, `application/geo+json`). Coordinates in the surface's CRS except "
+        "geojson. PLY and STL store float32: pass `offset=auto` to write ply/vtp/stl/obj coordinates "
+        "relative to a local origin (the bounding box's lower-left corner rounded down to 1000 units). "
+        "Sent as an attachment (`Content-Disposition`)."
+    ),
+    responses={
+        200: {"content": {t: {} for t in dict.fromkeys(t for t, _ in MESH_TYPES.values())}},
+        **problems(401, 404, 422, 501),
+    },
+    response_class=Response,
+)
+async def mesh(
+    surface_id: str,
+    store: StoreDep,
+    format: Annotated[MeshFormat, Query(description="the file format")],
+    offset: Annotated[
+        Literal["auto"] | None, Query(description="ply/vtp/stl/obj: write coordinates relative to a local origin")
+    ] = None,
+) -> Response:
+    rec = await run_in_threadpool(operations.stored_record, store, surface_id)
+    if offset is not None and format in (MeshFormat.LANDXML, MeshFormat.GEOJSON):
+        raise Problem(
+            422,
+            "invalid-input",
+            f"query.offset: not supported for format={format.value!r} (only ply, vtp, stl, obj)",
+            title="Invalid input",
+        )
+    kwargs: dict[str, Any] = {}
+    if offset is not None:
+        kwargs["offset"] = offset
+    if format == MeshFormat.LANDXML:
+        kwargs["name"] = rec.name or "breakline"
+    surface = await run_in_threadpool(operations.stored_surface, store, surface_id)
+    content = await run_in_threadpool(_mesh, surface, format.value, kwargs)
+    media_type, ext = MESH_TYPES[format]
+    return Response(
+        content,
+        media_type=media_type,
+        headers={"Content-Disposition": f'attachment; filename="{surface_id}.{ext}"'},
+    )
+
+
+# ---------------------------------------------------------------- preview
+
+MIN_PREVIEW, MAX_PREVIEW = 16, 4000
+
+
+def _preview(surface: Surface, size: tuple[int, int]) -> bytes:
+    return bytes(surface.preview(size=size))
+
+
+@router.get(
+    "/{surface_id}/preview.png",
+    summary="A PNG picture of the surface",
+    description=(
+        "Shaded relief with contours, breaklines and lakes, `width` x `height` pixels "
+        f"({MIN_PREVIEW}..{MAX_PREVIEW} each)."
+    ),
+    responses={200: {"content": {"image/png": {}}}, **problems(401, 404, 422)},
+    response_class=Response,
+)
+async def preview(
+    surface_id: str,
+    store: StoreDep,
+    width: Annotated[int, Query(ge=MIN_PREVIEW, le=MAX_PREVIEW, description="pixels")] = 1200,
+    height: Annotated[int, Query(ge=MIN_PREVIEW, le=MAX_PREVIEW, description="pixels")] = 900,
+) -> Response:
+    await run_in_threadpool(operations.stored_record, store, surface_id)
+    surface = await run_in_threadpool(operations.stored_surface, store, surface_id)
+    content = await run_in_threadpool(_preview, surface, (width, height))
+    return Response(content, media_type="image/png")
