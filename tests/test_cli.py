@@ -163,3 +163,30 @@ def test_engine_option_gives_the_same_dem(tmp_path) -> None:
             outs.append(ds.read(1))
     assert outs[0].tobytes() == outs[1].tobytes()
     assert run("dem", VALLEY, "-o", str(tmp_path / "x.tif"), "--resolution", "5", "--engine", "sweep").returncode == 2
+
+
+def test_serve_comes_from_the_api_package_entry_point() -> None:
+    from importlib.metadata import entry_points
+
+    (ep,) = [e for e in entry_points(group="breakline.commands") if e.name == "serve"]
+    assert ep.value == "breakline_api.cli:register"
+    r = run("--help")
+    assert r.returncode == 0 and "serve" in r.stdout and "run the HTTP API" in r.stdout
+    r = run("serve", "--help")
+    assert r.returncode == 0
+    for o in ("--host", "--port", "--data-dir", "--workers", "--demo"):
+        assert o in r.stdout, o
+
+
+def test_the_cli_does_not_import_the_api() -> None:
+    # the service layer does not depend on the API: only the entry point, when the parser is built, loads
+    # breakline_api.cli (argparse only), never the app (FastAPI)
+    code = (
+        "import sys, breakline.cli\n"
+        "api = sorted(m for m in sys.modules if m.split('.')[0] == 'breakline_api')\n"
+        "assert not api, api\n"
+        "breakline.cli.build_parser()\n"
+        "assert 'breakline_api.main' not in sys.modules and 'fastapi' not in sys.modules\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr

@@ -244,3 +244,94 @@ def test_dem_bad_query(client: httpx.Client, problem: Any, sid: str) -> None:
     problem(client.get(url, params={"resolution": 0}), 422, "query.resolution")
     problem(client.get(url, params={"resolution": 1e-4}), 422, "query.resolution", "pixels")
     problem(client.get(url, params={"resolution": 1, "crs": "EPSG:999999"}), 422, "unknown CRS")
+
+
+# --------------------------------------------------------------- server faults
+
+
+def test_a_server_fault_is_a_500_with_a_request_id(
+    start_server: Any, tmp_path: Any, problem: Any, synthetic: dict[str, Any]
+) -> None:
+    # A genuine server fault through the real server: a damaged row in the data dir's database. Reading it
+    # raises a ValueError (a JSON decode error) that is no fault of the client: 500, not 422.
+    import sqlite3
+
+    data = tmp_path / "damaged"
+    srv = start_server(data)
+    with srv.client() as c:
+        r = _post(c, synthetic)
+        assert r.status_code == 201, r.text
+        with sqlite3.connect(data / "breakline.sqlite3") as db:
+            db.execute("UPDATE surfaces SET bbox = 'not json' WHERE id = ?", (r.json()["id"],))
+        r = c.get("/v1/surfaces")
+        body = problem(r, 500, "request id")
+        assert body["type"].endswith("internal-error")
+        rid = body["request_id"]
+        assert len(rid) == 32 and r.headers["x-request-id"] == rid and rid in body["detail"]
+        assert "JSONDecodeError" not in r.text and "Traceback" not in r.text  # no internals leak
+    given = "trace-4711.abc"
+    with srv.client() as c:  # a new connection: the server closes one whose request failed
+        r = c.get("/v1/surfaces", headers={"X-Request-ID": given})  # a proxy's id is kept
+        assert problem(r, 500)["request_id"] == given and r.headers["x-request-id"] == given
+    srv.stop()
+    log = srv.log_path.read_text(errors="replace")
+    assert f"(request id {rid})" in log and f"(request id {given})" in log
+    assert "Traceback" in log and "JSONDecodeError" in log
+
+
+def test_error_mapping_of_the_handlers() -> None:
+    # Which exception becomes which status, for exceptions raised where the real server cannot be made to
+    # raise them on purpose (without a test-only route in the product): the handlers create_app installs
+    # (errors.install), on a small app in-process, over httpx's ASGI transport.
+    import asyncio
+
+    from breakline.errors import InputError, NoCrsError
+    from breakline_api import errors
+    from fastapi import FastAPI
+    from pydantic import BaseModel
+
+    class Model(BaseModel):
+        n: int
+
+    app = FastAPI()
+    errors.install(app)
+
+    @app.get("/input")
+    async def raise_input() -> None:
+        raise InputError("feature 3 (lake), ring 0: ring is not closed")
+
+    @app.get("/nocrs")
+    async def raise_nocrs() -> None:
+        raise NoCrsError()
+
+    @app.get("/model")
+    async def raise_model() -> None:
+        Model.model_validate({"n": "many"})
+
+    @app.get("/bug")
+    async def raise_bug() -> None:
+        raise ValueError("a bug, not bad input")
+
+    async def get_all() -> list[httpx.Response]:
+        transport = httpx.ASGITransport(app=app, raise_app_exceptions=False)
+        async with httpx.AsyncClient(transport=transport, base_url="http://test") as c:
+            return [await c.get(p) for p in ("/input", "/nocrs", "/model", "/bug")]
+
+    inp, nocrs, model, bug = asyncio.run(get_all())
+    assert_problem(inp, 422, "feature 3 (lake), ring 0")
+    assert inp.json()["type"].endswith("invalid-input")
+    assert_problem(nocrs, 422, "no CRS")
+    body = assert_problem(model, 422, "n:")
+    assert body["errors"][0]["loc"] == ["n"]
+    body = assert_problem(bug, 500, "request id")
+    assert "a bug" not in bug.text and bug.headers["x-request-id"] == body["request_id"]
+
+
+def assert_problem(r: httpx.Response, status: int, *fragments: str) -> dict[str, Any]:
+    assert r.status_code == status, (r.status_code, r.text)
+    assert r.headers["content-type"].startswith("application/problem+json")
+    body = r.json()
+    assert body["status"] == status and body["instance"] == r.request.url.path
+    for f in fragments:
+        assert f in body["detail"], (f, body["detail"])
+    return dict(body)
