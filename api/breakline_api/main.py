@@ -11,6 +11,7 @@ FastAPI's routing and the problem+json exception handlers.
 
 from __future__ import annotations
 
+import functools
 import gc
 import logging
 from collections.abc import AsyncIterator
@@ -73,7 +74,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # counters summed over the server processes sharing the data dir (rows in its SQLite database)
     metrics.share(db, liveness.owner, liveness.process_gone)
     for status in ("queued", "running"):
-        metrics.gauge(f"breakline_jobs_{status}", f"Jobs {status}.", lambda s=status: queue.count(s))
+        metrics.gauge(f"breakline_jobs_{status}", f"Jobs {status}.", functools.partial(queue.count, status))
 
     # point evaluations (elevations, profile) run here, first come first served:
     # a few threads keep both cores busy (the core releases the GIL) without

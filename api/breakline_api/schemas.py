@@ -114,7 +114,7 @@ class ElevationsRequest(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         allow_inf_nan=False,
-        json_schema_extra={"examples": ELEVATIONS_EXAMPLES},
+        json_schema_extra={"examples": [*ELEVATIONS_EXAMPLES]},
     )
 
     points: list[tuple[float, float]] = Field(description="[x, y] pairs (finite numbers)")

@@ -30,8 +30,14 @@ from ..errors import Problem
 
 __all__ = ["FINISHED", "JobFiles", "JobQueue", "JobRecord", "QueueEvents", "QueueFull"]
 
-_COLUMNS = "id, type, surface, params, status, progress, stage, created, started, finished, error, result, cancel_requested"
+_COLUMNS = (
+    "id, type, surface, params, status, progress, stage, created, started, finished, error, result, cancel_requested"
+)
 FINISHED = frozenset({"succeeded", "failed", "cancelled"})
+
+#: (id, owner) of running jobs; (id, result) of deleted ones
+Owners = list[tuple[str, str | None]]
+Results = list[tuple[str, dict[str, Any] | None]]
 
 
 class QueueFull(Problem):
@@ -191,7 +197,7 @@ class JobQueue:
         with self.db.transaction() as db:
             return {r[0] for r in db.execute("SELECT id FROM jobs")}
 
-    def running(self) -> list[tuple[str, str | None]]:
+    def running(self) -> Owners:
         """(id, owner) of every running job (of all processes)."""
         with self.db.transaction() as db:
             return [(str(i), o) for i, o in db.execute("SELECT id, owner FROM jobs WHERE status = 'running'")]
@@ -304,7 +310,7 @@ class JobQueue:
                 ).rowcount
             )
 
-    def delete_finished(self, before: str) -> list[tuple[str, dict[str, Any] | None]]:
+    def delete_finished(self, before: str) -> Results:
         """Delete the jobs finished before ``before`` (a timestamp); their (id, result)."""
         with self.db.transaction() as db:
             rows = db.execute(

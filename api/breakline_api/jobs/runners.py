@@ -51,7 +51,8 @@ def contours_in_batches(surface: Surface, params: dict[str, Any], hook: Progress
     levels = np.empty(0)
     if batchable and surface.triangles.shape[0]:
         z = surface.tin.z[surface.triangles]
-        levels = contour_levels(float(z.min()), float(z.max()), float(params["interval"]), float(params.get("base", 0.0)))
+        interval, base = float(params["interval"]), float(params.get("base", 0.0))
+        levels = contour_levels(float(z.min()), float(z.max()), interval, base)
     if levels.size <= 1:  # not batchable, or nothing to divide
         fc = surface.contours(**params)
         hook("contours", 1, 1)

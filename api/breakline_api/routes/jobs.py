@@ -126,10 +126,10 @@ async def cancel_job(job_id: str, jobs: JobsDep) -> Response:
     rec = await _job_or_404(jobs, job_id)
     if rec.status in FINISHED:
         raise Problem(409, "job-finished", f"job {job_id} has finished ({rec.status})", title="Job finished")
-    rec = await run_in_threadpool(jobs.cancel, job_id)
-    assert rec is not None
-    status = 202 if rec.status == "running" else 200
-    return Response(job_public(rec).model_dump_json(), status_code=status, media_type="application/json")
+    now = await run_in_threadpool(jobs.cancel, job_id)
+    assert now is not None
+    status = 202 if now.status == "running" else 200
+    return Response(job_public(now).model_dump_json(), status_code=status, media_type="application/json")
 
 
 def _result_file(jobs: JobQueue, rec: JobRecord) -> Path:
