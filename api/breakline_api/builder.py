@@ -21,6 +21,7 @@ from .http import parse_json
 
 __all__ = [
     "build_surface",
+    "check_geojson_object",
     "count_positions",
     "crs_string",
     "give_back_free_memory",
