@@ -151,7 +151,7 @@ def problem_body(exc: Problem, instance: str) -> dict[str, Any]:
     return _body(exc.status_code, exc.kind, exc.title, str(exc.detail), instance, exc.extra)
 
 
-def input_problem(exc: BreaklineError) -> Problem:
+def input_problem(exc: BreaklineError | ValueError) -> Problem:
     """422 for the library's bad-input errors; their messages name what is wrong and where."""
     return Problem(422, "invalid-input", str(exc), title="Invalid input")
 
@@ -169,7 +169,7 @@ def value_errors_as_input() -> Iterator[None]:
     except Problem:
         raise
     except ValueError as exc:
-        raise Problem(422, "invalid-input", str(exc), title="Invalid input") from exc
+        raise input_problem(exc) from exc
 
 
 #: an X-Request-ID a client (or a proxy) sent that is safe to log and echo
@@ -185,11 +185,14 @@ def request_id(request: Request) -> str:
 def install(app: FastAPI) -> None:
     """Register the problem+json exception handlers on ``app``."""
 
-    @app.exception_handler(Problem)
-    async def _problem(request: Request, exc: Problem) -> JSONResponse:
+    def respond(request: Request, exc: Problem) -> JSONResponse:
         return problem_response(
             exc.status_code, exc.kind, str(exc.detail), _instance(request), exc.title, exc.headers, exc.extra
         )
+
+    @app.exception_handler(Problem)
+    async def _problem(request: Request, exc: Problem) -> JSONResponse:
+        return respond(request, exc)
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
@@ -213,8 +216,7 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(BreaklineError)
     async def _input(request: Request, exc: BreaklineError) -> JSONResponse:
-        problem = input_problem(exc)
-        return problem_response(422, problem.kind, str(problem.detail), _instance(request), problem.title)
+        return respond(request, input_problem(exc))
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
