@@ -1,1 +1,1 @@
-"""HTTP routes, one module per resource."""
+"""HTTP routes, one module per what they serve: surfaces (CRUD), evaluation, products, jobs, health; none imports another."""
