@@ -2,7 +2,7 @@
 
 One function per check. Every message names the argument, and where a row is
 at fault the index of the first bad row, so a caller can find it in their
-data. The readers of input files (``breakline.inputs``) name features and
+data. The readers of input files (``breakline.io``) name features and
 files on top of this; the functions here know only arrays.
 """
 
