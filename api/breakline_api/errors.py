@@ -42,7 +42,6 @@ __all__ = [
     "problem_response",
     "request_id",
     "validation_problem",
-    "value_errors_as_input",
 ]
 
 log = logging.getLogger("breakline_api")
@@ -154,22 +153,6 @@ def problem_body(exc: Problem, instance: str) -> dict[str, Any]:
 def input_problem(exc: BreaklineError | ValueError) -> Problem:
     """422 for the library's bad-input errors; their messages name what is wrong and where."""
     return Problem(422, "invalid-input", str(exc), title="Invalid input")
-
-
-@contextmanager
-def value_errors_as_input() -> Iterator[None]:
-    """422 for a plain ``ValueError`` raised in the block by a library call that means bad input.
-
-    Only around the calls whose bad-input errors are not yet
-    :class:`~breakline.errors.BreaklineError`; anywhere else a ``ValueError``
-    is a bug (500).
-    """
-    try:
-        yield
-    except Problem:
-        raise
-    except ValueError as exc:
-        raise input_problem(exc) from exc
 
 
 #: an X-Request-ID a client (or a proxy) sent that is safe to log and echo

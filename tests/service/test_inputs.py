@@ -209,6 +209,16 @@ BAD_GEOJSON = [
         r"feature 0: unsupported geometry type",
     ),
     (
+        "geometry-type-a-list",
+        _mutate(lambda g: g["features"][0]["geometry"].__setitem__("type", ["Point"])),
+        r"feature 0: unsupported geometry type \['Point'\]",
+    ),
+    (
+        "role-an-object",
+        _mutate(lambda g: g["features"][0]["properties"].__setitem__("role", {"a": 1})),
+        r"feature 0: unknown role \{'a': 1\}",
+    ),
+    (
         "no-coordinates",
         _mutate(lambda g: g["features"][0]["geometry"].pop("coordinates")),
         r"feature 0 \(survey\): geometry has no 'coordinates'",

@@ -15,7 +15,6 @@ import orjson
 from fastapi import APIRouter, Request, Response
 
 from .. import operations
-from ..errors import value_errors_as_input
 from ..http import check_json_media, parse_model, problems
 from ..presenters import SURFACES_PATH
 from ..schemas import (
@@ -93,8 +92,7 @@ def _elevations(
         "BREAKLINE_MAX_ELEVATION_POINTS",
     )
     surface = operations.stored_surface(store, surface_id)
-    with value_errors_as_input():  # until the library raises InputError here (an unknown method)
-        z = surface.elevations(xy, method=method, crs=_request_crs(crs, rec))
+    z = surface.elevations(xy, method=method, crs=_request_crs(crs, rec))
     return orjson.dumps({"z": np.asarray(z, dtype=np.float64)}, option=orjson.OPT_SERIALIZE_NUMPY)
 
 
@@ -141,8 +139,7 @@ def _profile(
     )
     surface = operations.stored_surface(store, surface_id)
     line = np.array([c[:2] for c in req.line.coordinates], dtype=np.float64)
-    with value_errors_as_input():  # until the library raises InputError here (an unknown method)
-        p = surface.profile(line, spacing=req.spacing, crs=_request_crs(req.crs, rec), method=req.method)
+    p = surface.profile(line, spacing=req.spacing, crs=_request_crs(req.crs, rec), method=req.method)
     return orjson.dumps(p, option=orjson.OPT_SERIALIZE_NUMPY)
 
 

@@ -17,7 +17,7 @@ from starlette.responses import FileResponse
 
 from .. import operations
 from ..deps import SettingsDep, StoreDep
-from ..errors import Problem, value_errors_as_input
+from ..errors import Problem
 from ..http import COG, problems
 from ..presenters import SURFACES_PATH
 
@@ -29,8 +29,7 @@ router = APIRouter(prefix=SURFACES_PATH, tags=["surfaces"])
 
 def _contours(surface: Surface, kwargs: dict[str, Any]) -> bytes:
     try:
-        with value_errors_as_input():  # until the library raises InputError here (filled bands on a raster)
-            fc = surface.contours(**kwargs)
+        fc = surface.contours(**kwargs)
     except ImportError as exc:
         raise Problem(
             501,

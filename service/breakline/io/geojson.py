@@ -157,7 +157,7 @@ def _feature_members(feat: object, i: int, name: str | None) -> tuple[JsonObject
 def _geometry_type(geom: JsonObject, i: int, top: str) -> str:
     """The geometry's type, one of :data:`_GEOMETRY_ROLES`."""
     gtype = geom["type"]
-    if gtype not in _GEOMETRY_ROLES:
+    if not isinstance(gtype, str) or gtype not in _GEOMETRY_ROLES:  # a list or object is unhashable
         raise InputError(
             f"{top}: feature {i}: unsupported geometry type {gtype!r} "
             "(expected Point, MultiPoint, LineString, MultiLineString, Polygon or MultiPolygon)"
