@@ -58,7 +58,12 @@ def main(argv: list[str] | None = None) -> int:
     sys.stdout.write("watching\n")
     sys.stdout.flush()
     _watch(args.threshold_ms / 1000.0, stop, freezes, t0)
-    out = {"realtime": realtime, "threshold_ms": args.threshold_ms, "watched": [t0, time.perf_counter()], "freezes": freezes}
+    out = {
+        "realtime": realtime,
+        "threshold_ms": args.threshold_ms,
+        "watched": [t0, time.perf_counter()],
+        "freezes": freezes,
+    }
     sys.stdout.write(json.dumps(out) + "\n")
     sys.stdout.flush()
     return 0

@@ -215,7 +215,10 @@ Generator = Callable[[], tuple[np.ndarray, np.ndarray]]
 INPUTS: dict[str, tuple[Generator, str]] = {
     "uniform_1e5": (lambda: uniform_points(100_000, seed=1), "100,000 uniform random points in the unit square"),
     "uniform_1e6": (lambda: uniform_points(1_000_000, seed=2), "1,000,000 uniform random points in the unit square"),
-    "lattice_1000": (lambda: integer_lattice(1000), "1000 x 1000 integer lattice (1,000,000 points, all cocircular quads)"),
+    "lattice_1000": (
+        lambda: integer_lattice(1000),
+        "1000 x 1000 integer lattice (1,000,000 points, all cocircular quads)",
+    ),
     "terrain_1e6": (
         lambda: terrain_survey(1_000_000),
         "terrain survey: 1,000,000 points in 5 km x 5 km (UTM-like coordinates), "

@@ -154,7 +154,14 @@ def _bodies(n_bodies: int, n_points: int, seed: int) -> list[bytes]:
 
 
 def run_level(
-    url: str, sid: str, clients: int, duration: float, warmup: float, max_requests: int, bodies: list[bytes], n_points: int
+    url: str,
+    sid: str,
+    clients: int,
+    duration: float,
+    warmup: float,
+    max_requests: int,
+    bodies: list[bytes],
+    n_points: int,
 ) -> dict[str, Any]:
     """``clients`` threads hammer the elevations endpoint; latencies of the measured window only."""
     path = f"/v1/surfaces/{sid}/elevations"
@@ -189,7 +196,7 @@ def run_level(
                     r = c.post(path, content=body, headers=headers)
                     ok = r.status_code == 200 and len(orjson.loads(r.content)["z"]) == n_points
                     err = None if ok else f"HTTP {r.status_code}"
-                except Exception as e:  # noqa: BLE001 - counted, reported
+                except Exception as e:
                     err = type(e).__name__
                 t1 = time.perf_counter()
                 if measured:
@@ -281,7 +288,14 @@ def summarize(
 
 
 async def _raw_level(
-    url: str, sid: str, clients: int, duration: float, warmup: float, max_requests: int, bodies: list[bytes], n_points: int
+    url: str,
+    sid: str,
+    clients: int,
+    duration: float,
+    warmup: float,
+    max_requests: int,
+    bodies: list[bytes],
+    n_points: int,
 ) -> dict[str, Any]:
     """``clients`` keep-alive connections from one asyncio loop, each with one request in flight.
 
@@ -295,7 +309,8 @@ async def _raw_level(
     path = f"/v1/surfaces/{sid}/elevations"
     requests = [
         f"POST {path} HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\n"
-        f"Content-Length: {len(b)}\r\n\r\n".encode() + b
+        f"Content-Length: {len(b)}\r\n\r\n".encode()
+        + b
         for b in bodies
     ]
     spans: list[tuple[float, float]] = []
@@ -330,7 +345,7 @@ async def _raw_level(
                     payload = await reader.readexactly(length)
                     ok = status == 200 and len(orjson.loads(payload)["z"]) == n_points
                     err = None if ok else f"HTTP {status}"
-                except Exception as e:  # noqa: BLE001 - counted, reported
+                except Exception as e:
                     err = type(e).__name__
                 t1 = time.perf_counter()
                 i += clients
@@ -453,7 +468,11 @@ def main(argv: list[str] | None = None) -> int:
         help="load generator: raw = asyncio connections with pre-encoded requests; httpx = one thread + httpx.Client per client",
     )
     ap.add_argument(
-        "--workers", nargs="+", type=int, default=[2, 1], help="server processes (breakline serve --workers), one run each"
+        "--workers",
+        nargs="+",
+        type=int,
+        default=[2, 1],
+        help="server processes (breakline serve --workers), one run each",
     )
     ap.add_argument("--input", default="uniform_1e6", choices=list(bench_inputs.INPUTS))
     ap.add_argument("--out", default=str(REPO / "BENCHMARKS.md"))
@@ -471,7 +490,10 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 sid, rec, create_s = create_surface(url, body)
                 counts = rec.get("counts", {})
-                print(f"--workers {workers}: surface {sid}, {n_in:,} input points, created in {create_s:.1f} s: {counts}", flush=True)
+                print(
+                    f"--workers {workers}: surface {sid}, {n_in:,} input points, created in {create_s:.1f} s: {counts}",
+                    flush=True,
+                )
                 levels = []
                 for k in args.levels:
                     run = run_level_raw if args.client == "raw" else run_level

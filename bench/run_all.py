@@ -36,15 +36,14 @@ SHORT_RUN_S = 0.5
 SHORT_REPS = 15
 
 
-
 def _short(runs: list[dict[str, Any]]) -> bool:
     return bool(runs) and runs[0].get("seconds", float("inf")) < SHORT_RUN_S
 
 
 TOOL_LABELS = {
-    "breakline": "breakline (default, `engine=\"auto\"`)",
-    "breakline-incremental": "breakline `engine=\"incremental\"`",
-    "breakline-chew": "breakline `engine=\"chew\"`",
+    "breakline": 'breakline (default, `engine="auto"`)',
+    "breakline-incremental": 'breakline `engine="incremental"`',
+    "breakline-chew": 'breakline `engine="chew"`',
     "triangle": "Triangle (`pcQ`)",
     "cgal": "CGAL CDT_2",
 }
@@ -185,7 +184,7 @@ def machine_info(python: str) -> dict[str, str]:
     ).stdout.split("\n")
     packages = ", ".join(v.strip() for v in vers if v.strip())
     return {
-        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "cpu": _cpu_model(),
         "nproc": nproc,
         "memory": _mem_total(),
@@ -249,7 +248,7 @@ def render(results: dict, info: dict, tools: list[str], names: list[str], reps: 
         "wait is busy, not a sleep: a vCPU of this VM that slept runs the next ~0.1 s slowly. Runs before "
         "commit 90467af did not wait; runs of 90467af slept.\n"
         "- **breakline**: `breakline.triangulate(points, segments)` on the numpy arrays (the default "
-        "engine, `\"auto\"`); **breakline `engine=\"incremental\"`** and **`engine=\"chew\"`**: the same "
+        'engine, `"auto"`); **breakline `engine="incremental"`** and **`engine="chew"`**: the same '
         "call with the incremental engine and with Chew's divide and conquer.\n"
         "- **Triangle**: `triangle.triangulate({'vertices', 'segments'}, 'pcQ')` (CDT of the convex hull; "
         "`cQ` when there are no segments); duplicate points merged beforehand.\n"
@@ -266,7 +265,9 @@ def render(results: dict, info: dict, tools: list[str], names: list[str], reps: 
     )
     for name in names:
         _, desc = bench_inputs.INPUTS[name]
-        row0 = next((r for r in results[name].values() if "runs" in r and r["runs"] and "n_points" in r["runs"][0]), None)
+        row0 = next(
+            (r for r in results[name].values() if "runs" in r and r["runs"] and "n_points" in r["runs"][0]), None
+        )
         sizes = ""
         if row0:
             sizes = f" — {row0['runs'][0]['n_points']:,} points, {row0['runs'][0]['n_segments']:,} segments"
@@ -330,12 +331,10 @@ def _adversarial_series(results: dict, tools: list[str]) -> list[str]:
         out.append("")
     last = f"adversarial_{ms[-1]}"
     chew = results[last].get("breakline-chew", {}).get("seconds_median")
-    peers = {
-        t: results[last].get(t, {}).get("seconds_median") for t in ("breakline-incremental", "triangle", "cgal")
-    }
+    peers = {t: results[last].get(t, {}).get("seconds_median") for t in ("breakline-incremental", "triangle", "cgal")}
     said = [f"{TOOL_LABELS[t]} {v / chew:.0f}×" for t, v in peers.items() if chew and v]
     if said:
-        out.append(f"At m = {ms[-1]:,} (medians), `engine=\"chew\"` is faster than: " + "; ".join(said) + ".\n")
+        out.append(f'At m = {ms[-1]:,} (medians), `engine="chew"` is faster than: ' + "; ".join(said) + ".\n")
     return out
 
 

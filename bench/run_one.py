@@ -164,10 +164,7 @@ def _output_sizes(res: Any) -> dict:
     for key, names in (("n_triangles", ("triangles",)), ("n_vertices", ("vertices", "points"))):
         for nm in names:
             v = None
-            if isinstance(res, dict):
-                v = res.get(nm)
-            else:
-                v = getattr(res, nm, None)
+            v = res.get(nm) if isinstance(res, dict) else getattr(res, nm, None)
             if v is not None:
                 try:
                     out[key] = len(v)
@@ -293,7 +290,9 @@ def measure(tool: str, input_name: str) -> dict:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 2 or argv[0] not in TOOLS or argv[1] not in bench_inputs.INPUTS:
-        print(f"usage: python -m bench.run_one {{{','.join(TOOLS)}}} {{{','.join(bench_inputs.INPUTS)}}}", file=sys.stderr)
+        print(
+            f"usage: python -m bench.run_one {{{','.join(TOOLS)}}} {{{','.join(bench_inputs.INPUTS)}}}", file=sys.stderr
+        )
         return 64
     tool, name = argv
     try:

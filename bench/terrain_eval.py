@@ -237,8 +237,14 @@ def prepare(task: str, tool: str, data: dict[str, np.ndarray]):
         if tool == "gdal":
             exe, tmp = _gdal_tool("gdal_grid")
             csv = tmp / "pts.csv"
-            np.savetxt(csv, np.column_stack([data["points"], data["z_points"]]), delimiter=",",
-                       header="x,y,z", comments="", fmt="%.6f")
+            np.savetxt(
+                csv,
+                np.column_stack([data["points"], data["z_points"]]),
+                delimiter=",",
+                header="x,y,z",
+                comments="",
+                fmt="%.6f",
+            )
             vrt = tmp / "pts.vrt"
             vrt.write_text(
                 '<OGRVRTDataSource><OGRVRTLayer name="pts"><SrcDataSource>'
@@ -246,9 +252,27 @@ def prepare(task: str, tool: str, data: dict[str, np.ndarray]):
                 '<GeometryField encoding="PointFromColumns" x="x" y="y" z="z"/>'
                 "</OGRVRTLayer></OGRVRTDataSource>"
             )
-            cmd = [exe, "-q", "-a", "linear", "-txe", str(x0), str(x0 + SIZE * CELL),
-                   "-tye", str(y_top), str(y_top - SIZE * CELL), "-outsize", str(SIZE), str(SIZE),
-                   "-ot", "Float32", "-l", "pts", str(vrt), str(tmp / "out.tif")]
+            cmd = [
+                exe,
+                "-q",
+                "-a",
+                "linear",
+                "-txe",
+                str(x0),
+                str(x0 + SIZE * CELL),
+                "-tye",
+                str(y_top),
+                str(y_top - SIZE * CELL),
+                "-outsize",
+                str(SIZE),
+                str(SIZE),
+                "-ot",
+                "Float32",
+                "-l",
+                "pts",
+                str(vrt),
+                str(tmp / "out.tif"),
+            ]
             # includes GDAL's own triangulation: cannot be separated from the CLI
             return (lambda: subprocess.run(cmd, check=True)), "gdal_grid (includes its triangulation)"
     if task == "contours":
@@ -281,8 +305,17 @@ def prepare(task: str, tool: str, data: dict[str, np.ndarray]):
 
             src = tmp / "dem.tif"
             dem = breakline_dem(data)
-            with rasterio.open(src, "w", driver="GTiff", width=SIZE, height=SIZE, count=1, dtype="float32",
-                               transform=from_origin(x0, y_top, CELL, CELL), nodata=float("nan")) as ds:
+            with rasterio.open(
+                src,
+                "w",
+                driver="GTiff",
+                width=SIZE,
+                height=SIZE,
+                count=1,
+                dtype="float32",
+                transform=from_origin(x0, y_top, CELL, CELL),
+                nodata=float("nan"),
+            ) as ds:
                 ds.write(dem, 1)
             out = tmp / "contours.gpkg"
             cmd = [exe, "-q", "-a", "elevation", "-i", str(CONTOUR_STEP), "-f", "GPKG", str(src), str(out)]
@@ -300,9 +333,15 @@ def measure(task: str, tool: str) -> dict[str, Any]:
     out = run()
     seconds = time.perf_counter() - t0
     peak = _vm_status("VmHWM")
-    res: dict[str, Any] = {"task": task, "tool": tool, "seconds": seconds, "tool_version": version,
-                           "rss_before_kib": rss_before, "peak_rss_kib": peak,
-                           "delta_rss_kib": None if rss_before is None or peak is None else peak - rss_before}
+    res: dict[str, Any] = {
+        "task": task,
+        "tool": tool,
+        "seconds": seconds,
+        "tool_version": version,
+        "rss_before_kib": rss_before,
+        "peak_rss_kib": peak,
+        "delta_rss_kib": None if rss_before is None or peak is None else peak - rss_before,
+    }
     if task == "dem" and isinstance(out, np.ndarray):
         res["finite_pixels"] = int(np.isfinite(out).sum())
     if task == "contours":
@@ -350,8 +389,10 @@ def render(results: dict, info: dict, reps: int) -> str:
         "and their RSS columns are the Python driver's, not GDAL's. See the module docstring of "
         "`bench/terrain_eval.py` for the exact calls.\n"
     )
-    out.append(f"Machine: {info['cpu']}, {info['nproc']} CPUs, {info['memory']}; load average at start "
-               f"{info['load_start']}, at end {info['load_end']} (1/5/15 min); {info['date']}; git {info['git']}.\n")
+    out.append(
+        f"Machine: {info['cpu']}, {info['nproc']} CPUs, {info['memory']}; load average at start "
+        f"{info['load_start']}, at end {info['load_end']} (1/5/15 min); {info['date']}; git {info['git']}.\n"
+    )
     titles = {
         "dem": f"### DEM: {SIZE} x {SIZE} pixel centres (2.5 m), facet-linear\n",
         "contours": f"### Contours every {CONTOUR_STEP:g} m ({results.get('_n_levels', '?')} levels)\n",
@@ -402,8 +443,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--python", default=sys.executable)
     ap.add_argument("--out", default=str(REPO / "BENCHMARKS.md"))
     ap.add_argument("--json", default=str(REPO / "bench" / "terrain_results.json"))
-    ap.add_argument("--keep", action="store_true",
-                    help="with --tools: keep the other tools' results from --json instead of dropping them")
+    ap.add_argument(
+        "--keep",
+        action="store_true",
+        help="with --tools: keep the other tools' results from --json instead of dropping them",
+    )
     args = ap.parse_args(argv)
 
     if args.one:
@@ -448,8 +492,11 @@ def main(argv: list[str] | None = None) -> int:
                 if "error" in r:
                     print(f"  {task:8s} {tool:12s} {r['error']}", flush=True)
                     break
-                print(f"  {task:8s} {tool:12s} run {rep + 1}: {r['seconds']:.3f} s, "
-                      f"peak {r['peak_rss_kib'] / 1024:.0f} MiB", flush=True)
+                print(
+                    f"  {task:8s} {tool:12s} run {rep + 1}: {r['seconds']:.3f} s, "
+                    f"peak {r['peak_rss_kib'] / 1024:.0f} MiB",
+                    flush=True,
+                )
                 if "n_levels" in r:
                     results["_n_levels"] = r["n_levels"]
             ok = [r for r in runs if "error" not in r]

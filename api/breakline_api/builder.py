@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pyproj
+
 from breakline import Surface
 
 from .errors import Problem

@@ -101,7 +101,9 @@ def run_serve(args: argparse.Namespace) -> int:
 
     try:
         settings = Settings.from_env(data_dir=args.data_dir, max_body_bytes=args.max_body_bytes)
-        workers = int(args.workers if getattr(args, "workers", None) is not None else os.environ.get("BREAKLINE_WORKERS", "1"))
+        workers = int(
+            args.workers if getattr(args, "workers", None) is not None else os.environ.get("BREAKLINE_WORKERS", "1")
+        )
     except (ValidationError, ValueError) as exc:
         print(f"breakline serve: invalid settings:\n{exc}", file=sys.stderr)
         return 2

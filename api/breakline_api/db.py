@@ -21,7 +21,7 @@ from contextlib import closing, contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 
-__all__ = ["DB_NAME", "JOBS", "METRICS", "SURFACES", "Database", "rfc3339_now", "rfc3339"]
+__all__ = ["DB_NAME", "JOBS", "METRICS", "SURFACES", "Database", "rfc3339", "rfc3339_now"]
 
 #: the database's file name in the data dir
 DB_NAME = "breakline.sqlite3"

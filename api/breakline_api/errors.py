@@ -20,17 +20,17 @@ from __future__ import annotations
 import logging
 import re
 import uuid
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from http import HTTPStatus
 from typing import Any
 
-from breakline.errors import BreaklineError
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from pydantic import ValidationError
 from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from breakline.errors import BreaklineError
 
 __all__ = [
     "PROBLEM_JSON",
@@ -214,5 +214,3 @@ def install(app: FastAPI) -> None:
             headers={"X-Request-ID": rid},
             extra={"request_id": rid},
         )
-
-

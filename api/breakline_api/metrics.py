@@ -238,7 +238,7 @@ class Metrics:
             for name in sorted(self._per_process):
                 try:
                     gauges[name] = float(self.gauges[name][1]())
-                except Exception:  # a failing gauge must not stop the counters
+                except Exception:
                     log.debug("metrics: gauge %s failed", name, exc_info=True)
         return {
             "v": _VERSION,
@@ -377,7 +377,7 @@ class Metrics:
             else:
                 try:
                     value = float(read())
-                except Exception:  # a failing gauge must not break the scrape
+                except Exception:  # noqa: BLE001 - a failing gauge must not break the scrape
                     continue
             out += [f"# HELP {gname} {help_}", f"# TYPE {gname} gauge", f"{gname} {_num(value)}"]
         return "\n".join(out) + "\n"

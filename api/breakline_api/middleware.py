@@ -15,7 +15,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from .errors import BodyTooLarge, problem_response
 
-__all__ = ["ApiKeyMiddleware", "BodyLimitMiddleware", "PUBLIC_PATHS"]
+__all__ = ["PUBLIC_PATHS", "ApiKeyMiddleware", "BodyLimitMiddleware"]
 
 # reachable without a key: liveness and the API description
 PUBLIC_PATHS = frozenset({"/healthz", "/openapi.json", "/docs", "/docs/oauth2-redirect", "/redoc"})

@@ -26,9 +26,8 @@ from .metrics import Metrics
 from .store import SurfaceRecord, SurfaceStore
 
 if TYPE_CHECKING:
+    from breakline.progress import ProgressHook
     from breakline.rasters import GridSpec
-
-    from .jobs.progress import ProgressHook
 
 __all__ = [
     "MAX_CONTOUR_LEVELS",

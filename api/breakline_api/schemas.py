@@ -4,23 +4,24 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from breakline.options import CrossingZ, DuplicateZ, ElevationMethod, Engine
 from pydantic import BaseModel, ConfigDict, Field
+
+from breakline.options import CrossingZ, DuplicateZ, ElevationMethod, Engine
 
 __all__ = [
     "ELEVATIONS_EXAMPLES",
-    "ElevationsRequest",
-    "ElevationsResponse",
+    "GEOJSON_EXAMPLE",
     "PROFILE_EXAMPLE",
     "BuildOptions",
     "BuildParams",
     "ContoursParams",
     "DemParams",
-    "JobPublic",
-    "JobsPublic",
-    "JobRequest",
-    "GEOJSON_EXAMPLE",
+    "ElevationsRequest",
+    "ElevationsResponse",
     "Health",
+    "JobPublic",
+    "JobRequest",
+    "JobsPublic",
     "ProblemDetails",
     "SurfaceCounts",
     "SurfacePublic",

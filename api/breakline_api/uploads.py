@@ -11,11 +11,12 @@ from pathlib import Path
 from typing import Any
 
 import orjson
-from breakline import io as inputs
-from breakline.errors import InputError
 from fastapi import Request
 from fastapi.concurrency import run_in_threadpool
 from starlette.datastructures import UploadFile
+
+from breakline import io as inputs
+from breakline.errors import InputError
 
 from .errors import Problem
 from .http import parse_json
@@ -43,8 +44,10 @@ def _feature_collection(
     fc: dict[str, Any] = {"type": "FeatureCollection", "features": []}
     if geojson is not None:
         obj = parse_json(geojson, "form.geojson")
-        if not isinstance(obj, dict) or obj.get("type") != "FeatureCollection" or not isinstance(
-            obj.get("features"), list
+        if (
+            not isinstance(obj, dict)
+            or obj.get("type") != "FeatureCollection"
+            or not isinstance(obj.get("features"), list)
         ):
             raise _form_problem("form.geojson: expected a GeoJSON FeatureCollection with a features array")
         fc = {**obj, "features": list(obj["features"])}
@@ -76,7 +79,7 @@ async def multipart_source(request: Request, tmp_dir: Path) -> bytes:
         form = await request.form(max_files=2, max_fields=8)
     except Problem:
         raise
-    except Exception as exc:  # malformed multipart (python-multipart's or starlette's error)
+    except Exception as exc:  # noqa: BLE001 - malformed multipart (python-multipart's or starlette's error)
         detail = getattr(exc, "detail", None) or str(exc) or type(exc).__name__
         raise Problem(400, "invalid-multipart", f"request body: {detail}", title="Invalid multipart body") from None
     try:

@@ -14,7 +14,7 @@ __all__ = [
     "Surface",
     "SurfaceOptions",
     "Triangulation",
-    "triangulate",
     "__version__",
+    "triangulate",
 ]
 __version__ = "0.1.0"

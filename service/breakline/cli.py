@@ -40,21 +40,21 @@ EXIT_USAGE = 2
 
 
 def _version() -> str:
-    try:
-        from importlib.metadata import version
+    from importlib.metadata import PackageNotFoundError, version
 
+    try:
         return version("breakline")
-    except Exception:  # pragma: no cover - not installed as a distribution
+    except PackageNotFoundError:  # pragma: no cover - not installed as a distribution
         return "unknown"
 
 
 def _core_version() -> str:
+    """The compiled core's file name (it carries the Python ABI it was built for), or "not built"."""
     try:
-        from breakline import _core  # type: ignore[attr-defined]
+        from breakline import _core
     except ImportError:
         return "not built"
-    fn = getattr(_core, "version", None)
-    return str(fn()) if callable(fn) else "unknown"
+    return Path(_core.__file__ or "_core").name
 
 
 # --------------------------------------------------------------------------- helpers
@@ -291,7 +291,7 @@ def _add_plugins(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         try:
             register = ep.load()
             register(sub)
-        except Exception as exc:  # a broken or partly installed plugin
+        except Exception as exc:  # noqa: BLE001 - a broken or partly installed plugin
             reason = f"{type(exc).__name__}: {exc}"
             broken = sub.add_parser(ep.name, help=f"(unavailable: {reason})", add_help=False)
             broken.add_argument("rest", nargs=argparse.REMAINDER)
@@ -325,9 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     dem.add_argument("-o", "--output", required=True, metavar="DEM.tif", help="output GeoTIFF")
     size = dem.add_mutually_exclusive_group()
     size.add_argument("--resolution", type=_positive_float, metavar="R", help="pixel size (output CRS units)")
-    size.add_argument(
-        "--shape", type=_positive_int, nargs=2, metavar=("ROWS", "COLS"), help="raster size in pixels"
-    )
+    size.add_argument("--shape", type=_positive_int, nargs=2, metavar=("ROWS", "COLS"), help="raster size in pixels")
     dem.add_argument(
         "--bounds",
         type=_finite_float,
@@ -442,8 +440,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except ModuleNotFoundError as exc:  # an optional dependency (e.g. pyvista for PLY/VTP/STL)
-        print(f"{parser.prog}: error: this needs the Python package {exc.name!r}, which is not installed",
-              file=sys.stderr)
+        print(
+            f"{parser.prog}: error: this needs the Python package {exc.name!r}, which is not installed", file=sys.stderr
+        )
         return EXIT_USAGE
     except _user_errors() as exc:
         message = " ".join(str(exc).split()) or type(exc).__name__

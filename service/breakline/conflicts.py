@@ -68,6 +68,7 @@ KINDS: tuple[str, ...] = (
     "drape_outside",
 )
 
+
 @dataclass(frozen=True)
 class Conflict:
     """One conflict: kind, location (working CRS), input item, message."""
@@ -146,9 +147,7 @@ def _fmt(v: float) -> str:
     return f"{float(v):.10g}"
 
 
-def resolve_duplicates(
-    points: PointSet, policy: DuplicateZ, tolerance: float, log: ConflictLog
-) -> PointSet:
+def resolve_duplicates(points: PointSet, policy: DuplicateZ, tolerance: float, log: ConflictLog) -> PointSet:
     """Merge survey points with identical x, y into one, z by ``policy``.
 
     ``"first"`` keeps the z of the first in input order, ``"mean"``, ``"min"``
@@ -205,9 +204,7 @@ def resolve_duplicates(
     return out
 
 
-def crossing_z(
-    values: npt.NDArray[np.float64], policy: CrossingZ, tolerance: float, describe: str
-) -> float:
+def crossing_z(values: npt.NDArray[np.float64], policy: CrossingZ, tolerance: float, describe: str) -> float:
     """The z where breaklines meet: ``values`` one per line, in input order."""
     if policy == CrossingZ.FIRST:
         return float(values[0])

@@ -66,7 +66,7 @@ from .atomic import write_bytes_atomic
 from .errors import InputError, NoCrsError
 
 if TYPE_CHECKING:
-    from .surface import Surface
+    from .surface_data import SurfaceData
     from .tin import Band
 
 __all__ = ["MAX_LEVELS", "contour_levels", "contours", "write_geojson"]
@@ -124,12 +124,12 @@ def _is_index(levels: npt.NDArray[np.float64], interval: float | None, base: flo
     return [bool(o and int(r) % int(every) == 0) for o, r in zip(on_step, kr, strict=True)]
 
 
-def _tin_lines(surface: Surface, levels: npt.NDArray[np.float64]) -> list[list[Line]]:
+def _tin_lines(surface: SurfaceData, levels: npt.NDArray[np.float64]) -> list[list[Line]]:
     return [lines for _, lines in surface.tin.contours(levels)]
 
 
 def _raster_lines(
-    surface: Surface,
+    surface: SurfaceData,
     levels: npt.NDArray[np.float64],
     resolution: float | None,
     shape: tuple[int, int] | None,
@@ -150,13 +150,11 @@ def _raster_lines(
     return out
 
 
-def _tin_bands(surface: Surface, levels: npt.NDArray[np.float64]) -> list[Band]:
+def _tin_bands(surface: SurfaceData, levels: npt.NDArray[np.float64]) -> list[Band]:
     return surface.tin.contour_bands(levels)
 
 
-def _band_features(
-    surface: Surface, lv: npt.NDArray[np.float64], crs: _crs.CrsLike | None
-) -> list[dict[str, Any]]:
+def _band_features(surface: SurfaceData, lv: npt.NDArray[np.float64], crs: _crs.CrsLike | None) -> list[dict[str, Any]]:
     z = surface.tin.z[surface.triangles]
     zmin, zmax = float(z.min()), float(z.max())
     bands = _tin_bands(surface, lv)
@@ -213,7 +211,7 @@ def _crs_member(crs: _crs.CrsLike) -> dict[str, Any] | None:
 
 
 def contours(
-    surface: Surface,
+    surface: SurfaceData,
     interval: float | None = None,
     base: float = 0.0,
     levels: Sequence[float] | npt.ArrayLike | None = None,

@@ -52,15 +52,15 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 import numpy.typing as npt
 
-from .atomic import atomic_output
 from . import crs as _crs
+from .atomic import atomic_output
 from .errors import InputError, NoCrsError
 from .options import MeshFormat, values
 
 if TYPE_CHECKING:
     import pyvista as pv
 
-    from .surface import Surface
+    from .surface_data import SurfaceData
 
 __all__ = ["FORMATS", "PrecisionWarning", "chain_edges", "surface_boundaries", "write_mesh"]
 
@@ -83,7 +83,7 @@ class PrecisionWarning(UserWarning):
 # ---------------------------------------------------------------------------
 
 
-def _compact(surface: Surface) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+def _compact(surface: SurfaceData) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.int64]]:
     """(used vertices, triangles renumbered to them, old -> new id map (-1 unused))."""
     v = np.asarray(surface.vertices, dtype=np.float64)
     t = np.asarray(surface.triangles, dtype=np.int64).reshape(-1, 3)
@@ -170,7 +170,7 @@ def chain_edges(edges: npt.ArrayLike) -> list[tuple[npt.NDArray[np.int64], bool]
 # ---------------------------------------------------------------------------
 
 
-def _polydata(surface: Surface, offset: Offset) -> tuple[pv.PolyData, npt.NDArray[np.float64]]:
+def _polydata(surface: SurfaceData, offset: Offset) -> tuple[pv.PolyData, npt.NDArray[np.float64]]:
     import pyvista as pv
 
     v, t, _ = _compact(surface)
@@ -185,7 +185,7 @@ def _polydata(surface: Surface, offset: Offset) -> tuple[pv.PolyData, npt.NDArra
     return mesh, v - o
 
 
-def _write_pyvista(surface: Surface, fmt: str, path: Path | None, offset: Offset) -> bytes | None:
+def _write_pyvista(surface: SurfaceData, fmt: str, path: Path | None, offset: Offset) -> bytes | None:
     mesh, local = _polydata(surface, offset)
     if fmt in _FLOAT32 and local.size:
         big = float(np.abs(local).max())
@@ -215,7 +215,7 @@ def _write_pyvista(surface: Surface, fmt: str, path: Path | None, offset: Offset
 # ---------------------------------------------------------------------------
 
 
-def _units(surface: Surface) -> str:
+def _units(surface: SurfaceData) -> str:
     unit = "metre"
     if surface.crs is not None and surface.crs.axis_info:
         unit = (surface.crs.axis_info[0].unit_name or "metre").lower()
@@ -233,7 +233,7 @@ def _units(surface: Surface) -> str:
     )
 
 
-def _coordinate_system(surface: Surface) -> str:
+def _coordinate_system(surface: SurfaceData) -> str:
     crs = surface.crs
     if crs is None:
         return ""
@@ -252,7 +252,7 @@ def _rows(template: str, rows: Iterable[Sequence[object]]) -> str:
     return "".join([template.format(*r) for r in rows])
 
 
-def surface_boundaries(surface: Surface) -> list[tuple[str, npt.NDArray[np.float64]]]:
+def surface_boundaries(surface: SurfaceData) -> list[tuple[str, npt.NDArray[np.float64]]]:
     """The extent of the TIN as LandXML boundaries: ``[(bndType, (k, 3) closed ring), ...]``.
 
     The triangles dissolved into polygons (one band, no levels): each
@@ -278,13 +278,13 @@ def surface_boundaries(surface: Surface) -> list[tuple[str, npt.NDArray[np.float
 
 
 def write_landxml(
-    surface: Surface, f: IO[bytes], name: str = "breakline", timestamp: _dt.datetime | None = None
+    surface: SurfaceData, f: IO[bytes], name: str = "breakline", timestamp: _dt.datetime | None = None
 ) -> None:
     """Stream the surface as LandXML 1.2 into the binary file ``f``."""
     from . import __version__
 
     v, t, new_id = _compact(surface)
-    ts = (timestamp or _dt.datetime.now(_dt.timezone.utc)).replace(microsecond=0)
+    ts = (timestamp or _dt.datetime.now(_dt.UTC)).replace(microsecond=0)
     zmin, zmax = (float(v[:, 2].min()), float(v[:, 2].max())) if v.shape[0] else (0.0, 0.0)
     w = f.write
     w(b'<?xml version="1.0" encoding="UTF-8"?>\n')
@@ -348,7 +348,7 @@ def write_landxml(
 # ---------------------------------------------------------------------------
 
 
-def write_geojson(surface: Surface, f: IO[bytes], crs: _crs.CrsLike | None = None) -> None:
+def write_geojson(surface: SurfaceData, f: IO[bytes], crs: _crs.CrsLike | None = None) -> None:
     """Stream the triangles as a GeoJSON FeatureCollection of Polygons with z.
 
     ``crs``: CRS of the output; default WGS84 lon/lat when the surface has
@@ -395,7 +395,7 @@ def write_geojson(surface: Surface, f: IO[bytes], crs: _crs.CrsLike | None = Non
 
 
 def write_mesh(
-    surface: Surface,
+    surface: SurfaceData,
     format: str,
     path: str | os.PathLike[str] | None = None,
     *,

@@ -35,7 +35,7 @@ from .atomic import write_bytes_atomic
 from .errors import InputError
 
 if TYPE_CHECKING:
-    from .surface import Surface
+    from .surface_data import SurfaceData
 
 __all__ = [
     "RenderOptions",
@@ -135,10 +135,10 @@ def contour_levels(zmin: float, zmax: float, target: int = 15) -> tuple[FloatArr
     return levels, step, every
 
 
-def lake_triangles(surface: Surface) -> npt.NDArray[np.bool_]:
+def lake_triangles(surface: SurfaceData) -> npt.NDArray[np.bool_]:
     """(T,) True for triangles in lakes: from the surface's lake records
-    (:attr:`Surface.lakes`), see :func:`breakline.lakes.lake_triangles`."""
-    from .lakes import lake_triangles as water
+    (:attr:`Surface.lakes`), see :func:`breakline.lake_regions.lake_triangles`."""
+    from .lake_regions import lake_triangles as water
 
     return water(surface)
 
@@ -205,9 +205,7 @@ class _Canvas:
         sub *= 1.0 - a
         sub += a * np.asarray(color)
 
-    def lines(
-        self, segments: FloatArray, color: tuple[float, float, float], width: float, alpha: float = 1.0
-    ) -> None:
+    def lines(self, segments: FloatArray, color: tuple[float, float, float], width: float, alpha: float = 1.0) -> None:
         """Draw (k, 2, 2) pixel-space segments (x, y) ``width`` pixels wide."""
         if segments.shape[0] == 0:
             return
@@ -299,7 +297,7 @@ def _fmt_length(length: float, unit: str) -> str:
     return f"{length:g} {unit}"
 
 
-def _unit(surface: Surface) -> str:
+def _unit(surface: SurfaceData) -> str:
     if surface.crs is not None and surface.crs.axis_info:
         name = (surface.crs.axis_info[0].unit_name or "").lower()
         if "foot" in name:
@@ -314,7 +312,7 @@ def _unit(surface: Surface) -> str:
 # ---------------------------------------------------------------------------
 
 
-def layout(surface: Surface, size: tuple[int, int], margin: int = 24) -> tuple[float, float, float]:
+def layout(surface: SurfaceData, size: tuple[int, int], margin: int = 24) -> tuple[float, float, float]:
     """(cell size, x of the left edge, y of the top edge) of the preview's pixel grid.
 
     Pixel (col, row) covers x in ``x0 + [col, col + 1) * cell`` and y in
@@ -336,7 +334,7 @@ def layout(surface: Surface, size: tuple[int, int], margin: int = 24) -> tuple[f
 
 
 def render(
-    surface: Surface,
+    surface: SurfaceData,
     size: tuple[int, int] = (1200, 900),
     *,
     azimuth: float = 315.0,
@@ -515,7 +513,7 @@ class RenderOptions(TypedDict, total=False):
 
 
 def render_png(
-    surface: Surface,
+    surface: SurfaceData,
     path: str | os.PathLike[str] | None = None,
     size: tuple[int, int] = (1200, 900),
     **options: Unpack[RenderOptions],

@@ -19,14 +19,12 @@ from .errors import InputError, NoCrsError
 from .validation import finite, xy_array
 
 if TYPE_CHECKING:
-    from .surface import Surface
+    from .surface_data import SurfaceData
 
 FloatArray = npt.NDArray[np.float64]
 
 
-def _edge_crossings(
-    a: FloatArray, b: FloatArray, edges_p: FloatArray, edges_q: FloatArray
-) -> FloatArray:
+def _edge_crossings(a: FloatArray, b: FloatArray, edges_p: FloatArray, edges_q: FloatArray) -> FloatArray:
     """Parameters t in (0, 1) along a->b where it crosses the edges p-q."""
     d = b - a
     e = edges_q - edges_p
@@ -43,7 +41,7 @@ def _edge_crossings(
 
 
 def profile(
-    surface: Surface,
+    surface: SurfaceData,
     line: npt.ArrayLike,
     spacing: float | None = None,
     crs: _crs.CrsLike | None = None,

@@ -60,7 +60,7 @@ if TYPE_CHECKING:
     import pyproj
     from rasterio.crs import CRS as RasterioCrs
 
-    from .surface import Surface
+    from .surface_data import SurfaceData
     from .tin import Tin
 
 __all__ = ["DEFAULT_SIZE", "Bounds", "GridSpec", "grid", "grid_spec", "surface_bounds", "write_geotiff"]
@@ -169,13 +169,13 @@ def grid_spec(
     return spec
 
 
-def _tin(surface: Surface) -> Tin:
+def _tin(surface: SurfaceData) -> Tin:
     if surface.triangles.shape[0] == 0:
         raise InputError("the surface has no triangles, so it has no raster")
     return surface.tin
 
 
-def _boundary_xy(surface: Surface) -> npt.NDArray[np.float64]:
+def _boundary_xy(surface: SurfaceData) -> npt.NDArray[np.float64]:
     """Points along the surface's outer and inner boundary edges, densified."""
     t, nb, v = surface.triangles, surface.neighbors, surface.vertices
     ends = [(t[:, (i + 1) % 3], t[:, (i + 2) % 3]) for i in range(3)]
@@ -186,7 +186,7 @@ def _boundary_xy(surface: Surface) -> npt.NDArray[np.float64]:
     return (pa + s * (pb - pa)).reshape(-1, 2)
 
 
-def surface_bounds(surface: Surface, crs: _crs.CrsLike | None = None) -> Bounds:
+def surface_bounds(surface: SurfaceData, crs: _crs.CrsLike | None = None) -> Bounds:
     """Bounding box of the surface's triangles, in ``crs`` (default its own CRS).
 
     In another CRS it is the box of its densified boundary edges, which
@@ -204,7 +204,7 @@ def surface_bounds(surface: Surface, crs: _crs.CrsLike | None = None) -> Bounds:
     return (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
 
 
-def _reprojection(surface: Surface, crs: _crs.CrsLike | None) -> tuple[pyproj.CRS, pyproj.CRS] | None:
+def _reprojection(surface: SurfaceData, crs: _crs.CrsLike | None) -> tuple[pyproj.CRS, pyproj.CRS] | None:
     """(the surface's CRS, ``crs``) when ``crs`` is another CRS than the surface's, else None."""
     if crs is None:
         return None
@@ -215,7 +215,7 @@ def _reprojection(surface: Surface, crs: _crs.CrsLike | None) -> tuple[pyproj.CR
 
 
 def _resolve(
-    surface: Surface,
+    surface: SurfaceData,
     resolution: float | None,
     shape: tuple[int, int] | None,
     bounds: Bounds | None,
@@ -229,7 +229,7 @@ def _resolve(
 Sampler = Callable[[tuple[int, int]], npt.NDArray[np.float32]]
 
 
-def _sampler(surface: Surface, spec: GridSpec, crs: _crs.CrsLike | None) -> Sampler:
+def _sampler(surface: SurfaceData, spec: GridSpec, crs: _crs.CrsLike | None) -> Sampler:
     """rows (begin, end) -> float32 (end - begin, cols) pixels of ``spec``."""
     tin = _tin(surface)
     move = _reprojection(surface, crs)
@@ -259,7 +259,7 @@ def _sampler(surface: Surface, spec: GridSpec, crs: _crs.CrsLike | None) -> Samp
 
 
 def grid(
-    surface: Surface,
+    surface: SurfaceData,
     resolution: float | None = None,
     shape: tuple[int, int] | None = None,
     bounds: Bounds | None = None,
@@ -288,7 +288,7 @@ def grid(
     return _sampler(surface, spec, crs)((0, h)), spec.transform
 
 
-def _rio_crs(surface: Surface, crs: _crs.CrsLike | None) -> RasterioCrs | None:
+def _rio_crs(surface: SurfaceData, crs: _crs.CrsLike | None) -> RasterioCrs | None:
     from rasterio.crs import CRS
 
     target = _crs.as_crs(crs) if crs is not None else surface.crs
@@ -296,7 +296,7 @@ def _rio_crs(surface: Surface, crs: _crs.CrsLike | None) -> RasterioCrs | None:
 
 
 def write_geotiff(
-    surface: Surface,
+    surface: SurfaceData,
     path: str | os.PathLike[str],
     resolution: float | None = None,
     shape: tuple[int, int] | None = None,

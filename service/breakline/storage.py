@@ -32,15 +32,13 @@ Compatibility: a reader refuses a file whose version it does not know
 :data:`FORMAT_VERSION` and keeps reading the older ones:
 
 * version 1 (no ``lakes``): loaded with the lakes recovered from the TIN
-  (:func:`breakline.lakes.detect_lakes`: flat regions bounded by constrained
+  (:func:`breakline.lake_regions.detect_lakes`: flat regions bounded by constrained
   edges, ``Lake.detected`` True, planar areas); saving it again writes
   version 2. :func:`migrate` rewrites a file in place.
 * version 2: as above.
 """
 
 from __future__ import annotations
-
-from .atomic import atomic_output
 
 import dataclasses
 import json
@@ -52,13 +50,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .atomic import atomic_output
 from .conflicts import Conflict
 from .errors import InputError, StorageError
 from .io import Where
-from .lakes import Lake, detect_lakes
+from .lake_regions import detect_lakes
+from .lakes import Lake
 
 if TYPE_CHECKING:
-    from .surface import Surface
+    from .surface_data import SurfaceData, SurfaceT
 
 __all__ = ["FORMAT_VERSION", "MAGIC", "READABLE_VERSIONS", "load", "migrate", "save"]
 
@@ -83,9 +83,9 @@ def _align(n: int) -> int:
     return (n + _ALIGN - 1) // _ALIGN * _ALIGN
 
 
-def _flat_bytes(a: np.ndarray) -> np.ndarray:
-    """The bytes of a C-contiguous array as a flat uint8 view (no copy; works for empty arrays)."""
-    return np.ascontiguousarray(a).reshape(-1).view(np.uint8)
+def _flat_bytes(a: np.ndarray) -> memoryview:
+    """The bytes of a C-contiguous array as a flat buffer (no copy; works for empty arrays)."""
+    return np.ascontiguousarray(a).reshape(-1).view(np.uint8).data
 
 
 def _conflict_to_json(c: Conflict) -> dict[str, Any]:
@@ -107,7 +107,7 @@ def _conflict_from_json(d: dict[str, Any]) -> Conflict:
     )
 
 
-def save(surface: Surface, path: str | os.PathLike[str]) -> None:
+def save(surface: SurfaceData, path: str | os.PathLike[str]) -> None:
     """Write ``surface`` to ``path`` (see the module doc for the format).
 
     The file is written to a temporary file in the same directory, flushed
@@ -227,7 +227,7 @@ def _with_authority(crs: Any) -> Any:
     return same if same == crs else crs
 
 
-def load(cls: type[Surface], path: str | os.PathLike[str], verify: bool = True) -> Surface:
+def load(cls: type[SurfaceT], path: str | os.PathLike[str], verify: bool = True) -> SurfaceT:
     """Read a surface written by :func:`save`; arrays are read-only memory maps.
 
     Args:
@@ -313,17 +313,16 @@ def load(cls: type[Surface], path: str | os.PathLike[str], verify: bool = True) 
     return surface
 
 
-def migrate(path: str | os.PathLike[str]) -> int:
+def migrate(path: str | os.PathLike[str], cls: type[SurfaceData]) -> int:
     """Rewrite a surface file in the current format (atomically); returns the version it had.
 
+    ``cls`` is the surface class to load it as (:class:`~breakline.surface.Surface`).
     A file already at :data:`FORMAT_VERSION` is left untouched.
     """
-    from .surface import Surface
-
     path = Path(path)
     old = int(_read_header(path)["version"])
     if old != FORMAT_VERSION:
-        surface = load(Surface, path)
+        surface = load(cls, path)
         # the maps must not outlive the rename on platforms that lock mapped files
         save(surface, path)
     return old

@@ -32,8 +32,8 @@ from . import preview as _preview
 from . import profile as _profile
 from . import rasters as _rasters
 from . import storage as _storage
-from .construction import SurfaceOptionArgs, SurfaceOptions, build_surface
 from .conflicts import Conflict, summary
+from .construction import SurfaceOptionArgs, SurfaceOptions, build_surface
 from .errors import InputError, NoCrsError
 from .lakes import Lake
 from .progress import ProgressHook
@@ -173,9 +173,7 @@ class Surface:
         """
         opts = SurfaceOptions(**options)
         read = [
-            _in.read_geojson(p)
-            if str(p).lower().endswith((".geojson", ".json"))
-            else _in.read_file(p, crs=crs)
+            _in.read_geojson(p) if str(p).lower().endswith((".geojson", ".json")) else _in.read_file(p, crs=crs)
             for p in paths
         ]
         if not read:
@@ -188,18 +186,14 @@ class Surface:
         return cls._built([inp], SurfaceOptions(**options))
 
     @classmethod
-    def from_inputs(
-        cls, inputs: Sequence[_in.SurfaceInput], **options: Unpack[SurfaceOptionArgs]
-    ) -> Surface:
+    def from_inputs(cls, inputs: Sequence[_in.SurfaceInput], **options: Unpack[SurfaceOptionArgs]) -> Surface:
         """A surface from several parsed inputs (projected to one working CRS)."""
         return cls._built(inputs, SurfaceOptions(**options))
 
     @classmethod
     def _built(cls, inputs: Sequence[_in.SurfaceInput], opts: SurfaceOptions) -> Surface:
         b = build_surface(inputs, opts)
-        return cls(
-            b.vertices, b.triangles, b.neighbors, b.constrained_edges, b.crs, b.conflicts, b.notes, b.lakes
-        )
+        return cls(b.vertices, b.triangles, b.neighbors, b.constrained_edges, b.crs, b.conflicts, b.notes, b.lakes)
 
     # ---------------------------------------------------------- evaluation
 
@@ -211,9 +205,7 @@ class Surface:
             self._tin = Tin(self.vertices[:, :2], self.vertices[:, 2], self.triangles, self.neighbors)
         return self._tin
 
-    def elevations(
-        self, xy: npt.ArrayLike, method: str = "linear", crs: _crs.CrsLike | None = None
-    ) -> FloatArray:
+    def elevations(self, xy: npt.ArrayLike, method: str = "linear", crs: _crs.CrsLike | None = None) -> FloatArray:
         """z of the surface at (m, 2) points; NaN outside the surface.
 
         Args:
@@ -249,9 +241,7 @@ class Surface:
             return np.full(q.shape[0], np.nan)
         if method == "natural_neighbor":
             # Sibson from the constrained cavity: never across a breakline.
-            return np.array(
-                self.tin.interpolate_natural_neighbor(q, self.constrained_edges), dtype=np.float64
-            )
+            return np.array(self.tin.interpolate_natural_neighbor(q, self.constrained_edges), dtype=np.float64)
         # Flat (lake) triangles give exactly their level: the kernel
         # interpolates relative to one corner's z.
         return np.array(self.tin.interpolate_linear(q), dtype=np.float64)
@@ -384,7 +374,7 @@ class Surface:
         self,
         path: str | os.PathLike[str] | None = None,
         size: tuple[int, int] = (1200, 900),
-        **options: float | None,
+        **options: Unpack[_preview.RenderOptions],
     ) -> bytes:
         """A PNG picture of the surface (shaded relief, contours, breaklines,
         lakes); see :func:`breakline.preview.render_png`. Also written to

@@ -77,9 +77,7 @@ class Tin:
         object.__setattr__(self, "neighbors", index_array(self.neighbors, "neighbors", 3, item="triangle"))
 
     @classmethod
-    def from_triangulation(
-        cls, tri: Triangulation, z: npt.ArrayLike | None = None
-    ) -> Tin:
+    def from_triangulation(cls, tri: Triangulation, z: npt.ArrayLike | None = None) -> Tin:
         """The TIN of ``tri``; z defaults to its third vertex column."""
         if z is None:
             if tri.vertices.shape[1] != 3:
@@ -161,9 +159,7 @@ class Tin:
         """
         a, b, c, d, e, f = (float(v) for v in tuple(transform)[:6])
         if b != 0 or d != 0 or not a > 0 or not e < 0:
-            raise InputError(
-                f"transform must be north-up (b == d == 0, a > 0, e < 0), got {(a, b, c, d, e, f)}"
-            )
+            raise InputError(f"transform must be north-up (b == d == 0, a > 0, e < 0), got {(a, b, c, d, e, f)}")
         height, width = (int(v) for v in shape)
         row_begin, row_end = (0, height) if rows is None else (int(rows[0]), int(rows[1]))
         with core_errors():
@@ -183,8 +179,7 @@ class Tin:
         with core_errors():
             traced = self.index.contours(self.z, lv)
         return [
-            (float(h), list(zip(coords, closed, strict=True)))
-            for h, (coords, closed) in zip(lv, traced, strict=True)
+            (float(h), list(zip(coords, closed, strict=True))) for h, (coords, closed) in zip(lv, traced, strict=True)
         ]
 
     def contour_bands(self, levels: npt.ArrayLike) -> list[Band]:

@@ -9,9 +9,7 @@ from breakline import Surface
 
 
 def test_filled_contours(client: Any, synthetic: dict[str, Any], problem: Any) -> None:
-    r = client.post(
-        "/v1/surfaces", content=json.dumps(synthetic), headers={"Content-Type": "application/geo+json"}
-    )
+    r = client.post("/v1/surfaces", content=json.dumps(synthetic), headers={"Content-Type": "application/geo+json"})
     assert r.status_code == 201, r.text
     sid = r.json()["id"]
     r = client.get(f"/v1/surfaces/{sid}/contours", params={"interval": 2.5, "filled": "true"})

@@ -21,6 +21,7 @@ def free_port() -> int:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
 
+
 pytestmark = pytest.mark.skipif(not DEMO.exists(), reason="data/demo/valley.geojson is not in this checkout")
 
 

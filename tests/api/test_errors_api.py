@@ -285,10 +285,11 @@ def test_error_mapping_of_the_handlers() -> None:
     # (errors.install), on a small app in-process, over httpx's ASGI transport.
     import asyncio
 
-    from breakline.errors import InputError, NoCrsError
-    from breakline_api import errors
     from fastapi import FastAPI
     from pydantic import BaseModel
+
+    from breakline.errors import InputError, NoCrsError
+    from breakline_api import errors
 
     class Model(BaseModel):
         n: int

@@ -21,7 +21,11 @@ def _collection(points: list[list[float]], line: list[list[float]] | None) -> di
     ]
     if line is not None:
         features.append(
-            {"type": "Feature", "properties": {"role": "breakline"}, "geometry": {"type": "LineString", "coordinates": line}}
+            {
+                "type": "Feature",
+                "properties": {"role": "breakline"},
+                "geometry": {"type": "LineString", "coordinates": line},
+            }
         )
     return {"type": "FeatureCollection", "features": features}
 

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from breakline import Surface
 
 TERMINAL = ("succeeded", "failed", "cancelled")
@@ -132,7 +133,9 @@ def _slow_dem(c: Any, demo: dict[str, Any]) -> tuple[str, dict[str, Any]]:
 
 
 @pytest.mark.slow
-def test_cancel_running_dem_and_queue_limit(start_server: Any, demo: dict[str, Any], tmp_path: Any, problem: Any) -> None:
+def test_cancel_running_dem_and_queue_limit(
+    start_server: Any, demo: dict[str, Any], tmp_path: Any, problem: Any
+) -> None:
     env = {"BREAKLINE_JOB_WORKERS": "1", "BREAKLINE_MAX_QUEUED_JOBS": "1"}
     srv = start_server(tmp_path / "data", env=env)
     with srv.client() as c:
@@ -209,7 +212,9 @@ def test_concurrent_polls_while_jobs_run(client: Any, demo: dict[str, Any]) -> N
 
 
 @pytest.mark.slow
-def test_graceful_shutdown_fails_running_job_keeps_queued(start_server: Any, demo: dict[str, Any], tmp_path: Any) -> None:
+def test_graceful_shutdown_fails_running_job_keeps_queued(
+    start_server: Any, demo: dict[str, Any], tmp_path: Any
+) -> None:
     data = tmp_path / "data"
     srv = start_server(data, env={"BREAKLINE_JOB_WORKERS": "1"})
     with srv.client() as c:

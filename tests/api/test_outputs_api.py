@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from breakline import Surface
 
 FORMATS = ("ply", "vtp", "stl", "obj", "landxml", "geojson")

@@ -22,9 +22,16 @@ def test_a_created_surface_is_served_from_its_file(tmp_path: Path) -> None:
 
     store = SurfaceStore(tmp_path / "data", never_rebuild)
     meta = {
-        "name": "t", "created": "2026-12-13T00:00:00Z", "crs": None, "vertices": int(built.vertices.shape[0]),
-        "triangles": int(built.triangles.shape[0]), "constrained_edges": 0, "bbox": None, "z_range": None,
-        "warnings": [], "options": {},
+        "name": "t",
+        "created": "2026-12-13T00:00:00Z",
+        "crs": None,
+        "vertices": int(built.vertices.shape[0]),
+        "triangles": int(built.triangles.shape[0]),
+        "constrained_edges": 0,
+        "bbox": None,
+        "z_range": None,
+        "warnings": [],
+        "options": {},
     }
     rec = store.create(built, b"{}", meta)
     served = store.load(rec.id)

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from breakline import Surface
 
 
@@ -173,7 +174,7 @@ def test_concurrent_elevations(server: Any, demo: dict[str, Any]) -> None:
                     r = c.post(f"/v1/surfaces/{sid}/elevations", json={"points": batches[i].tolist()})
                     assert r.status_code == 200, r.text
                     results[i] = r.json()["z"]
-        except BaseException as e:  # noqa: BLE001 - reported below
+        except BaseException as e:
             errors.append(e)
 
     threads = [threading.Thread(target=work, args=(k,)) for k in range(6)]
@@ -276,9 +277,7 @@ def test_profile(client: Any, synthetic: dict[str, Any], problem: Any) -> None:
     assert np.array_equal(np.array(got["distance"]), exp["distance"])
     assert np.array_equal(np.array(got["x"]), exp["x"])
     _assert_same_z(got["z"], exp["z"])
-    bad = client.post(
-        f"/v1/surfaces/{sid}/profile", json={"line": {"type": "LineString", "coordinates": [line[0]]}}
-    )
+    bad = client.post(f"/v1/surfaces/{sid}/profile", json={"line": {"type": "LineString", "coordinates": [line[0]]}})
     problem(bad, 422)
     bad = client.post(
         f"/v1/surfaces/{sid}/profile",

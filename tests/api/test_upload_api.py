@@ -10,6 +10,7 @@ import json
 from typing import Any
 
 import numpy as np
+
 from breakline import Surface
 
 
@@ -72,8 +73,12 @@ def test_upload_errors_are_problems(client: Any, problem: Any, make_synthetic: A
     good = _pnezd(xyz)
     bad_z = good.splitlines()
     bad_z[6] = "7,1200000.0,2600000.0,abc,pt6"
-    r = client.post("/v1/surfaces", params={"crs": "EPSG:2056"}, files={"points": ("s.csv", "\n".join(bad_z))},
-                    data={"columns": "PNEZD"})
+    r = client.post(
+        "/v1/surfaces",
+        params={"crs": "EPSG:2056"},
+        files={"points": ("s.csv", "\n".join(bad_z))},
+        data={"columns": "PNEZD"},
+    )
     problem(r, 422, "form.points", "s.csv line 7", "z is not a number", "'abc'")
     short = good.splitlines()
     short[2] = "3,1200000.0"
@@ -83,17 +88,21 @@ def test_upload_errors_are_problems(client: Any, problem: Any, make_synthetic: A
     problem(r, 422, "unknown letter", "Q")
     r = client.post("/v1/surfaces", files={"geojson": ("g.json", json.dumps(_others(make_synthetic())))})
     problem(r, 422, "form.points", "required")
-    r = client.post("/v1/surfaces", files={"points": ("s.csv", good), "geojson": ("g.json", "{not json")},
-                    data={"columns": "PNEZD"})
+    r = client.post(
+        "/v1/surfaces", files={"points": ("s.csv", good), "geojson": ("g.json", "{not json")}, data={"columns": "PNEZD"}
+    )
     problem(r, 400, "form.geojson")
-    r = client.post("/v1/surfaces", files={"points": ("s.csv", good), "geojson": ("g.json", "[1, 2]")},
-                    data={"columns": "PNEZD"})
+    r = client.post(
+        "/v1/surfaces", files={"points": ("s.csv", good), "geojson": ("g.json", "[1, 2]")}, data={"columns": "PNEZD"}
+    )
     problem(r, 422, "form.geojson", "FeatureCollection")
     r = client.post("/v1/surfaces", files={"points": ("s.csv", good), "extra": ("x", "1")}, data={"columns": "PNEZD"})
     problem(r, 422, "form.extra", "unknown part")
     r = client.post("/v1/surfaces", files={"points": ("s.csv", good)}, data={"delimiter": "|"})
     problem(r, 422, "form.delimiter")
-    r = client.post("/v1/surfaces", content=b"--x\r\nbroken", headers={"Content-Type": "multipart/form-data; boundary=x"})
+    r = client.post(
+        "/v1/surfaces", content=b"--x\r\nbroken", headers={"Content-Type": "multipart/form-data; boundary=x"}
+    )
     assert 400 <= r.status_code < 500, r.text
     assert r.headers["content-type"].startswith("application/problem+json")
 

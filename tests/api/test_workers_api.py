@@ -24,6 +24,7 @@ from typing import Any
 
 import httpx
 import pytest
+
 from breakline import Surface
 
 TERMINAL = ("succeeded", "failed", "cancelled")
@@ -67,9 +68,12 @@ def test_two_processes_share_jobs_and_surfaces(start_server: Any, demo: dict[str
         sid = r.json()["id"]
         intervals = [2.0, 2.5, 4.0, 5.0, 8.0, 10.0]
         # new connections: the submits spread over both processes
-        ids = [httpx.post(srv.url + "/v1/jobs", json={"type": "contours", "surface": sid,
-                                                       "params": {"interval": i}}, timeout=30).json()["id"]
-               for i in intervals]
+        ids = [
+            httpx.post(
+                srv.url + "/v1/jobs", json={"type": "contours", "surface": sid, "params": {"interval": i}}, timeout=30
+            ).json()["id"]
+            for i in intervals
+        ]
         deadline = time.monotonic() + 120
         for job_id, interval in zip(ids, intervals, strict=True):
             while (job := c.get(f"/v1/jobs/{job_id}").json())["status"] not in ("succeeded", "failed", "cancelled"):
@@ -80,7 +84,10 @@ def test_two_processes_share_jobs_and_surfaces(start_server: Any, demo: dict[str
             assert got == json.loads(json.dumps(local.contours(interval=interval)))
         xy = [[float(local.vertices[0, 0]), float(local.vertices[0, 1])]]
         for _ in range(6):  # load the surface into both processes' caches
-            assert httpx.post(srv.url + f"/v1/surfaces/{sid}/elevations", json={"points": xy}, timeout=30).status_code == 200
+            assert (
+                httpx.post(srv.url + f"/v1/surfaces/{sid}/elevations", json={"points": xy}, timeout=30).status_code
+                == 200
+            )
         assert c.delete(f"/v1/surfaces/{sid}").status_code == 204
         for _ in range(8):
             r = httpx.post(srv.url + f"/v1/surfaces/{sid}/elevations", json={"points": xy}, timeout=30)

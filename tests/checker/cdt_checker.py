@@ -75,13 +75,13 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "ExactCoords",
     "Result",
-    "check_cdt",
     "cdt_violations",
+    "check_cdt",
+    "incircle_exact",
     "neighbors_from_triangles",
     "orient_exact",
-    "incircle_exact",
-    "ExactCoords",
 ]
 
 EPS = 2.0**-53
@@ -255,11 +255,7 @@ def _incircle_det(adx, ady, bdx, bdy, cdx, cdy):
     alift = adx * adx + ady * ady
     blift = bdx * bdx + bdy * bdy
     clift = cdx * cdx + cdy * cdy
-    return (
-        alift * (bdx * cdy - cdx * bdy)
-        + blift * (cdx * ady - adx * cdy)
-        + clift * (adx * bdy - bdx * ady)
-    )
+    return alift * (bdx * cdy - cdx * bdy) + blift * (cdx * ady - adx * cdy) + clift * (adx * bdy - bdx * ady)
 
 
 def _incircle_exact_batch(ex, a, b, c, d):
@@ -447,15 +443,25 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
     ncol = min(V.shape[1], pts.shape[1])
     if n and not np.array_equal(V[:n, :ncol], pts[:, :ncol]):
         rows = np.nonzero(~np.all(V[:n, :ncol] == pts[:, :ncol], axis=1))[0]
-        col.add("input-vertices", [f"vertices[{i}]={V[i].tolist()} != input point {pts[i].tolist()}" for i in rows[:5]], len(rows))
+        col.add(
+            "input-vertices",
+            [f"vertices[{i}]={V[i].tolist()} != input point {pts[i].tolist()}" for i in rows[:5]],
+            len(rows),
+        )
     if not np.all(np.isfinite(V[:, :2])):
         col.add("input-vertices", ["non-finite vertex coordinates"])
         return col.msgs
     tris = Tr.astype(np.int64)
-    for name, arr, hi in (("triangles", tris, N), ("constrained_edges", CE.astype(np.int64), N), ("vertex_map", VM.astype(np.int64), N)):
+    for name, arr, hi in (
+        ("triangles", tris, N),
+        ("constrained_edges", CE.astype(np.int64), N),
+        ("vertex_map", VM.astype(np.int64), N),
+    ):
         oob = np.nonzero((arr < 0) | (arr >= hi))[0] if arr.size else []
         if len(oob):
-            col.add("index-range", [f"{name} row {i} = {arr[i].tolist()} out of range [0,{hi})" for i in oob[:5]], len(oob))
+            col.add(
+                "index-range", [f"{name} row {i} = {arr[i].tolist()} out of range [0,{hi})" for i in oob[:5]], len(oob)
+            )
     nb = NB.astype(np.int64)
     oob = np.nonzero(((nb < -1) | (nb >= T)).any(axis=1))[0] if nb.size else []
     if len(oob):
@@ -483,7 +489,10 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
         wrong = np.nonzero(vm != expected_vm)[0]
         col.add(
             "vertex-map",
-            [f"vertex_map[{i}]={vm[i]} but input point {i} {pts[i, :2].tolist()} first occurs at index {expected_vm[i]}" for i in wrong[:5]],
+            [
+                f"vertex_map[{i}]={vm[i]} but input point {i} {pts[i, :2].tolist()} first occurs at index {expected_vm[i]}"
+                for i in wrong[:5]
+            ],
             len(wrong),
         )
     canonical = np.ones(N, dtype=bool)
@@ -494,31 +503,46 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
     dup = np.nonzero((cx_[o2][1:] == cx_[o2][:-1]) & (cy_[o2][1:] == cy_[o2][:-1]))[0]
     col.add(
         "distinct-vertices",
-        [f"canonical vertices {can_idx[o2][i]} and {can_idx[o2][i + 1]} have the same coordinates {xy[can_idx[o2][i]].tolist()}" for i in dup[:5]],
+        [
+            f"canonical vertices {can_idx[o2][i]} and {can_idx[o2][i + 1]} have the same coordinates {xy[can_idx[o2][i]].tolist()}"
+            for i in dup[:5]
+        ],
         len(dup),
     )
 
     # --- 3. triangles -------------------------------------------------------
     if T:
         noncan = np.nonzero((~canonical[tris]).any(axis=1))[0]
-        col.add("canonical-only", [f"triangle {t} {tris[t].tolist()} uses merged duplicate(s) {[v for v in tris[t] if not canonical[v]]}" for t in noncan[:5]], len(noncan))
+        col.add(
+            "canonical-only",
+            [
+                f"triangle {t} {tris[t].tolist()} uses merged duplicate(s) {[v for v in tris[t] if not canonical[v]]}"
+                for t in noncan[:5]
+            ],
+            len(noncan),
+        )
         s = orient_signs(ex, tris[:, 0], tris[:, 1], tris[:, 2])
         badt = np.nonzero(s <= 0)[0]
         col.add(
             "ccw",
-            [f"triangle {t} {tris[t].tolist()} has orientation {'0 (degenerate)' if s[t] == 0 else '< 0 (clockwise)'}" for t in badt[:5]],
+            [
+                f"triangle {t} {tris[t].tolist()} has orientation {'0 (degenerate)' if s[t] == 0 else '< 0 (clockwise)'}"
+                for t in badt[:5]
+            ],
             len(badt),
         )
         used = np.zeros(N, dtype=bool)
         used[tris.ravel()] = True
         unused = np.nonzero(canonical & ~used)[0]
-        col.add("all-used", [f"canonical vertex {v} {xy[v].tolist()} is in no triangle" for v in unused[:5]], len(unused))
+        col.add(
+            "all-used", [f"canonical vertex {v} {xy[v].tolist()} is in no triangle" for v in unused[:5]], len(unused)
+        )
     else:
         # degenerate input only
         hull = _convex_hull_with_collinear(ex, can_idx)
         if hull:
             col.add("degenerate", [f"0 triangles but the {len(can_idx)} distinct points are not all collinear"])
-        if N > n:
+        if n < N:
             col.add("degenerate", [f"0 triangles but {N - n} Steiner vertices"])
         if len(NB):
             col.add("degenerate", ["neighbors not empty"])
@@ -545,7 +569,9 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
             f"directed edge {src[order[i]]}->{dst[order[i]]} is in triangles {owner[order[i]]} and {owner[order[i + 1]]} (overlap or duplicate triangle)"
             for i in np.nonzero(same_dir)[0][:5]
         ]
-        items += [f"edge {src[order[i]]}-{dst[order[i]]} is in more than two triangles" for i in np.nonzero(triple)[0][:5]]
+        items += [
+            f"edge {src[order[i]]}-{dst[order[i]]} is in more than two triangles" for i in np.nonzero(triple)[0][:5]
+        ]
         col.add("edge-manifold", items, int(same_dir.sum() + triple.sum()))
         return col.msgs
     twin = np.full(len(src), -1, dtype=np.int64)
@@ -560,7 +586,10 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
     wrongn = np.nonzero(got != twin_owner)[0]
     col.add(
         "neighbors",
-        [f"neighbors[{owner[j]}][{slot[j]}]={got[j]} but the triangle across edge {src[j]}-{dst[j]} is {twin_owner[j]}" for j in wrongn[:5]],
+        [
+            f"neighbors[{owner[j]}][{slot[j]}]={got[j]} but the triangle across edge {src[j]}-{dst[j]} is {twin_owner[j]}"
+            for j in wrongn[:5]
+        ],
         len(wrongn),
     )
 
@@ -581,7 +610,12 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
     area_t = _exact_twice_area(ex, tris)
     area_h = _polygon_twice_area(ex, hull)
     if area_t != area_h:
-        col.add("hull-area", [f"total triangle area {area_t / 2 / 4.0**ex.k!r} != convex hull area {area_h / 2 / 4.0**ex.k!r} (exact values differ)"])
+        col.add(
+            "hull-area",
+            [
+                f"total triangle area {area_t / 2 / 4.0**ex.k!r} != convex hull area {area_h / 2 / 4.0**ex.k!r} (exact values differ)"
+            ],
+        )
 
     # --- 7./8. constraints --------------------------------------------------
     ce = CE.astype(np.int64)
@@ -591,33 +625,54 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
         hi = np.maximum(ce[:, 0], ce[:, 1])
         ck = lo * N + hi
         loops = np.nonzero(lo == hi)[0]
-        col.add("constrained-edges", [f"constrained edge {i} is a loop {ce[i].tolist()}" for i in loops[:5]], len(loops))
+        col.add(
+            "constrained-edges", [f"constrained edge {i} is a loop {ce[i].tolist()}" for i in loops[:5]], len(loops)
+        )
         cks = np.sort(ck)
         dd = np.nonzero(cks[1:] == cks[:-1])[0]
-        col.add("constrained-edges", [f"constrained edge {int(cks[i] // N)}-{int(cks[i] % N)} listed twice" for i in dd[:5]], len(dd))
+        col.add(
+            "constrained-edges",
+            [f"constrained edge {int(cks[i] // N)}-{int(cks[i] % N)} listed twice" for i in dd[:5]],
+            len(dd),
+        )
         ukey = np.minimum(src, dst) * N + np.maximum(src, dst)
         notedge = np.nonzero(~np.isin(ck, ukey))[0]
-        col.add("constrained-edges", [f"constrained edge {i} {ce[i].tolist()} is not an edge of the triangulation" for i in notedge[:5]], len(notedge))
+        col.add(
+            "constrained-edges",
+            [f"constrained edge {i} {ce[i].tolist()} is not an edge of the triangulation" for i in notedge[:5]],
+            len(notedge),
+        )
         constrained_keys = set(int(v) for v in ck)
-    ces = tri.get("constrained_edge_segment") if isinstance(tri, dict) else getattr(tri, "constrained_edge_segment", None)
+    ces = (
+        tri.get("constrained_edge_segment") if isinstance(tri, dict) else getattr(tri, "constrained_edge_segment", None)
+    )
     # Some crossing was rounded: a Steiner vertex exists, or a crossing is
     # recorded at an input vertex (its correctly rounded point is that vertex).
     cv = tri.get("crossing_vertex") if isinstance(tri, dict) else getattr(tri, "crossing_vertex", None)
-    rounded = N > n or (cv is not None and len(cv) > 0)
-    _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, None if ces is None else np.asarray(ces), rounded)
+    rounded = n < N or (cv is not None and len(cv) > 0)
+    _check_constraints(
+        col, ex, n, N, pts, segs, vm, ce, exact_steiner, None if ces is None else np.asarray(ces), rounded
+    )
     # --- 10. crossing records: each names two segments that cross exactly
     cs = tri.get("crossing_segments") if isinstance(tri, dict) else getattr(tri, "crossing_segments", None)
     if cs is not None and len(cs):
         cs = np.asarray(cs).reshape(-1, 2)
-        wrong = [(int(a), int(b)) for a, b in cs.tolist()
-                 if not (0 <= a < len(segs) and 0 <= b < len(segs)) or not _properly_cross(ex, vm, segs[a], segs[b])]
-        col.add("crossing-records", [f"crossing recorded between segments {a} and {b}, which do not cross" for a, b in wrong[:5]], len(wrong))
+        wrong = [
+            (int(a), int(b))
+            for a, b in cs.tolist()
+            if not (0 <= a < len(segs) and 0 <= b < len(segs)) or not _properly_cross(ex, vm, segs[a], segs[b])
+        ]
+        col.add(
+            "crossing-records",
+            [f"crossing recorded between segments {a} and {b}, which do not cross" for a, b in wrong[:5]],
+            len(wrong),
+        )
 
     # --- 9. local Delaunay --------------------------------------------------
     # each interior undirected edge once: the copy with src < dst
     sel = matched & (src < dst)
     if constrained_keys:
-        ukey_sel = (src[sel] * N + dst[sel])
+        ukey_sel = src[sel] * N + dst[sel]
         is_con = np.isin(ukey_sel, np.fromiter(constrained_keys, dtype=np.int64, count=len(constrained_keys)))
         idx_sel = np.nonzero(sel)[0][~is_con]
     else:
@@ -636,7 +691,10 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
         badd = np.nonzero(s > 0)[0]
         col.add(
             "delaunay",
-            [f"unconstrained edge {b[j]}-{c[j]} (triangles {t[j]}, {t2[j]}): vertex {d[j]} is strictly inside the circumcircle of {a[j]},{b[j]},{c[j]}" for j in badd[:5]],
+            [
+                f"unconstrained edge {b[j]}-{c[j]} (triangles {t[j]}, {t2[j]}): vertex {d[j]} is strictly inside the circumcircle of {a[j]},{b[j]},{c[j]}"
+                for j in badd[:5]
+            ],
             len(badd),
         )
     return col.msgs
@@ -644,7 +702,7 @@ def cdt_violations(points_xy, segments, tri, *, exact_steiner: bool = True) -> l
 
 def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segment=None, rounded=None):
     if rounded is None:
-        rounded = N > n
+        rounded = n < N
     adj: dict[int, list[int]] = {}
     for a, b in ce.tolist():
         if a == b:
@@ -684,6 +742,7 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segme
             return (cr * cr) << (-2 * STEINER_REL_TOL_LOG2) <= m * m * L2, 1
 
         segment_tests.append((P, Q, on_seg, si))
+
         # Depth-first search for a chain of constrained edges from P to Q
         # through vertices on the segment, with strict progress along it.
         # Exact vertices are tried before within-tolerance ones; with
@@ -693,10 +752,10 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segme
             found = []
             for w in adj.get(u, ()):
                 wx, wy = ex.pt(w)
-                prog = (wx - ux) * dx + (wy - uy) * dy
+                prog = (wx - ux) * dx + (wy - uy) * dy  # noqa: B023 - used in this iteration only
                 if prog <= 0:
                     continue
-                if w == Q:
+                if w == Q:  # noqa: B023
                     found.append(((0, prog), w))
                     continue
                 on, rank = on_seg(w)
@@ -733,11 +792,12 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segme
             if w >= n and w != Q:
                 steiner_segs.setdefault(w, []).append(si)
     col.add("segment-coverage", problems, nprob)
+
     def on_some_segment(a: int, b: int) -> bool:
         # Under tolerance a segment can have several plausible chains; an edge
         # off the one found is fine if both ends are on (or end) one segment.
         return any(
-            all(v in (P, Q) or on(v)[0] for v in (a, b)) and {a, b} != {P, Q} or {a, b} == {P, Q}
+            (all(v in (P, Q) or on(v)[0] for v in (a, b)) and {a, b} != {P, Q}) or {a, b} == {P, Q}
             for P, Q, on, _ in segment_tests
         )
 
@@ -746,7 +806,11 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segme
         for a, b in ce.tolist()
         if (min(a, b), max(a, b)) not in used_edges and not on_some_segment(int(a), int(b))
     ]
-    col.add("constrained-on-segment", [f"constrained edge {a}-{b} lies on no input segment" for a, b in spurious[:5]], len(spurious))
+    col.add(
+        "constrained-on-segment",
+        [f"constrained edge {a}-{b} lies on no input segment" for a, b in spurious[:5]],
+        len(spurious),
+    )
 
     # Steiner vertices
     sprob: list[str] = []
@@ -789,9 +853,13 @@ def _check_constraints(col, ex, n, N, pts, segs, vm, ce, exact_steiner, ce_segme
                 nonparallel, pairs_ok = rounded_intersection_of_a_pair(w, claimed)
                 sl = claimed
         if not nonparallel:
-            sprob.append(f"Steiner vertex {w} {ex.xy[w].tolist()} is on the chains of only {len(sl)} input segment(s) {sl[:4]} (no crossing pair)")
+            sprob.append(
+                f"Steiner vertex {w} {ex.xy[w].tolist()} is on the chains of only {len(sl)} input segment(s) {sl[:4]} (no crossing pair)"
+            )
         elif not pairs_ok:
-            sprob.append(f"Steiner vertex {w} {ex.xy[w].tolist()} is not the correctly rounded intersection of any pair of its segments {sl[:4]}")
+            sprob.append(
+                f"Steiner vertex {w} {ex.xy[w].tolist()} is not the correctly rounded intersection of any pair of its segments {sl[:4]}"
+            )
     col.add("steiner", sprob[:MAX_MESSAGES_PER_CHECK], len(sprob))
 
 

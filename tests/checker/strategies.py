@@ -28,19 +28,19 @@ import numpy as np
 from hypothesis import strategies as st
 
 __all__ = [
-    "general_position",
-    "crossing_segments",
     "collinear_runs",
-    "points_on_segments",
-    "overlapping_segments",
     "concurrent_segments",
-    "tiny_inputs",
+    "crossing_segments",
+    "general_position",
     "lattices",
+    "non_crossing_general",
+    "overlapping_segments",
+    "points_on_segments",
+    "pslgs",
+    "tiny_inputs",
     "utm_like",
     "with_duplicates",
     "with_z",
-    "pslgs",
-    "non_crossing_general",
 ]
 
 EMPTY_SEGS = np.zeros((0, 2), dtype=np.int64)
@@ -267,7 +267,14 @@ def concurrent_segments(draw):
     segs: list[tuple[int, int]] = []
     if exact:
         cx, cy = draw(st.integers(-5, 5)), draw(st.integers(-5, 5))
-        dirs = draw(st.lists(st.tuples(st.integers(-4, 4), st.integers(-4, 4)).filter(lambda v: v != (0, 0)), min_size=k, max_size=k, unique=True))
+        dirs = draw(
+            st.lists(
+                st.tuples(st.integers(-4, 4), st.integers(-4, 4)).filter(lambda v: v != (0, 0)),
+                min_size=k,
+                max_size=k,
+                unique=True,
+            )
+        )
         seen = set()
         for vx, vy in dirs:
             g = math.gcd(vx, vy)
@@ -285,7 +292,13 @@ def concurrent_segments(draw):
         seen = set()
         for a_ in range(-6, 7):
             for b_ in range(-6, 7):
-                if (a_ or b_) and (a_ + b_) % 3 == 0 and math.gcd(a_, b_) == 1 and (b_, -a_) not in seen and (-b_, a_) not in seen:
+                if (
+                    (a_ or b_)
+                    and (a_ + b_) % 3 == 0
+                    and math.gcd(a_, b_) == 1
+                    and (b_, -a_) not in seen
+                    and (-b_, a_) not in seen
+                ):
                     seen.add((b_, -a_))
         cands = sorted(seen)
         chosen = draw(st.lists(st.sampled_from(cands), min_size=k, max_size=k, unique=True))

@@ -10,9 +10,9 @@ import copy
 import dataclasses
 import itertools
 from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
-from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -136,7 +136,9 @@ def test_exact_steiner_accepts_correctly_rounded_point():
     # far off (1e-9 relative): no longer on the segment
     far = copy.deepcopy(ref)
     far.vertices[4] = (x * (1 + 1e-9), y)
-    assert {"segment-coverage", "constrained-on-segment"} <= _kinds(C.cdt_violations(pts, segs, far, exact_steiner=False))
+    assert {"segment-coverage", "constrained-on-segment"} <= _kinds(
+        C.cdt_violations(pts, segs, far, exact_steiner=False)
+    )
 
 
 def test_valid_degenerate_results():
@@ -149,11 +151,23 @@ def test_valid_degenerate_results():
     )
     C.check_cdt(np.zeros((0, 2)), None, empty)
     col = np.array([[0.0, 0.0], [1.0, 1.0], [3.0, 3.0], [1.0, 1.0]])
-    r = C.Result(col.copy(), np.zeros((0, 3), np.int32), np.zeros((0, 2), np.int32), np.array([0, 1, 2, 1], np.int32), np.zeros((0, 3), np.int32))
+    r = C.Result(
+        col.copy(),
+        np.zeros((0, 3), np.int32),
+        np.zeros((0, 2), np.int32),
+        np.array([0, 1, 2, 1], np.int32),
+        np.zeros((0, 3), np.int32),
+    )
     C.check_cdt(col, None, r)
     # 0 triangles for a non-degenerate input is wrong
     tri3 = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
-    r3 = C.Result(tri3.copy(), np.zeros((0, 3), np.int32), np.zeros((0, 2), np.int32), np.arange(3, dtype=np.int32), np.zeros((0, 3), np.int32))
+    r3 = C.Result(
+        tri3.copy(),
+        np.zeros((0, 3), np.int32),
+        np.zeros((0, 2), np.int32),
+        np.arange(3, dtype=np.int32),
+        np.zeros((0, 3), np.int32),
+    )
     assert "degenerate" in _kinds(C.cdt_violations(tri3, None, r3))
     # wrong vertex_map in a degenerate result
     r.vertex_map = np.array([0, 1, 2, 3], np.int32)
@@ -239,7 +253,7 @@ def test_flip_delaunay_edge(general):
     cons = {tuple(e) for e in np.sort(ref.constrained_edges, axis=1).tolist()}
     cand = [f for f in _flippable_edges(ref) if f[7] and (min(f[4], f[5]), max(f[4], f[5])) not in cons]
     assert cand
-    for t, i, t2, a, b, c, d, _ in cand[:20]:
+    for t, _i, t2, a, b, c, d, _ in cand[:20]:
         bad = _flip(ref, t, t2, a, b, c, d)
         msgs = C.cdt_violations(pts, segs, bad)
         assert _kinds(msgs) == {"delaunay"}, msgs
@@ -251,7 +265,7 @@ def test_flip_cocircular_edge_is_fine(lattice):
     cons = {tuple(e) for e in np.sort(ref.constrained_edges, axis=1).tolist()}
     cand = [f for f in _flippable_edges(ref) if not f[7] and (min(f[4], f[5]), max(f[4], f[5])) not in cons]
     assert cand
-    t, i, t2, a, b, c, d, _ = cand[0]
+    t, _i, t2, a, b, c, d, _ = cand[0]
     C.check_cdt(pts, segs, _flip(ref, t, t2, a, b, c, d))
 
 
@@ -260,7 +274,7 @@ def test_flip_constrained_edge(lattice):
     cons = {tuple(e) for e in np.sort(ref.constrained_edges, axis=1).tolist()}
     cand = [f for f in _flippable_edges(ref) if (min(f[4], f[5]), max(f[4], f[5])) in cons]
     assert cand
-    t, i, t2, a, b, c, d, _ = cand[0]
+    t, _i, t2, a, b, c, d, _ = cand[0]
     bad = _flip(ref, t, t2, a, b, c, d)
     # the constrained edge is no longer an edge of the triangulation
     assert "constrained-edges" in _kinds(C.cdt_violations(pts, segs, bad))
@@ -375,18 +389,24 @@ def test_collinear_hull_vertex_skipped():
     C.check_cdt(pts, None, ref)
     # hull edge 0-1 jumps over vertex 4: vertex 4 unused + boundary != hull
     tris = np.array([[0, 1, 2], [0, 2, 3]], np.int32)
-    bad = C.Result(pts.copy(), tris, np.zeros((0, 2), np.int32), np.arange(5, dtype=np.int32), C.neighbors_from_triangles(tris))
+    bad = C.Result(
+        pts.copy(), tris, np.zeros((0, 2), np.int32), np.arange(5, dtype=np.int32), C.neighbors_from_triangles(tris)
+    )
     k = _kinds(C.cdt_violations(pts, None, bad))
     assert "all-used" in k
     # flat triangle 0-4-1 added: degenerate orientation
     tris2 = np.array([[0, 1, 2], [0, 2, 3], [0, 4, 1]], np.int32)
-    bad2 = C.Result(pts.copy(), tris2, np.zeros((0, 2), np.int32), np.arange(5, dtype=np.int32), C.neighbors_from_triangles(tris2))
+    bad2 = C.Result(
+        pts.copy(), tris2, np.zeros((0, 2), np.int32), np.arange(5, dtype=np.int32), C.neighbors_from_triangles(tris2)
+    )
     assert "ccw" in _kinds(C.cdt_violations(pts, None, bad2))
     # a valid triangulation using vertex 4 whose diagonal 1-3 may or may not be
     # Delaunay: the only possible complaint is "delaunay", and it must agree with
     # the exact in-circle test of that single interior edge pair
     tris3 = np.array([[0, 4, 3], [4, 1, 3], [1, 2, 3]], np.int32)
-    other = C.Result(pts.copy(), tris3, np.zeros((0, 2), np.int32), np.arange(5, dtype=np.int32), C.neighbors_from_triangles(tris3))
+    other = C.Result(
+        pts.copy(), tris3, np.zeros((0, 2), np.int32), np.arange(5, dtype=np.int32), C.neighbors_from_triangles(tris3)
+    )
     k = _kinds(C.cdt_violations(pts, None, other))
     assert k <= {"delaunay"}
 
@@ -396,7 +416,9 @@ def test_overlapping_triangles_detected():
     # hull occurs twice
     pts = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     tris = np.array([[0, 1, 2], [0, 2, 3], [0, 1, 3], [1, 2, 3]], np.int32)
-    bad = C.Result(pts.copy(), tris, np.zeros((0, 2), np.int32), np.arange(4, dtype=np.int32), C.neighbors_from_triangles(tris))
+    bad = C.Result(
+        pts.copy(), tris, np.zeros((0, 2), np.int32), np.arange(4, dtype=np.int32), C.neighbors_from_triangles(tris)
+    )
     assert "edge-manifold" in _kinds(C.cdt_violations(pts, None, bad))
 
 
@@ -404,7 +426,9 @@ def test_non_convex_union_detected():
     # "C" shaped union: the hull's notch is not covered
     pts = np.array([[0, 0], [3, 0], [3, 1], [1, 1], [1, 2], [3, 2], [3, 3], [0, 3]], dtype=np.float64)
     tris = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 7], [3, 4, 7], [4, 5, 6], [4, 6, 7]], np.int32)
-    bad = C.Result(pts.copy(), tris, np.zeros((0, 2), np.int32), np.arange(8, dtype=np.int32), C.neighbors_from_triangles(tris))
+    bad = C.Result(
+        pts.copy(), tris, np.zeros((0, 2), np.int32), np.arange(8, dtype=np.int32), C.neighbors_from_triangles(tris)
+    )
     k = _kinds(C.cdt_violations(pts, None, bad))
     assert {"hull-boundary", "hull-area"} <= k
 
@@ -427,7 +451,11 @@ def test_predicates_match_fractions(pts4, nudge):
 
 
 @SETTINGS
-@given(st.lists(st.tuples(small_int, small_int), min_size=4, max_size=4), st.integers(-3, 3), st.sampled_from([1e-300, 1e-5, 1.0, 3e5, 1e30, 1e150]))
+@given(
+    st.lists(st.tuples(small_int, small_int), min_size=4, max_size=4),
+    st.integers(-3, 3),
+    st.sampled_from([1e-300, 1e-5, 1.0, 3e5, 1e30, 1e150]),
+)
 def test_predicates_degenerate_scales(pts4, ulps, scale):
     arr = np.array(pts4, dtype=np.float64) * scale + scale * 7
     # perturb one coordinate by a few ulps
@@ -447,7 +475,7 @@ def test_exact_coords_roundtrip():
         X, Y = ex.pt(i)
         assert Fraction(X, 2**ex.k) == Fraction(vals[i, 0])
         assert Fraction(Y, 2**ex.k) == Fraction(vals[i, 1])
-    xo, yo = ex.obj(np.arange(len(vals)))
+    xo, _yo = ex.obj(np.arange(len(vals)))
     assert list(xo) == [ex.pt(i)[0] for i in range(len(vals))]
 
 
@@ -488,7 +516,9 @@ def test_random_reference_valid_and_corruptions_caught(seed, npts, nsegs):
     assume(any(C.orient_signs(ex, [0], [1], [k])[0] != 0 for k in range(2, len(pts))))
     # non-crossing segments: keep Delaunay edges of a first pass (they never cross)
     dt = C.triangle_reference(pts)
-    edges = sorted({tuple(sorted(e)) for t in dt.triangles.tolist() for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))})
+    edges = sorted(
+        {tuple(sorted(e)) for t in dt.triangles.tolist() for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
+    )
     pick = rng.permutation(len(edges))[:nsegs]
     segs = np.array([edges[i] for i in pick], dtype=np.int64).reshape(-1, 2)
     ref = C.triangle_reference(pts, segs)

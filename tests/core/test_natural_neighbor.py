@@ -46,8 +46,7 @@ def test_matches_voronoi_area_definition() -> None:
     z = np.sin(xy[:, 0]) + 0.3 * xy[:, 1]
     tin, _ = _tin(np.c_[xy, z])
     queries = 2 + 6 * rng.random((25, 2))
-    got = tin.index.interpolate_natural_neighbor(tin.z, queries, np.empty((0, 2), np.int32),
-                                                 with_stats=True)
+    got = tin.index.interpolate_natural_neighbor(tin.z, queries, np.empty((0, 2), np.int32), with_stats=True)
     values, stats = got
     assert stats["sibson"] == len(queries)
     expected = [_sibson_reference(xy, z, q, len(inner)) for q in queries]
@@ -58,7 +57,7 @@ def test_linear_precision_and_vertices_exact() -> None:
     rng = np.random.default_rng(5)
     xy = rng.random((400, 2)) * 100 + [500000.0, 5000000.0]
     z = 3.0 + 0.25 * (xy[:, 0] - 500000) - 0.5 * (xy[:, 1] - 5000000)
-    tin, tri = _tin(np.c_[xy, z])
+    tin, _tri = _tin(np.c_[xy, z])
     q = xy[:50] * 0.5 + xy[50:100] * 0.5
     nn = tin.interpolate_natural_neighbor(q)
     plane = 3.0 + 0.25 * (q[:, 0] - 500000) - 0.5 * (q[:, 1] - 5000000)
@@ -73,9 +72,7 @@ def test_is_a_convex_combination_and_smoother_than_linear() -> None:
     z = rng.random(300)
     tin, _ = _tin(np.c_[xy, z])
     q = 0.2 + 0.6 * rng.random((500, 2))
-    values, stats = tin.index.interpolate_natural_neighbor(
-        tin.z, q, np.empty((0, 2), np.int32), with_stats=True
-    )
+    values, stats = tin.index.interpolate_natural_neighbor(tin.z, q, np.empty((0, 2), np.int32), with_stats=True)
     assert stats["sibson"] > 450  # interior queries: Sibson, not the fallback
     assert np.all(values >= z.min() - 1e-12) and np.all(values <= z.max() + 1e-12)
     assert not np.allclose(values, tin.interpolate_linear(q))
@@ -100,9 +97,7 @@ def test_breakline_blocks_the_other_side() -> None:
     np.testing.assert_array_equal(blocked, np.zeros(20))
     # On the line itself the surface is the line (linear along the edge).
     on_line = np.c_[np.zeros(5), np.linspace(-4.4, 4.4, 5)]
-    np.testing.assert_array_equal(
-        constrained.interpolate_natural_neighbor(on_line, tri.constrained_edges), np.zeros(5)
-    )
+    np.testing.assert_array_equal(constrained.interpolate_natural_neighbor(on_line, tri.constrained_edges), np.zeros(5))
 
 
 def test_surface_method_natural_neighbor() -> None:

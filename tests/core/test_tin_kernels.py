@@ -18,8 +18,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import breakline
-from tests.checker import strategies as S
 from breakline.tin import Tin
+from tests.checker import strategies as S
 
 matplotlib_tri = pytest.importorskip("matplotlib.tri")
 scipy_interpolate = pytest.importorskip("scipy.interpolate")
@@ -176,8 +176,10 @@ def crossing_pairs(segs_a: np.ndarray, segs_b: np.ndarray) -> list[tuple[int, in
     lo_b, hi_b = segs_b.min(axis=1), segs_b.max(axis=1)
     for i in range(len(segs_a)):
         cand = np.flatnonzero(
-            (lo_b[:, 0] <= hi_a[i, 0]) & (hi_b[:, 0] >= lo_a[i, 0])
-            & (lo_b[:, 1] <= hi_a[i, 1]) & (hi_b[:, 1] >= lo_a[i, 1])
+            (lo_b[:, 0] <= hi_a[i, 0])
+            & (hi_b[:, 0] >= lo_a[i, 0])
+            & (lo_b[:, 1] <= hi_a[i, 1])
+            & (hi_b[:, 1] >= lo_a[i, 1])
         )
         p, q = segs_a[i]
         for j in cand:
@@ -238,7 +240,7 @@ def test_bad_input_is_a_value_error():
     with pytest.raises(ValueError, match="z must have shape"):
         Tin(tin.vertices, tin.z[:-1], tin.triangles, tin.neighbors)
     with pytest.raises(ValueError, match="not strictly counter-clockwise"):
-        Tin(tin.vertices, tin.z, tin.triangles[:, ::-1], tin.neighbors[:, ::-1]).index
+        _ = Tin(tin.vertices, tin.z, tin.triangles[:, ::-1], tin.neighbors[:, ::-1]).index
     with pytest.raises(ValueError, match="north-up"):
         tin.rasterize((1.0, 0.5, 0.0, 0.0, -1.0, 10.0), (10, 10))
     with pytest.raises(ValueError, match="row window"):
@@ -344,7 +346,9 @@ def random_tins(draw):
     tri = breakline.triangulate(pts[:, :2], segs if len(segs) else None)
     if len(tri.triangles) == 0:
         return None
-    z = np.array(draw(st.lists(st.integers(-5, 5), min_size=len(tri.vertices), max_size=len(tri.vertices))), dtype=np.float64)
+    z = np.array(
+        draw(st.lists(st.integers(-5, 5), min_size=len(tri.vertices), max_size=len(tri.vertices))), dtype=np.float64
+    )
     tin = Tin.from_triangulation(tri, z)
     drop = np.array(draw(st.lists(st.booleans(), min_size=len(tri.triangles), max_size=len(tri.triangles))))
     drop &= draw(st.booleans())  # half the cases keep every triangle
@@ -365,8 +369,9 @@ def test_property_kernels_agree_and_contours_are_sound(tin):
     img = tin.rasterize(transform, shape, threads=2)
     ref = tin.interpolate_linear(pixel_centres(transform, shape)).astype(np.float32)
     np.testing.assert_array_equal(img.ravel(), ref)
-    np.testing.assert_array_equal(tin.interpolate_linear(tin.vertices[np.unique(tin.triangles)]),
-                                  tin.z[np.unique(tin.triangles)])
+    np.testing.assert_array_equal(
+        tin.interpolate_linear(tin.vertices[np.unique(tin.triangles)]), tin.z[np.unique(tin.triangles)]
+    )
     levels = np.array([-4.0, -2.5, -1.0, 0.0, 0.5, 3.0])
     check_contours(tin, levels)
     out = tin.contours(levels)

@@ -48,7 +48,9 @@ def test_public_case(path):
 
 
 def _lattice(k: int, seed: int = 0):
-    g = np.stack(np.meshgrid(np.arange(k, dtype=np.float64), np.arange(k, dtype=np.float64), indexing="ij"), -1).reshape(-1, 2)
+    g = np.stack(
+        np.meshgrid(np.arange(k, dtype=np.float64), np.arange(k, dtype=np.float64), indexing="ij"), -1
+    ).reshape(-1, 2)
     return g[np.random.default_rng(seed).permutation(len(g))]
 
 

@@ -19,7 +19,9 @@ from tests.checker import cdt_checker as C
 from tests.checker import strategies as S
 from tests.core.test_triangulate_cases import case_files, read_case
 
-FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FAST = settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large]
+)
 
 
 def edge_set(res) -> set[tuple[int, int]]:
@@ -141,7 +143,9 @@ def test_auto_stays_incremental_on_terrain_like_input():
     rng = np.random.default_rng(12)
     pts = rng.random((5000, 2)) * 1000.0
     # 40 breaklines of 30 short segments each (neighbouring vertices 3 m apart)
-    lines = [np.column_stack([100 + 3.0 * np.arange(30), np.full(30, 20.0 * k + 7) + rng.random(30)]) for k in range(40)]
+    lines = [
+        np.column_stack([100 + 3.0 * np.arange(30), np.full(30, 20.0 * k + 7) + rng.random(30)]) for k in range(40)
+    ]
     first = len(pts)
     pts = np.concatenate([pts, *lines])
     segs = np.array([[first + 30 * k + i, first + 30 * k + i + 1] for k in range(40) for i in range(29)])

@@ -82,7 +82,13 @@ def test_integer_or_float32_points_accepted_or_rejected_cleanly():
 
 @pytest.mark.parametrize(
     "segs",
-    [np.zeros((3,), np.int64), np.zeros((3, 3), np.int64), np.zeros((2, 2, 2), np.int64), np.array([[0.0, 1.0]]), np.array([["0", "1"]])],
+    [
+        np.zeros((3,), np.int64),
+        np.zeros((3, 3), np.int64),
+        np.zeros((2, 2, 2), np.int64),
+        np.array([[0.0, 1.0]]),
+        np.array([["0", "1"]]),
+    ],
     ids=["1d", "m3", "3d", "float", "str"],
 )
 def test_bad_segment_shapes_and_dtypes(segs):

@@ -17,8 +17,12 @@ import breakline  # must fail loudly when the package is missing
 from tests.checker import cdt_checker as C
 from tests.checker import strategies as S
 
-FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-MANY = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FAST = settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large]
+)
+MANY = settings(
+    max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large]
+)
 
 
 def run_and_check(points, segments):
@@ -172,6 +176,6 @@ def test_crossing_result_independent_of_segment_order(case, seed):
     a = run_and_check(pts, segs)
     s2 = segs[np.random.default_rng(seed).permutation(len(segs))]
     b = run_and_check(pts, s2)
-    va = {tuple(v) for v in np.asarray(a.vertices)[len(pts):, :2].tolist()}
-    vb = {tuple(v) for v in np.asarray(b.vertices)[len(pts):, :2].tolist()}
+    va = {tuple(v) for v in np.asarray(a.vertices)[len(pts) :, :2].tolist()}
+    vb = {tuple(v) for v in np.asarray(b.vertices)[len(pts) :, :2].tolist()}
     assert va == vb

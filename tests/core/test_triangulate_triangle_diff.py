@@ -40,7 +40,10 @@ def _unique_cdt(ref: C.Result) -> bool:
             b, c = int(T[t, (i + 1) % 3]), int(T[t, (i + 2) % 3])
             if (min(b, c), max(b, c)) in cons:
                 continue
-            A.append(T[t, i]); B.append(b); Cc.append(c); D.append(int(T[u].sum()) - b - c)
+            A.append(T[t, i])
+            B.append(b)
+            Cc.append(c)
+            D.append(int(T[u].sum()) - b - c)
     if not A:
         return True
     return bool((C.incircle_signs(ex, A, B, Cc, D) != 0).all())

@@ -52,7 +52,7 @@ def test_dem(tmp_path) -> None:
         assert ds.res == (100.0, 100.0)
         assert ds.tags(ns="IMAGE_STRUCTURE").get("LAYOUT") == "COG"
         z = ds.read(1)
-    assert 248.0 <= float(z[~(z != z)].min()) and float(z[z == z].max()) <= 1057.0
+    assert float(z[~(z != z)].min()) >= 248.0 and float(z[z == z].max()) <= 1057.0
 
 
 def test_dem_bounds_and_output_crs(tmp_path) -> None:

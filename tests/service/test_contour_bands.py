@@ -13,12 +13,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-import breakline
 import numpy as np
 import pytest
 import shapely
-from breakline.contours import contour_levels
 from shapely.geometry import shape
+
+import breakline
+from breakline.contours import contour_levels
 
 DEMO = Path(__file__).resolve().parents[2] / "data" / "demo"
 
@@ -55,7 +56,10 @@ def _reference_band_areas(s: breakline.Surface, levels: np.ndarray) -> np.ndarra
 
 
 def _geoms(fc):
-    return [(f["properties"]["elevation_min"], f["properties"]["elevation_max"], shape(f["geometry"])) for f in fc["features"]]
+    return [
+        (f["properties"]["elevation_min"], f["properties"]["elevation_max"], shape(f["geometry"]))
+        for f in fc["features"]
+    ]
 
 
 def _check_rings(fc) -> None:
@@ -201,7 +205,9 @@ def on_level_of(p, on_level) -> set[float]:
 
 def test_lake_lies_in_one_flat_band(valley) -> None:
     lake = next(
-        f for f in json.loads((DEMO / "valley.geojson").read_text())["features"] if f["properties"].get("role") == "lake"
+        f
+        for f in json.loads((DEMO / "valley.geojson").read_text())["features"]
+        if f["properties"].get("role") == "lake"
     )
     level = lake["properties"]["elevation"]
     from breakline import crs as bcrs
@@ -254,17 +260,43 @@ def test_band_errors(valley) -> None:
 def test_cli_filled(tmp_path) -> None:
     out = tmp_path / "bands.geojson"
     r = subprocess.run(
-        [sys.executable, "-m", "breakline.cli", "contours", str(DEMO / "valley.geojson"), "-o", str(out),
-         "--interval", "5", "--filled"],
-        capture_output=True, text=True, check=False,
+        [
+            sys.executable,
+            "-m",
+            "breakline.cli",
+            "contours",
+            str(DEMO / "valley.geojson"),
+            "-o",
+            str(out),
+            "--interval",
+            "5",
+            "--filled",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert r.returncode == 0, r.stderr
     fc = json.loads(out.read_text())
     assert fc["features"] and all(f["geometry"]["type"] in ("Polygon", "MultiPolygon") for f in fc["features"])
     assert "bands" in r.stderr
     r = subprocess.run(
-        [sys.executable, "-m", "breakline.cli", "contours", str(DEMO / "valley.geojson"), "-o", str(out),
-         "--interval", "5", "--filled", "--method", "raster"],
-        capture_output=True, text=True, check=False,
+        [
+            sys.executable,
+            "-m",
+            "breakline.cli",
+            "contours",
+            str(DEMO / "valley.geojson"),
+            "-o",
+            str(out),
+            "--interval",
+            "5",
+            "--filled",
+            "--method",
+            "raster",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert r.returncode == 2 and "--filled" in r.stderr

@@ -6,9 +6,10 @@ import json
 from fractions import Fraction
 from pathlib import Path
 
-import breakline
 import numpy as np
 import pytest
+
+import breakline
 from breakline import InputError
 from breakline.contours import contour_levels, write_geojson
 
@@ -157,10 +158,7 @@ def _exact_cross(p, q, r, s) -> bool:
     if o1 != o2 and o3 != o4 and 0 not in (o1, o2, o3, o4):
         return True
     return (
-        (o1 == 0 and on(P, Q, R))
-        or (o2 == 0 and on(P, Q, S))
-        or (o3 == 0 and on(R, S, P))
-        or (o4 == 0 and on(R, S, Q))
+        (o1 == 0 and on(P, Q, R)) or (o2 == 0 and on(P, Q, S)) or (o3 == 0 and on(R, S, P)) or (o4 == 0 and on(R, S, Q))
     )
 
 

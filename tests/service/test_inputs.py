@@ -169,9 +169,7 @@ BAD_GEOJSON = [
     ),
     (
         "ring-too-short",
-        _mutate(
-            lambda g: g["features"][6]["geometry"]["coordinates"][0].__setitem__(0, [[0, 0], [1, 0], [0, 0]])
-        ),
+        _mutate(lambda g: g["features"][6]["geometry"]["coordinates"][0].__setitem__(0, [[0, 0], [1, 0], [0, 0]])),
         r"feature 6 \(boundary\), part 0, ring 0 \(outer\): .*at least 4 positions",
     ),
     (
@@ -201,11 +199,7 @@ BAD_GEOJSON = [
     ),
     (
         "geometry-collection",
-        _mutate(
-            lambda g: g["features"][0].__setitem__(
-                "geometry", {"type": "GeometryCollection", "geometries": []}
-            )
-        ),
+        _mutate(lambda g: g["features"][0].__setitem__("geometry", {"type": "GeometryCollection", "geometries": []})),
         r"feature 0: unsupported geometry type",
     ),
     (
@@ -303,9 +297,7 @@ def test_pnezd_with_header_and_semicolons(tmp_path):
 def test_column_names(tmp_path):
     p = _write(tmp_path, "a.csv", "Elev,East,North\n3,1,2\n")
     np.testing.assert_array_equal(bin.read_points_text(p).points.xyz, [[1, 2, 3]])
-    np.testing.assert_array_equal(
-        bin.read_points_text(p, columns=["east", "NORTH", "elev"]).points.xyz, [[1, 2, 3]]
-    )
+    np.testing.assert_array_equal(bin.read_points_text(p, columns=["east", "NORTH", "elev"]).points.xyz, [[1, 2, 3]])
 
 
 @pytest.mark.parametrize(
@@ -330,7 +322,7 @@ def test_csv_bad_input(tmp_path, text, kw, match):
 def test_read_file_dispatch(tmp_path):
     p = _write(tmp_path, "a.csv", "1,2,3\n")
     assert len(bin.read_file(p).points) == 1
-    with pytest.raises(InputError, match="unknown file type '.shp'"):
+    with pytest.raises(InputError, match=r"unknown file type '\.shp'"):
         bin.read_file(tmp_path / "a.shp")
 
 
@@ -467,9 +459,7 @@ def test_transform_roundtrip_keeps_z():
 def test_geodesic_length():
     # one degree of longitude on the WGS84 equator: a * pi / 180
     assert bcrs.geodesic_length([[0, 0], [1, 0]]) == pytest.approx(6378137.0 * math.pi / 180, rel=1e-12)
-    assert bcrs.geodesic_length([[0, 0], [0.5, 0], [1, 0]]) == pytest.approx(
-        6378137.0 * math.pi / 180, rel=1e-12
-    )
+    assert bcrs.geodesic_length([[0, 0], [0.5, 0], [1, 0]]) == pytest.approx(6378137.0 * math.pi / 180, rel=1e-12)
     # a meridian quadrant (pole to equator) on WGS84 is 10001965.729 m
     assert bcrs.geodesic_length([[0, 0], [0, 90]]) == pytest.approx(10001965.729, abs=1e-3)
     assert bcrs.geodesic_length([[5, 5]]) == 0.0

@@ -7,13 +7,14 @@ import shutil
 import struct
 from pathlib import Path
 
-import breakline
 import numpy as np
 import pyproj
 import pytest
 import shapely
+
+import breakline
 from breakline import storage
-from breakline.lakes import detect_lakes, lake_triangles
+from breakline.lake_regions import detect_lakes, lake_triangles
 
 DEMO = Path(__file__).resolve().parents[2] / "data" / "demo"
 V1_FILE = Path(__file__).resolve().parents[1] / "data" / "lake-surface-v1.brk"
@@ -63,7 +64,13 @@ def test_lakes_survive_save_and_load(tmp_path, valley) -> None:
         back = breakline.Surface.load(path)
         assert len(back.lakes) == len(s.lakes)
         for a, b in zip(s.lakes, back.lakes, strict=True):
-            assert (a.level, a.area, a.geodesic, a.label, a.detected) == (b.level, b.area, b.geodesic, b.label, b.detected)
+            assert (a.level, a.area, a.geodesic, a.label, a.detected) == (
+                b.level,
+                b.area,
+                b.geodesic,
+                b.label,
+                b.detected,
+            )
             assert all(np.array_equal(p, q) for p, q in zip(a.rings, b.rings, strict=True))
 
 
@@ -77,12 +84,12 @@ def test_version_1_file_migrates(tmp_path) -> None:
     assert shapely.Polygon(lake.rings[0], lake.rings[1:]).equals(shapely.Polygon(SHORE, [ISLAND]))
     copy = tmp_path / "old.brk"
     shutil.copy(V1_FILE, copy)
-    assert storage.migrate(copy) == 1
+    assert storage.migrate(copy, breakline.Surface) == 1
     assert struct.unpack("<8sI", copy.read_bytes()[:12])[1] == 2
     again = breakline.Surface.load(copy)
     assert [lk.to_json() for lk in again.lakes] == [lake.to_json()]
     assert np.array_equal(again.vertices, s.vertices) and again.warnings == s.warnings
-    assert storage.migrate(copy) == 2  # already current
+    assert storage.migrate(copy, breakline.Surface) == 2  # already current
 
 
 def test_preview_water_follows_the_records() -> None:

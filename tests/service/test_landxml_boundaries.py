@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-import breakline
 import numpy as np
 import shapely
+
+import breakline
 
 NS = "{http://www.landxml.org/schema/LandXML-1.2}"
 
@@ -24,7 +25,7 @@ def _boundaries(data: bytes) -> tuple[list[tuple[str, np.ndarray, dict]], ET.Ele
 
 def _check(s: breakline.Surface, data: bytes) -> list[tuple[str, np.ndarray, dict]]:
     bnds, src = _boundaries(data)
-    assert [c.tag for c in src][0] == NS + "Boundaries"  # before the breaklines
+    assert next(c.tag for c in src) == NS + "Boundaries"  # before the breaklines
     root = ET.fromstring(data)
     pts = {tuple(map(float, p.text.split())) for p in root.iter(NS + "P")}
     for kind, nez, attrs in bnds:
@@ -50,7 +51,9 @@ def _check(s: breakline.Surface, data: bytes) -> list[tuple[str, np.ndarray, dic
         for i in range(3)
         for k in np.flatnonzero(nb[:, i] < 0)
     }
-    ring_edges = [frozenset((tuple(a[[1, 0]]), tuple(b[[1, 0]]))) for _, r, _ in bnds for a, b in zip(r[:-1], r[1:], strict=True)]
+    ring_edges = [
+        frozenset((tuple(a[[1, 0]]), tuple(b[[1, 0]]))) for _, r, _ in bnds for a, b in zip(r[:-1], r[1:], strict=True)
+    ]
     assert len(ring_edges) == len(set(ring_edges)) and set(ring_edges) == edges
     return bnds
 
@@ -80,10 +83,16 @@ def test_island_inside_a_void() -> None:
         "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::32633"}},
         "features": [
             {"type": "Feature", "properties": {}, "geometry": {"type": "MultiPoint", "coordinates": xyz.tolist()}},
-            {"type": "Feature", "properties": {"role": "boundary"},
-             "geometry": {"type": "Polygon", "coordinates": [ring(0, 100), ring(30, 70)]}},
-            {"type": "Feature", "properties": {"role": "boundary"},
-             "geometry": {"type": "Polygon", "coordinates": [ring(40, 60)]}},
+            {
+                "type": "Feature",
+                "properties": {"role": "boundary"},
+                "geometry": {"type": "Polygon", "coordinates": [ring(0, 100), ring(30, 70)]},
+            },
+            {
+                "type": "Feature",
+                "properties": {"role": "boundary"},
+                "geometry": {"type": "Polygon", "coordinates": [ring(40, 60)]},
+            },
         ],
     }
     s = breakline.Surface.from_geojson(fc)

@@ -6,9 +6,10 @@ it, so ``make test`` runs these.
 
 from __future__ import annotations
 
-import breakline
 import numpy as np
 import pytest
+
+import breakline
 
 laspy = pytest.importorskip("laspy")
 

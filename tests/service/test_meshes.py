@@ -141,9 +141,11 @@ def parse_landxml(data: bytes) -> dict:
 
 def test_landxml(valley: Surface, tmp_path: Path) -> None:
     v, t = used(valley)
-    when = dt.datetime(2024, 5, 1, 12, 30, 0, tzinfo=dt.timezone.utc)
+    when = dt.datetime(2024, 5, 1, 12, 30, 0, tzinfo=dt.UTC)
     data = valley.mesh("landxml", name="valley", timestamp=when)
-    assert data.startswith(b'<?xml version="1.0" encoding="UTF-8"?>\n<LandXML xmlns="http://www.landxml.org/schema/LandXML-1.2"')
+    assert data.startswith(
+        b'<?xml version="1.0" encoding="UTF-8"?>\n<LandXML xmlns="http://www.landxml.org/schema/LandXML-1.2"'
+    )
     x = parse_landxml(data)
     assert x["root"]["tag"] == NS + "LandXML" and x["root"]["version"] == "1.2"
     assert x["root"]["date"] == "2024-05-01" and x["root"]["time"] == "12:30:00"

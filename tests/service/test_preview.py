@@ -125,8 +125,9 @@ def test_no_lakes_without_constraints_and_flat_plane() -> None:
     X, Y = np.meshgrid(g, g)
     hill = Surface.from_points(np.column_stack([X.ravel(), Y.ravel(), X.ravel() * Y.ravel()]))
     assert not lake_triangles(hill).any()
-    flat = Surface.from_points(np.column_stack([X.ravel(), Y.ravel(), np.zeros(36)]),
-                               breaklines=[np.array([[1.0, 1.0], [9.0, 2.0]])])
+    flat = Surface.from_points(
+        np.column_stack([X.ravel(), Y.ravel(), np.zeros(36)]), breaklines=[np.array([[1.0, 1.0], [9.0, 2.0]])]
+    )
     assert not lake_triangles(flat).any()
     img = render(flat, (64, 48))  # a flat surface renders (one contour-free colour)
     assert img.shape == (48, 64, 3)

@@ -40,8 +40,7 @@ def test_profile_spacing_and_vertices_only(bumpy: breakline.Surface) -> None:
     coarse = bumpy.profile(line)
     fine = bumpy.profile(line, spacing=10.0)
     assert len(fine["z"]) >= len(coarse["z"]) + 59
-    np.testing.assert_allclose(np.interp(fine["distance"], coarse["distance"], coarse["z"]),
-                               fine["z"], atol=1e-6)
+    np.testing.assert_allclose(np.interp(fine["distance"], coarse["distance"], coarse["z"]), fine["z"], atol=1e-6)
 
 
 def test_lonlat_line_gets_geodesic_distances(bumpy: breakline.Surface) -> None:

@@ -6,10 +6,11 @@ import math
 import struct
 from pathlib import Path
 
-import breakline
 import numpy as np
 import pytest
 import rasterio
+
+import breakline
 from breakline import InputError, rasters
 from breakline import io as inputs
 from breakline._geometry import points_in_rings

@@ -151,7 +151,7 @@ def test_unknown_version_refused(saved: Path) -> None:
     raw = bytearray(saved.read_bytes())
     raw[8:12] = struct.pack("<I", 99)
     saved.write_bytes(bytes(raw))
-    with pytest.raises(StorageError, match="version 99 is not supported.*upgrade Breakline"):
+    with pytest.raises(StorageError, match=r"version 99 is not supported.*upgrade Breakline"):
         Surface.load(saved)
 
 

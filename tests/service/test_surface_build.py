@@ -48,9 +48,7 @@ def kinds(s: Surface) -> list[str]:
 
 
 def _orient(a, b, c):
-    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (
-        c[..., 0] - a[..., 0]
-    )
+    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
 
 
 def edges_crossing(s: Surface, line) -> int:
@@ -237,9 +235,7 @@ def test_crossing_breaklines_policy(policy, expect):
     assert len(d) == 1
     assert d[0]["geometry"]["coordinates"] == pytest.approx([50.0, 50.0])
     assert d[0]["properties"]["z"] == pytest.approx([120.0, 102.0])
-    assert (
-        "breaklines[0]" in d[0]["properties"]["message"] and "breaklines[1]" in d[0]["properties"]["message"]
-    )
+    assert "breaklines[0]" in d[0]["properties"]["message"] and "breaklines[1]" in d[0]["properties"]["message"]
     assert edges_crossing(s, CROSS_A) == 0 and edges_crossing(s, CROSS_B) == 0
 
 

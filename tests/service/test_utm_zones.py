@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-import breakline
 import numpy as np
 import pytest
+
+import breakline
 from breakline import crs as bcrs
 
 
@@ -55,7 +56,9 @@ def test_lonlat_input_in_bergen_is_triangulated_in_32v() -> None:
     lonlat = np.column_stack([5.30 + 0.02 * rng.random(50), 60.38 + 0.01 * rng.random(50), 10 * rng.random(50)])
     fc = {
         "type": "FeatureCollection",
-        "features": [{"type": "Feature", "properties": {}, "geometry": {"type": "MultiPoint", "coordinates": lonlat.tolist()}}],
+        "features": [
+            {"type": "Feature", "properties": {}, "geometry": {"type": "MultiPoint", "coordinates": lonlat.tolist()}}
+        ],
     }
     s = breakline.Surface.from_geojson(fc)
     assert s.crs.to_epsg() == 32632

@@ -13,10 +13,10 @@ import threading
 import time
 from collections.abc import Callable
 
+from breakline.progress import ProgressHook
+
 __all__ = ["STAGES", "Cancelled", "ProgressHook", "ProgressReporter", "fraction"]
 
-#: a runner's progress hook: (stage, done, total)
-ProgressHook = Callable[[str, int, int], None]
 
 #: the share of a job's progress each stage takes, in order: (type, stage) -> (from, to)
 STAGES: dict[tuple[str, str], tuple[float, float]] = {

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import orjson
+
 from breakline import Surface
 from breakline.contours import contour_levels
 

@@ -88,7 +88,11 @@ def _elevations(
     check_json_media(content_type)
     xy, crs, method = _parse_elevations(body)
     operations.check_point_limit(
-        xy.shape[0], settings.max_elevation_points, "body.points", "points", "request",
+        xy.shape[0],
+        settings.max_elevation_points,
+        "body.points",
+        "points",
+        "request",
         "BREAKLINE_MAX_ELEVATION_POINTS",
     )
     surface = operations.stored_surface(store, surface_id)
@@ -126,15 +130,17 @@ async def elevations(surface_id: str, request: Request) -> Response:
     return Response(content, media_type="application/json")
 
 
-def _profile(
-    store: SurfaceStore, settings: Settings, surface_id: str, content_type: str | None, body: bytes
-) -> bytes:
+def _profile(store: SurfaceStore, settings: Settings, surface_id: str, content_type: str | None, body: bytes) -> bytes:
     """The whole profile request in one worker-thread call."""
     rec = operations.stored_record(store, surface_id)
     check_json_media(content_type)
     req = parse_model(ProfileRequest, body)
     operations.check_point_limit(
-        len(req.line.coordinates), settings.max_elevation_points, "body.line.coordinates", "positions", "request",
+        len(req.line.coordinates),
+        settings.max_elevation_points,
+        "body.line.coordinates",
+        "positions",
+        "request",
         "BREAKLINE_MAX_ELEVATION_POINTS",
     )
     surface = operations.stored_surface(store, surface_id)

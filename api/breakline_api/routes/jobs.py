@@ -194,4 +194,3 @@ async def job_result_file(job_id: str, jobs: JobsDep) -> Response:
     if rec.type != "dem":
         raise Problem(404, "not-found", f"job {job_id} ({rec.type}) has no result file; see its result")
     return FileResponse(_result_file(jobs, rec), media_type=COG, filename=f"{rec.surface}-{job_id}.tif")
-

@@ -8,12 +8,13 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import orjson
-from breakline import Surface
-from breakline.options import ElevationMethod, MeshFormat
 from fastapi import APIRouter, Query, Response
 from fastapi.concurrency import run_in_threadpool
 from starlette.background import BackgroundTask
 from starlette.responses import FileResponse
+
+from breakline import Surface
+from breakline.options import ElevationMethod, MeshFormat
 
 from .. import operations
 from ..deps import SettingsDep, StoreDep
@@ -74,9 +75,7 @@ async def contours(
     interval: Annotated[float, Query(gt=0, allow_inf_nan=False, description="spacing of the levels (z units)")],
     base: Annotated[float, Query(allow_inf_nan=False, description="the level the interval counts from")] = 0.0,
     index_every: Annotated[int | None, Query(ge=1, description="mark every k-th level as index")] = None,
-    method: Annotated[
-        ElevationMethod, Query(description="tin: exact; raster: on a grid")
-    ] = ElevationMethod.TIN,
+    method: Annotated[ElevationMethod, Query(description="tin: exact; raster: on a grid")] = ElevationMethod.TIN,
     crs: Annotated[str | None, Query(description="CRS of the output coordinates")] = None,
     filled: Annotated[
         bool,
@@ -87,7 +86,11 @@ async def contours(
     operations.check_contour_levels(rec.z_range, interval, base, "query.interval")
     surface = await run_in_threadpool(operations.stored_surface, store, surface_id)
     kwargs: dict[str, Any] = {
-        "interval": interval, "base": base, "index_every": index_every, "method": method.value, "crs": crs
+        "interval": interval,
+        "base": base,
+        "index_every": index_every,
+        "method": method.value,
+        "crs": crs,
     }
     if filled:
         kwargs["filled"] = True

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from breakline.options import CrossingZ, DuplicateZ, Engine
 from fastapi import APIRouter, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
+
+from breakline.options import CrossingZ, DuplicateZ, Engine
 
 from .. import builder, operations, uploads
 from ..deps import JobsDep, MetricsDep, SettingsDep, StoreDep
@@ -168,9 +169,7 @@ async def list_surfaces(
     return SurfacesPublic(data=[surface_public(r) for r in recs], count=total)
 
 
-@router.get(
-    "/{surface_id}", response_model=SurfacePublic, summary="A surface's metadata", responses=problems(401, 404)
-)
+@router.get("/{surface_id}", response_model=SurfacePublic, summary="A surface's metadata", responses=problems(401, 404))
 async def get_surface(surface_id: str, store: StoreDep) -> SurfacePublic:
     return surface_public(await run_in_threadpool(operations.stored_record, store, surface_id))
 

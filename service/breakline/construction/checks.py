@@ -127,6 +127,8 @@ def check_shores(log: ConflictLog, pts: PointSet, lakes: list[Polygon], distance
         return
     xy, z = pts.xyz[:, :2], pts.xyz[:, 2]
     for lake in lakes:
+        if lake.level is None:  # the readers give every lake a level; only boundaries have none
+            continue
         a, b = ring_edges(lake.rings)
         lo, hi = a.min(axis=0) - distance, a.max(axis=0) + distance
         cand = np.flatnonzero(np.all((xy >= lo) & (xy <= hi), axis=1) & (z < lake.level))

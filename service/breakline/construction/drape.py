@@ -70,9 +70,7 @@ class Drape:
             out[k : k + 256] = s[np.argmin(d, axis=1), 2]
         return out
 
-    def crossings(
-        self, xy: FloatArray, closed: bool
-    ) -> tuple[IndexArray, FloatArray, FloatArray, FloatArray]:
+    def crossings(self, xy: FloatArray, closed: bool) -> tuple[IndexArray, FloatArray, FloatArray, FloatArray]:
         """Where the line ``xy`` crosses TIN edges strictly inside its segments.
 
         Returns (segment index i, parameter t along it, x, y) and z on the
@@ -100,9 +98,7 @@ class Drape:
         """The (k', 3) draped line and, per vertex, its input coordinate index
         (an added vertex: that of its segment's start)."""
         if self.survey.shape[0] == 0:
-            raise InputError(
-                f"{where.label()}: cannot drape a 2D {where.role} without survey points (give it z)"
-            )
+            raise InputError(f"{where.label()}: cannot drape a 2D {where.role} without survey points (give it z)")
         z = self.interpolate(xy)
         key = np.arange(xy.shape[0], dtype=np.float64)
         pts, zz = xy, z

@@ -31,8 +31,7 @@ FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int32]
 
 _NO_TRIANGLES = (
-    "the surface has no triangles "
-    "(fewer than 3 distinct points, or all collinear, or all outside the boundary)"
+    "the surface has no triangles (fewer than 3 distinct points, or all collinear, or all outside the boundary)"
 )
 
 

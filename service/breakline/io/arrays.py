@@ -52,9 +52,7 @@ def _survey(xyz: npt.ArrayLike) -> FloatArray:
     if pts.size == 0:
         pts = np.empty((0, 3))
     if pts.ndim != 2 or pts.shape[1] != 3 or pts.dtype.kind not in "fiu":
-        raise InputError(
-            f"points must be a numeric (n, 3) array of x, y, z, got shape {pts.shape} dtype {pts.dtype}"
-        )
+        raise InputError(f"points must be a numeric (n, 3) array of x, y, z, got shape {pts.shape} dtype {pts.dtype}")
     pts = np.ascontiguousarray(pts, dtype=np.float64)
     bad = np.flatnonzero(~np.isfinite(pts).all(axis=1))
     if bad.size:

@@ -24,6 +24,4 @@ def read_file(path: str | os.PathLike[str], crs: _crs.CrsLike | None = None) -> 
         return read_points_text(path, crs=crs)
     if suffix in (".las", ".laz"):
         return read_las(path, crs=crs)
-    raise InputError(
-        f"{Path(path).name}: unknown file type {suffix!r} (expected GeoJSON, CSV/XYZ or LAS/LAZ)"
-    )
+    raise InputError(f"{Path(path).name}: unknown file type {suffix!r} (expected GeoJSON, CSV/XYZ or LAS/LAZ)")

@@ -173,9 +173,7 @@ def _role(props: JsonObject, gtype: str, i: int, top: str) -> str:
             raise InputError(f"{top}: feature {i}: a {gtype} needs properties.role 'lake' or 'boundary'")
         role = _GEOMETRY_ROLES[gtype][0]
     if role not in values(Role):
-        raise InputError(
-            f"{top}: feature {i}: unknown role {role!r} (expected one of {', '.join(values(Role))})"
-        )
+        raise InputError(f"{top}: feature {i}: unknown role {role!r} (expected one of {', '.join(values(Role))})")
     if role not in _GEOMETRY_ROLES[gtype]:
         raise InputError(f"{top}: feature {i}: role {role!r} cannot be a {gtype}")
     return role

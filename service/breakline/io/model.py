@@ -148,9 +148,7 @@ class PointSet:
 
     def subset(self, keep: npt.NDArray[np.bool_] | npt.NDArray[np.intp]) -> PointSet:
         """The points selected by a mask or an index array (same sources)."""
-        return PointSet(
-            self.xyz[keep], self.source[keep], self.feature[keep], self.coordinate[keep], self.sources
-        )
+        return PointSet(self.xyz[keep], self.source[keep], self.feature[keep], self.coordinate[keep], self.sources)
 
 
 @dataclass

@@ -23,9 +23,7 @@ __all__ = ["drop_repeats", "lake_level", "make_line", "make_polygon", "make_ring
 def positions(coords: object, where: Where) -> FloatArray:
     """(k, 2|3) float64 from a nested list/array of positions, strictly checked."""
     if not isinstance(coords, (list, tuple, np.ndarray)):
-        raise InputError(
-            f"{where.label()}: coordinates must be an array of positions, got {type(coords).__name__}"
-        )
+        raise InputError(f"{where.label()}: coordinates must be an array of positions, got {type(coords).__name__}")
     arr = _numeric_table(coords)
     if arr is None:
         _check_each_position(coords, where)
@@ -127,9 +125,7 @@ def lake_level(value: object, rings: Sequence[FloatArray], where: Where) -> floa
         return float(value)
     outer = rings[0]
     if outer.shape[1] < 3:
-        raise InputError(
-            f"{where.label()}: lake has no elevation (give properties.elevation or z on its ring)"
-        )
+        raise InputError(f"{where.label()}: lake has no elevation (give properties.elevation or z on its ring)")
     lo, hi = float(outer[:, 2].min()), float(outer[:, 2].max())
     if lo != hi:
         j = int(np.argmax(outer[:, 2] != outer[0, 2]))

@@ -80,11 +80,7 @@ def _read_text(p: Path) -> str:
 
 def _data_lines(text: str) -> list[tuple[int, str]]:
     """(1-based line number, line) of every line that is neither blank nor a ``#`` comment."""
-    return [
-        (k + 1, ln)
-        for k, ln in enumerate(text.splitlines())
-        if ln.strip() and not ln.lstrip().startswith("#")
-    ]
+    return [(k + 1, ln) for k, ln in enumerate(text.splitlines()) if ln.strip() and not ln.lstrip().startswith("#")]
 
 
 def _split(line: str, delimiter: str | None) -> list[str]:
