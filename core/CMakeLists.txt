@@ -77,13 +77,14 @@ endif()
 # ---------------------------------------------------------------------------
 # Core library
 # ---------------------------------------------------------------------------
-file(GLOB BLCORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
-file(GLOB BLCORE_PRIVATE_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.hpp")
+# core/src and its subfolders (core/src/chew: Chew's divide-and-conquer engine).
+file(GLOB_RECURSE BLCORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+file(GLOB_RECURSE BLCORE_PRIVATE_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.hpp")
 file(GLOB_RECURSE BLCORE_HEADERS CONFIGURE_DEPENDS
      "${CMAKE_CURRENT_SOURCE_DIR}/include/*.hpp"
      "${CMAKE_CURRENT_SOURCE_DIR}/include/*.h")
 list(LENGTH BLCORE_SOURCES _n_sources)
-message(STATUS "blcore: ${_n_sources} source file(s) in core/src")
+message(STATUS "blcore: ${_n_sources} source file(s) in core/src and its subfolders")
 if(_n_sources EQUAL 0)
   message(FATAL_ERROR "no sources found in ${CMAKE_CURRENT_SOURCE_DIR}/src")
 endif()

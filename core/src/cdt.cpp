@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "chew_cdt.hpp"
+#include "chew/cdt.hpp"
 #include "constraint_inserter.hpp"
 #include "hilbert_order.hpp"
 #include "mesh.hpp"

@@ -9,10 +9,10 @@
 
 #include "blcore/cdt.hpp"
 #include "check.hpp"
-#include "chew_arena.hpp"
-#include "chew_cdt.hpp"
-#include "chew_graph.hpp"
-#include "chew_sites.hpp"
+#include "chew/arena.hpp"
+#include "chew/cdt.hpp"
+#include "chew/graph.hpp"
+#include "chew/sites.hpp"
 #include "hilbert_order.hpp"
 
 using blcore::Index;

@@ -1,5 +1,5 @@
-// Lazily faulted zero memory for the shared arrays of chew_arena.hpp.
-#include "chew_arena.hpp"
+// Lazily faulted zero memory for the shared arrays of chew/arena.hpp.
+#include "chew/arena.hpp"
 
 #include <cstdlib>
 #include <new>

@@ -1,15 +1,15 @@
 // The divide-and-conquer pipeline: order, sweep, build strips, export.
-#include "chew_cdt.hpp"
+#include "chew/cdt.hpp"
 
 #include <algorithm>
 #include <memory>
 #include <stdexcept>
 #include <utility>
 
-#include "chew_graph.hpp"
+#include "chew/graph.hpp"
 #include "hilbert_order.hpp"
-#include "chew_strips.hpp"
-#include "chew_threads.hpp"
+#include "chew/strips.hpp"
+#include "chew/threads.hpp"
 
 namespace blcore::detail::chew {
 
@@ -69,7 +69,7 @@ bool triangulate_clean(std::span<const Vec2> points,
   Graph graph(sorted, std::move(gedges));
   std::vector<int> below_of, above_of;
   if (!graph.sweep(below_of, above_of)) return false;
-  // Each builder's ids are reserved up front (chew_arena.hpp); on the
+  // Each builder's ids are reserved up front (chew/arena.hpp); on the
   // benchmarks the first plan holds with room to spare. If a builder runs
   // out, the build starts over with four times the room.
   std::unique_ptr<StripBuilder> built;

@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "chew_arena.hpp"
+#include "chew/arena.hpp"
 
 namespace blcore::detail::chew {
 using std::size_t;
@@ -30,7 +30,7 @@ class Edges {
   struct Half {
     int org, onext, oprev;
   };
-  /// The arrays every builder's Edges share (chew_arena.hpp): two Half
+  /// The arrays every builder's Edges share (chew/arena.hpp): two Half
   /// records per edge id, its kind, and per vertex id the edge out of it
   /// plus one (0: none, so that fresh zero pages mean no edge).
   struct Store {

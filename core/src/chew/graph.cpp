@@ -1,7 +1,7 @@
 // Vertical order of G-edges and the sweep that finds the edge above and
 // below every vertex (Chew 1989, section 3; Shamos and Hoey 1976 for the
 // intersection test that shares the sweep).
-#include "chew_graph.hpp"
+#include "chew/graph.hpp"
 
 #include <algorithm>
 #include <iterator>
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "chew_threads.hpp"
+#include "chew/threads.hpp"
 
 namespace blcore::detail::chew {
 

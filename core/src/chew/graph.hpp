@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-#include "chew_sites.hpp"
+#include "chew/sites.hpp"
 
 namespace blcore::detail::chew {
 

@@ -1,6 +1,6 @@
 // Exact orientation and in-circle tests with Chew's infinite vertices; see
-// chew_sites.hpp for the limit that defines them.
-#include "chew_sites.hpp"
+// chew/sites.hpp for the limit that defines them.
+#include "chew/sites.hpp"
 
 #include <algorithm>
 #include <utility>

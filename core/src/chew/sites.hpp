@@ -34,7 +34,7 @@
 #include <vector>
 
 #include "blcore/predicates.hpp"
-#include "chew_arena.hpp"
+#include "chew/arena.hpp"
 
 namespace blcore::detail::chew {
 

@@ -1,5 +1,5 @@
 // Leaf strips and the merge of two adjacent strips (Chew 1989, sections 3-5).
-#include "chew_strips.hpp"
+#include "chew/strips.hpp"
 
 #include <algorithm>
 #include <cstdint>
@@ -8,7 +8,7 @@
 #include <memory>
 #include <stdexcept>
 
-#include "chew_threads.hpp"
+#include "chew/threads.hpp"
 
 namespace blcore::detail::chew {
 

@@ -46,8 +46,8 @@
 #include <utility>
 #include <vector>
 
-#include "chew_edges.hpp"
-#include "chew_graph.hpp"
+#include "chew/edges.hpp"
+#include "chew/graph.hpp"
 
 namespace blcore::detail::chew {
 
@@ -85,7 +85,7 @@ class StripBuilder {
   /// below_of / above_of: Graph::sweep's output (borrowed: they must outlive
   /// the builder). Each builder of the recursion gets `slack` times the
   /// edge and infinite vertex ids it is estimated to need, in ranges of
-  /// shared arrays (chew_arena.hpp); if that is too few, build_all throws
+  /// shared arrays (chew/arena.hpp); if that is too few, build_all throws
   /// IdsExhausted, and a builder with more slack must start over.
   StripBuilder(const Graph& graph, std::span<const int> below_of, std::span<const int> above_of,
                double slack);
@@ -103,7 +103,7 @@ class StripBuilder {
   const Sites& sites() const { return sites_; }
 
  private:
-  struct Arena;  // the shared arrays and every builder's id ranges (chew_strips.cpp)
+  struct Arena;  // the shared arrays and every builder's id ranges (chew/strips.cpp)
   StripBuilder(const StripBuilder& parent, int lo);  // the sub-builder of ranks lo..
   StripBuilder(const Graph& graph, std::span<const int> below_of, std::span<const int> above_of,
                std::shared_ptr<Arena> arena, int lo);
@@ -145,7 +145,7 @@ class StripBuilder {
   Sites sites_;  // the finite points of graph_, and this builder's infinite vertices
   Edges edges_;
   std::span<const int> below_of_, above_of_;
-  struct Scratch;  // buffers reused by leaf() and merge() (chew_strips.cpp)
+  struct Scratch;  // buffers reused by leaf() and merge() (chew/strips.cpp)
   std::unique_ptr<Scratch> scratch_;
 };
 
