@@ -8,6 +8,7 @@
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -53,7 +54,6 @@ class Edges {
   /// Next edge counter-clockwise around the face left of e.
   int lnext(int e) const { return oprev(e ^ 1); }
   EdgeKind kind(int e) const { return kind_[static_cast<size_t>(e >> 1)]; }
-  void set_kind(int e, EdgeKind k) { kind_[static_cast<size_t>(e >> 1)] = k; }
   bool alive(int e) const { return half_[static_cast<size_t>(e)].org >= 0; }
 
   /// A hint that half-edge e will be read soon (a scan that would otherwise
@@ -77,6 +77,20 @@ class Edges {
     const int e = out_[static_cast<size_t>(v)] - 1;
     assert(e < 0 || org(e) == v);
     return e;
+  }
+
+  /// The G-edge out of v (the first around its ring): for an infinite
+  /// vertex, the side of the one G-edge it is on. THROWS std::logic_error
+  /// if v has no edge or no G-edge.
+  int g_edge_at(int v) const {
+    const int first = out_of(v);
+    if (first < 0) throw std::logic_error("chew: infinite vertex without edges");
+    int e = first;
+    do {
+      if (kind(e) == EdgeKind::kG) return e;
+      e = onext(e);
+    } while (e != first);
+    throw std::logic_error("chew: infinite vertex without its G-edge");
   }
 
   /// Records that v, a vertex just made (finite in its leaf, or infinite),

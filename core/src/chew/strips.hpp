@@ -30,9 +30,7 @@
 // to the merged strip's outer side, with their edges: an infinite vertex is
 // only its corner, so the region's CDT is the same one. Without this, every
 // G-edge leaving a strip of k of its endpoints (nested breaklines, the ends
-// of long breaklines) cost a zip at every level; on the adversarial
-// benchmark, m = 16,000, it removed 22% of the instructions, and 36% of the
-// time on the terrain benchmark.
+// of long breaklines) cost a zip at every level.
 //
 // Also not in the paper: two consecutive vertices without G-edges of their
 // own in one region are not built as two leaves and merged; the state step
@@ -50,6 +48,8 @@
 #include "chew/graph.hpp"
 
 namespace blcore::detail::chew {
+
+struct MergeScratch;
 
 /// A G-edge crossing a strip side and its infinite vertices there: `above`
 /// is the vertex seen from the region above the edge (y = -inf), `below` the
@@ -102,16 +102,22 @@ class StripBuilder {
   Edges& edges() { return edges_; }  // for the export, which may overwrite onext
   const Sites& sites() const { return sites_; }
 
+  /// The strip of ranks lo..hi-1, built leaf by leaf on this thread
+  /// (section 2), and the strip of one vertex (section 3). Public for the
+  /// merge's tests (core/tests/test_chew_merge.cpp); build_all() is the
+  /// engine's entry.
+  Strip build(int lo, int hi);
+  Strip leaf(int v);
+
  private:
+  friend class StripMerge;  // the steps of merge() (merge.hpp)
   struct Arena;  // the shared arrays and every builder's id ranges (chew/strips.cpp)
   StripBuilder(const StripBuilder& parent, int lo);  // the sub-builder of ranks lo..
   StripBuilder(const Graph& graph, std::span<const int> below_of, std::span<const int> above_of,
                std::shared_ptr<Arena> arena, int lo);
-  Strip build(int lo, int hi);
   Strip build_split(int lo, int hi, int depth);
   // Takes over the edges and infinite vertices of `other` (ids unchanged).
   void absorb(StripBuilder&& other);
-  Strip leaf(int v);
   bool pairs_up(int v) const;
   Strip pair(int v);
   // `aside`: a sub-builder that may take a share of the merge's work on
@@ -123,30 +129,15 @@ class StripBuilder {
     edges_.note_new_vertex(v);
     return v;
   }
-  int g_edge_at(int record) const;  // the G-edge side ending at an infinite vertex
-  // top_left = top_right = -1: the region is open upward (kOpen).
-  void zip(int base, int top_left, int top_right, int mid);
-  // Closes the open part (kOpen) of strip `left_part ? L : R` of a merge,
-  // under the top sentinel or over the bottom one: the sentinel's infinite
-  // vertices on its outer side (returned in outer) and on the shared side
-  // (in shared, for step 1 to remove), with their fans. near_outer /
-  // near_shared: the corners of the G-edge on the region's other side.
-  void close_part(bool left_part, bool bottom, int near_outer, int near_shared, int& outer, int& shared);
-  // The lower tangent of the open bottom parts of a merge's region (Guibas
-  // and Stolfi's walk along both lower hulls), from the hull vertices next
-  // to the region's corners on the shared boundary: returns {ldi, rdi}, the
-  // edges whose origins the base joins, or {-1, -1} if it is not between
-  // finite vertices.
-  std::pair<int, int> lower_tangent(int l_corner, int r_corner) const;
-  bool clip_pocket(int start, bool right_side, int mid);
 
   const Graph& graph_;
   std::shared_ptr<Arena> arena_;
   Sites sites_;  // the finite points of graph_, and this builder's infinite vertices
   Edges edges_;
   std::span<const int> below_of_, above_of_;
-  struct Scratch;  // buffers reused by leaf() and merge() (chew/strips.cpp)
+  struct Scratch;  // buffers reused by leaf() (chew/strips.cpp)
   std::unique_ptr<Scratch> scratch_;
+  std::unique_ptr<MergeScratch> merge_scratch_;  // and by merge() (merge.hpp)
 };
 
 }  // namespace blcore::detail::chew
