@@ -129,8 +129,9 @@ void export_triangles(const detail::Mesh& mesh, const detail::ConstraintInserter
 // first sampled segment already crosses O(m) edges, so the switch to kChew
 // costs one walk instead of the flips of the first few segments (the
 // insertion keeps its own limit, which is what bounds the wasted work when
-// the sample misses the crowded part). On terrain_1e6 the sample is one
-// segment in 49, and its walks make no flips.
+// the sample misses the crowded part). On terrain-like input (many short
+// breaklines) the sample is a small share of the segments, and its walks
+// make no flips.
 constexpr size_t kCensusSegments = 1024;
 
 void census(detail::Mesh& mesh, std::vector<double>& z,

@@ -101,8 +101,7 @@ std::vector<Index> hilbert_order(std::span<const Vec2> points) {
     return hilbert_key(static_cast<std::uint64_t>(qx), static_cast<std::uint64_t>(qy), bits);
   };
   if (2 * bits <= 32) {
-    // Up to 2^20 points: key and index in one word, half the bytes to move
-    // (10^6 uniform points: 63 against 88 ms, median of 9 warm runs).
+    // Up to 2^20 points: key and index in one word, half the bytes to move.
     std::vector<std::uint64_t> words(points.size());
     for (size_t i = 0; i < points.size(); ++i) words[i] = (key(points[i]) << 32) | static_cast<std::uint32_t>(i);
     radix_sort(words, 2 * bits, high_word);
@@ -122,12 +121,10 @@ std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
   // above the index so that one 64-bit word sorts by key, then index; then
   // each run of equal keys by (x, y, index). Equal keys are rare but for
   // equal x (a lattice's columns) and x closer than the range / 2^32.
-  // Against the radix sort of (64-bit x key, index) pairs it replaces (half
-  // the passes over half the bytes; medians of 7 to 300 warm runs): 0.87
-  // against 1.54 ms on the adversarial benchmark (m = 16,000), where it is
-  // the engine's serial start; 16 against 48-55 ms on uniform_1e6; about 9%
-  // slower on lattice_1000 (88 against 81, 102 against 93 ms in two runs),
-  // whose 1,000 columns are runs.
+  // Against a radix sort of (64-bit x key, index) pairs this is half the
+  // passes over half the bytes, which matters where the order is the
+  // engine's serial start; it is a little slower only where most points
+  // sit in runs of equal x (a lattice's columns).
   const size_t n = points.size();
   if (n == 0) return {};
   std::vector<std::uint64_t> keyed(n);

@@ -258,8 +258,7 @@ bool incircle_small_integers(const double* d, double& result) {
 // products and Knuth's TwoSum for the leading parts, one rounding for the
 // trailing ones. Stages B and C need this value only to within a small
 // multiple of u^2 times the permanent; the exact expansion of it (four
-// 4x4-term products and their sums) cost ~4,700 instructions a call, this
-// ~150.
+// 4x4-term products and their sums) costs some thirty times as much.
 //
 // Error (u = 2^-53; S = |x1 y1| + |x2 y2| of a minor, L its lift, P = sum of
 // L S over the three terms, the `permanent` of incircle_exact):
@@ -326,12 +325,12 @@ namespace detail {
 // integers, are below 2^124, their differences below 2^125, the 2 x 2
 // minors and the lifts below 2^251, the three products below 2^502 and
 // their sum below 2^504: it fits in eight 64-bit limbs, and the
-// determinant of the differences is evaluated exactly in WideInt. That is
-// ~1,000 instructions; the expansion of the raw 4 x 4 determinant below
-// cost ~15,000 (the top merge of issue 3's nested constraints makes
-// thousands of such calls on nearly cocircular trapezoids). The span covers
-// surveys in any projected CRS (UTM to the micrometre: ~45 bits) and issue
-// 3's benchmark (~80 bits); a wider span (a coordinate 1e-30 next to 1e3)
+// determinant of the differences is evaluated exactly in WideInt, an order
+// of magnitude cheaper than the expansion of the raw 4 x 4 determinant
+// below (the top merge of nested constraints makes thousands of such calls
+// on nearly cocircular trapezoids). The span covers surveys in any
+// projected CRS (UTM to the micrometre: ~45 bits) and the adversarial
+// benchmark's nested constraints (~80 bits); a wider span (a coordinate 1e-30 next to 1e3)
 // returns false and the expansion decides. Scale-free, so it needs no
 // normalize() and has no underflow domain.
 bool incircle_fixed_point(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d,

@@ -151,8 +151,9 @@ TEST_CASE(same_cdt_as_incremental_on_random_graphs_without_crossings) {
 }
 
 TEST_CASE(nested_constraints_every_delaunay_edge_would_cross) {
-  // Issue 3's adversarial input at m = 200: segment j from (-1 - j d, j e)
-  // to (L + 1 + j d, j e), m points above and m below.
+  // The adversarial benchmark's input (bench/inputs.py) at m = 200:
+  // segment j from (-1 - j d, j e) to (L + 1 + j d, j e), m points above and
+  // m below.
   const int m = 200;
   std::vector<Vec2> pts;
   std::vector<std::array<Index, 2>> segs;
@@ -201,7 +202,7 @@ TEST_CASE(auto_census_decides_before_any_flip) {
   // 499 points crosses ~1000 edges, under the limit of 2 (n + m); ten
   // stacked ones, ~10,000, over the limit of 2 (n + m) = 2056, and the
   // census switches to divide and conquer before the first flip. (Ten
-  // copies of one segment no longer do: both the census and the insertion
+  // copies of one segment would not: both the census and the insertion
   // skip a segment whose ends match an earlier one.)
   std::vector<Vec2> pts{{-1.0, 0.0}, {1001.0, 0.0}};
   std::mt19937 rng(8);
@@ -364,7 +365,7 @@ TEST_CASE(sweep_finds_a_conflict_in_either_half) {
   CHECK_EQ(found, placed);
 }
 
-// The radix sort against the comparison it replaced, on coordinates chosen
+// The radix sort against a comparison sort, on coordinates chosen
 // to tie: few distinct values (runs of equal x and equal (x, y)), both
 // zeros, both signs, and magnitudes from subnormal to 1e300, so that some
 // digit passes are skipped and others are not, random values and values
@@ -420,7 +421,7 @@ TEST_CASE(running_out_of_ids_starts_over_with_the_same_cdt) {
   CHECK(edges_of(inc) == edges_of(planned));
 }
 
-// Issue 3's adversarial input at m = 1200 (big enough for the split
+// The adversarial benchmark's input at m = 1200 (big enough for the split
 // builders), once as it is and once with the segments in pairs that share
 // their left end: every left end there has two G-edges crossing the merges
 // above it.

@@ -288,7 +288,7 @@ TEST_CASE(open_top_region_stays_open_or_its_open_part_is_closed) {
     m.settle_open_regions();
     CHECK(!m.open_top_region());
     const Rung& top = m.rungs().back();
-    CHECK(top.rec_l[kBelow] >= 0);  // the shared side's new infinite vertex, for step 1
+    REQUIRE(top.rec_l[kBelow] >= 0);  // the shared side's new infinite vertex, for step 1
     CHECK(m.merged().left.back().below >= 0);  // and the outer side's
     CHECK(s.builder->sites().is_infinite(top.rec_l[kBelow]));
     CHECK(s.builder->edges().g_edge_at(top.rec_l[kBelow]) >= 0);  // its piece of the top sentinel
@@ -399,34 +399,69 @@ TEST_CASE(step_1_joins_each_rung_and_releases_the_shared_side) {
   for (int v : shared) CHECK_EQ(E.out_of(v), -1);
 }
 
-// zip_regions and the merge loop (step 2): merged step by step, two strips
-// of a small random graph give the CDT the incremental engine gives.
+// zip_regions and the merge loop (step 2): three strips of a small random
+// graph merged step by step, the last two and then the first with their
+// merge, give the CDT the incremental engine gives. Where a zipped region
+// has no vertex of the left strip, step 2 first closes it with the strip
+// side between the two rungs' infinite vertices.
 TEST_CASE(step_2_zips_every_region_to_the_cdt) {
   std::mt19937 rng(41);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  int compared = 0;
-  for (int trial = 0; trial < 400; ++trial) {
-    const int n = 4 + static_cast<int>(rng() % 14);
+  int compared = 0, sides_closed = 0;
+  const auto has_edge = [](const Edges& E, int a, int b) {
+    const int first = E.out_of(a);
+    if (first < 0) return false;
+    int e = first;
+    do {
+      if (E.dest(e) == b) return true;
+      e = E.onext(e);
+    } while (e != first);
+    return false;
+  };
+  for (int trial = 0; trial < 600; ++trial) {
+    const int n = 6 + static_cast<int>(rng() % 24);
     std::vector<Vec2> pts(static_cast<size_t>(n));
     for (Vec2& p : pts) p = {u(rng), u(rng)};
     std::sort(pts.begin(), pts.end(), [](const Vec2& a, const Vec2& b) { return a.x < b.x; });
     std::vector<GEdge> edges;
-    for (int k = 0; k < static_cast<int>(rng() % 5); ++k) {
-      const int a = static_cast<int>(rng() % static_cast<unsigned>(n)), b = static_cast<int>(rng() % static_cast<unsigned>(n));
-      if (a == b) continue;
-      const GEdge e{std::min(a, b), std::max(a, b)};
+    for (int k = 0; k < static_cast<int>(rng() % 9); ++k) {
+      // Long segments (ends in the outer thirds) cross the middle strip.
+      const int a = static_cast<int>(rng() % static_cast<unsigned>(n / 3 + 1));
+      const int b = n - 1 - static_cast<int>(rng() % static_cast<unsigned>(n / 3 + 1));
+      const GEdge e = k % 2 == 0 ? GEdge{std::min(a, b), std::max(a, b)}
+                                 : GEdge{static_cast<int>(rng() % static_cast<unsigned>(n)), b};
+      if (e.lo >= e.hi) continue;
       if (std::none_of(edges.begin(), edges.end(), [&](const GEdge& f) { return f.lo == e.lo && f.hi == e.hi; })) {
         edges.push_back(e);
       }
     }
     Setup s(pts, edges);
     if (!s.clean) continue;  // crossing segments: not the engine's input
-    const int mid = 1 + static_cast<int>(rng() % static_cast<unsigned>(n - 1));
-    Strip L = s.builder->build(0, mid), R = s.builder->build(mid, n);
-    merge_by_steps(*s.builder, L, R);
-    CHECK_MSG(finite_edges(*s.builder) == incremental_edges(s), "trial " << trial << " n " << n << " mid " << mid);
+    const int m1 = 1 + static_cast<int>(rng() % static_cast<unsigned>(n - 2));
+    const int m2 = m1 + 1 + static_cast<int>(rng() % static_cast<unsigned>(n - m1 - 1));
+    Strip B = s.builder->build(m1, m2), C = s.builder->build(m2, n);
+    StripMerge m(*s.builder, B, C);
+    m.list_rungs();
+    m.merge_sides();
+    m.plan_regions();
+    m.settle_open_regions();
+    m.strip_shared_side(nullptr);
+    m.join_pieces();
+    m.zip_regions();
+    for (size_t k : m.regions_to_zip()) {
+      if (m.needs_left(k)) continue;
+      const Rung& a = m.rungs()[k];
+      const Rung& b = m.rungs()[k + 1];
+      CHECK(has_edge(s.builder->edges(), a.end_l[kAbove], b.end_l[kBelow]));
+      ++sides_closed;
+    }
+    Strip BC = std::move(m.merged());
+    Strip A = s.builder->build(0, m1);
+    merge_by_steps(*s.builder, A, BC);
+    CHECK_MSG(finite_edges(*s.builder) == incremental_edges(s), "trial " << trial << " n " << n << " at " << m1 << ", " << m2);
     ++compared;
   }
+  std::printf("  %d merges compared, %d left strip sides closed in step 2\n", compared, sides_closed);
   CHECK(compared > 200);
 }
 

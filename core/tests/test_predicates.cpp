@@ -362,8 +362,9 @@ TEST_CASE(incircle_naive_fails_exact_right) {
   CHECK_EQ(exact_wrong, 0);
 }
 
-// The j-th of issue 3's isosceles trapezoids (nested constraints' ends,
-// nearly cocircular), at UTM offsets for some j: a, b, c and the fourth
+// The j-th of the adversarial benchmark's isosceles trapezoids (nested
+// constraints' ends, nearly cocircular), at UTM offsets for some j: a, b, c
+// and the fourth
 // corner, which lies on the circle of the other three in exact arithmetic.
 std::array<Vec2, 4> nested_trapezoid(int j) {
   const double x0 = j % 2 ? 500000.0 : 0.0, y0 = j % 3 ? 5000000.0 : 0.0;
@@ -376,7 +377,7 @@ std::array<Vec2, 4> nested_trapezoid(int j) {
 TEST_CASE(incircle_inexact_differences_adaptive_stages_agree_with_the_oracle) {
   // Nearly cocircular points whose differences are not exact doubles, so
   // that the adaptive stages B and C (and the full expansion after them)
-  // decide: isosceles trapezoids like issue 3's nested constraints, at UTM
+  // decide: isosceles trapezoids like the nested constraints, at UTM
   // offsets, and circle points nudged by a few ulps.
   std::mt19937_64 rng(29);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -838,7 +839,7 @@ TEST_CASE(incircle_fixed_point_matches_oracle) {
     wrong += static_cast<int>(s) != truth;
     CHECK(s == -1.0 || s == 0.0 || s == 1.0);
   };
-  // Issue 3's trapezoids (spans ~65-80 bits), at offsets, nudged.
+  // The nested constraints' trapezoids (spans ~65-80 bits), at offsets, nudged.
   for (int j = 0; j < 2000; ++j) {
     const auto [a, b, c, q] = nested_trapezoid(j);
     check(a, b, c, q);

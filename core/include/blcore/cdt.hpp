@@ -80,8 +80,8 @@ enum class Engine {
   /// Chew's divide-and-conquer (1989): vertical strips of one vertex merged
   /// pairwise, G-edges that leave a strip ending at infinite vertices on its
   /// sides, regions between crossing G-edges merged bottom to top
-  /// (sections 2-5). O(n log n) (the paper's bound; measured ×2.0-2.6 per
-  /// doubling up to 16k segments, BENCHMARKS.md) for graphs without crossings, however many
+  /// (sections 2-5). O(n log n) (the paper's bound; BENCHMARKS.md has the
+  /// measured growth) for graphs without crossings, however many
   /// Delaunay edges the segments would cross. Graphs with crossing segments
   /// or points inside segments are first resolved exactly as kIncremental
   /// resolves them (and pay what that costs); the CDT of the resolved graph

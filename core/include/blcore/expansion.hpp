@@ -11,9 +11,9 @@
 // The methods are the published ones, re-implemented from the papers:
 //   * TwoSum: Knuth, TAOCP vol. 2, 4.2.2 (Møller 1965).  Error-free for any
 //     two finite doubles whose sum does not overflow, in round-to-nearest.
-//   * FastTwoSum: Dekker 1971, "A floating-point technique for extending the
-//     available precision", Numer. Math. 18.  REQUIRES |a| >= |b| (or a == 0).
-//   * Split / TwoProduct: Dekker 1971 (split attributed to Veltkamp).  FMA free.
+//   * Split / TwoProduct: Dekker 1971, "A floating-point technique for
+//     extending the available precision", Numer. Math. 18 (split attributed
+//     to Veltkamp).  FMA free.
 //   * Expansion sum with zero elimination and scale_expansion:
 //     J. R. Shewchuk 1997, "Adaptive Precision Floating-Point Arithmetic and
 //     Fast Robust Geometric Predicates", DCG 18:305-363, Theorems 13 and 19
@@ -51,13 +51,6 @@ inline void two_sum(double a, double b, double& x, double& y) {
   const double b_round = b - b_virtual;
   const double a_round = a - a_virtual;
   y = a_round + b_round;
-}
-
-// x + y == a + b exactly.  REQUIRES: |a| >= |b| or a == 0.  (Dekker; 3 flops.)
-inline void fast_two_sum(double a, double b, double& x, double& y) {
-  x = a + b;
-  const double b_virtual = x - a;
-  y = b - b_virtual;
 }
 
 // x + y == a - b exactly, x = fl(a - b).

@@ -2,19 +2,17 @@
 // vertex ids, each a fixed range of one array shared by all builders.
 //
 // Why: the top levels of the recursion are built by sub-builders on other
-// cores. With a store each, every half-edge of a sub-builder was copied into
-// its parent's store when the halves were merged, and faulted in twice; on
-// the adversarial benchmark (m = 16,000) the copies were ~3.7 ms of the
-// critical path, and this change took its page faults from 9,395 to 6,045
-// (13 MB). Here each builder hands out ids from its own ranges of the
-// shared arrays, so the stores never move and a parent takes over a
-// child's edges by taking over its ranges.
+// cores. With a store each, every half-edge of a sub-builder would be
+// copied into its parent's store when the halves are merged, and faulted in
+// twice, on the critical path. Here each builder hands out ids from its own
+// ranges of the shared arrays, so the stores never move and a parent takes
+// over a child's edges by taking over its ranges.
 //
 // The arrays are reserved, not filled: the pages of an anonymous mapping
 // are faulted in (as zeros) when first written, so the slack of every range
 // costs address space only (a cost on every call, since a mapping is
 // fresh each time, where the heap would hand back warm pages; in a fresh
-// process, as the benchmarks run, it is the smaller one). A builder that
+// process it is the smaller one). A builder that
 // runs out of ids throws IdsExhausted, and the build is started again with
 // larger ranges.
 #pragma once

@@ -69,9 +69,9 @@ bool triangulate_clean(std::span<const Vec2> points,
   Graph graph(sorted, std::move(gedges));
   std::vector<int> below_of, above_of;
   if (!graph.sweep(below_of, above_of)) return false;
-  // Each builder's ids are reserved up front (chew/arena.hpp); on the
-  // benchmarks the first plan holds with room to spare. If a builder runs
-  // out, the build starts over with four times the room.
+  // Each builder's ids are reserved up front (chew/arena.hpp), with room to
+  // spare for the estimate. If a builder runs out, the build starts over
+  // with four times the room.
   std::unique_ptr<StripBuilder> built;
   for (double slack = initial_slack;; slack *= 4) {
     try {
@@ -87,12 +87,12 @@ bool triangulate_clean(std::span<const Vec2> points,
   // Export the faces with three finite vertices, each found at its lowest
   // half-edge, so the half-edges can be scanned in two parts at once and
   // their faces concatenated in the order one scan would give. The scan
-  // stops at the first half-edge of a face below the current one (5.5 ring
-  // loads a face on average instead of 9, which made the scan the export's
-  // cost: 577k half-edges, 8.7 ms). Each scan labels its faces' half-edges
-  // in their onext fields, which the scan does not read (it steps by lnext,
-  // which is oprev) and the build no longer needs: a separate label array
-  // was 2.3 MB to fault in and fill, serially. An alive half-edge's onext
+  // stops at the first half-edge of a face below the current one (fewer
+  // ring loads a face than visiting all three, and the loads are the scan's
+  // cost). Each scan labels its faces' half-edges in their onext fields,
+  // which the scan does not read (it steps by lnext, which is oprev) and the
+  // build does not need any more: a separate label array would be megabytes
+  // to fault in and fill, serially. An alive half-edge's onext
   // is an edge id (>= 0), so a label is stored negative: -2 - id for the
   // lower scan's faces, -2 - kUpper - id for the upper scan's, whose ids
   // are known once the lower scan's count is.
@@ -142,17 +142,17 @@ bool triangulate_clean(std::span<const Vec2> points,
   const bool big = total >= kParallelExportEdges;
   run_both([&] { faces_in(upper_ids, true, upper); }, [&] { faces_in(lower_ids, false, face_edges); }, big);
   const auto lower_count = static_cast<Index>(face_edges.size());
-  // Face ids run through the lower scan's faces, then the upper's. (They
-  // were concatenated: a serial copy of the upper half, ~0.6 MB at 96k
-  // faces, with its page faults.)
+  // Face ids run through the lower scan's faces, then the upper's, without
+  // concatenating the two (a serial copy of the upper half, with its page
+  // faults).
   const auto face_at = [&](size_t id) -> const std::array<int, 3>& {
     return id < face_edges.size() ? face_edges[id] : upper[id - face_edges.size()];
   };
   // One thread writes the triangles, the other the neighbours, each over
   // all faces: each output array is then allocated, and its fresh pages
   // faulted in, by the thread that fills it. (Split by face range instead,
-  // the two resizes ran first on one thread: 650 page faults, serial, on
-  // adversarial_16000.)
+  // the two resizes would run first on one thread, their page faults
+  // serial.)
   const size_t faces = face_edges.size() + upper.size();
   // The face's loads are random: those of the face kAhead on are started early.
   const auto over_faces = [&](auto&& prefetch, auto&& write) {
@@ -164,8 +164,8 @@ bool triangulate_clean(std::span<const Vec2> points,
     }
   };
   const auto fill_triangles = [&] {
-    // The copy of the points rides along (1 MB at 64k points, with its
-    // page faults): it was serial, after the fill.
+    // The copy of the points rides along (with its page faults), rather
+    // than serially after the fill.
     out.vertices.assign(points.begin(), points.end());
     out.triangles.resize(faces);
     over_faces([&](int h) { E.prefetch(h); }, [&](size_t id, const std::array<int, 3>& f) {

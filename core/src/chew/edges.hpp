@@ -95,12 +95,11 @@ class Edges {
 
   /// Records that v, a vertex just made (finite in its leaf, or infinite),
   /// has no edge. Why a store where the entry is zero already: out_ is a
-  /// lazy mapping, and the first access to one of its pages was note_out's
-  /// load, which maps the kernel's shared zero page; the store after it
-  /// then faults again to copy that page and flushes the other core's TLB
-  /// (an IPI, a VM exit here). Those copies were 3.9% of the perf samples
-  /// of a process making 40 calls on adversarial_16000, 0.02% with this
-  /// store, which faults each page in once.
+  /// lazy mapping, and were the first access to one of its pages note_out's
+  /// load, it would map the kernel's shared zero page; the store after it
+  /// would then fault again to copy that page and flush the other core's TLB
+  /// (an IPI, a VM exit on a virtual machine). This store faults each page
+  /// in once.
   void note_new_vertex(int v) { out_[static_cast<size_t>(v)] = 0; }
 
   /// A new isolated edge a->b.

@@ -118,9 +118,8 @@ bool Graph::sweep_range(int first, int last, bool leftward, std::vector<int>& be
     }
   };
   // The status's nodes come from one growing buffer and are freed all at
-  // once at the end (at most a node per edge). Instead of a malloc and a
-  // free per node, that cut the sweep's instructions on adversarial_16000
-  // by a quarter (callgrind, the calling thread's part: 23.7M to 17.6M).
+  // once at the end (at most a node per edge), instead of a malloc and a
+  // free per node, which would be a large share of the sweep's work.
   std::pmr::monotonic_buffer_resource nodes;
   using Status = std::pmr::set<int, Order>;
   Status status(Order{this}, &nodes);

@@ -19,10 +19,8 @@ namespace {
 
 // The top two levels of the recursion are split off (up to four
 // sub-builders): enough for the cores we run on. A split below
-// kSplitMinVertices is not worth a thread. 2048: a thread costs ~0.1 ms and
-// 2048 vertices ~3 ms of work; on the adversarial input with m = 1000 and
-// 2000 (4,000 and 8,000 vertices, under the former 8192) the build went
-// from 12.3 to 5.4 ms and from 26.2 to 14.7 ms (best of 30).
+// kSplitMinVertices is not worth a thread: a thread costs ~0.1 ms, and
+// 2048 vertices are ~3 ms of work, so a split pays from there on.
 constexpr int kSplitDepth = 2;
 constexpr int kSplitMinVertices = 2048;
 // The id ranges of the top merge's helper (merge's `aside`) are planned
@@ -82,8 +80,7 @@ struct StripBuilder::Arena {
 
 std::shared_ptr<StripBuilder::Arena> StripBuilder::Arena::plan_for(const Graph& graph, double slack) {
   // Estimated ids for ranks lo..hi-1 (k ranks, e G-edge ends): 5k + 2e edge
-  // ids and 2k + 2e infinite vertices (an earlier store's reserve, 10k + 4e
-  // half-edges, held 1.3 times what was used), as slots, each of which
+  // ids and 2k + 2e infinite vertices, as slots, each of which
   // holds an infinite vertex of each corner (Sites), so that one corner may
   // take all of them.
   const int n = graph.vertex_count();
@@ -104,7 +101,7 @@ std::shared_ptr<StripBuilder::Arena> StripBuilder::Arena::plan_for(const Graph& 
   // The top builder, then one sub-builder for each right half build_split
   // hands to another. Each is sized for the ranks it builds leaf by leaf
   // (the left end of its range): the merges above them reuse the ids the
-  // merges free (on the benchmarks none needed a fresh one).
+  // merges free.
   const auto own_end = [&](int lo, int hi, int depth) {
     for (; depth > 0 && hi - lo >= kSplitMinVertices; --depth) hi = lo + (hi - lo) / 2;
     return hi;
@@ -267,8 +264,8 @@ bool StripBuilder::pairs_up(int v) const {
 //
 // Rings, counter-clockwise (section 4's limit positions): around LB: RB, v,
 // LA; around LA: LB, v, RA; around RB: RA, w, LB; around RA: LA, w, RB.
-// On uniform_1e6 (no G-edges) a pair took 0.43 us against 0.77 us for two
-// leaves and their merge (timed per call): 81 ms of each thread's 860.
+// A pair costs about half of two leaves and their merge, and without
+// G-edges most leaves pair up.
 // Under the top sentinel (kOpen) LA and RA are not made: the merge loop
 // runs from the G-edge below up to the edge v-w, the upper hull.
 Strip StripBuilder::pair(int v) {

@@ -20,7 +20,7 @@
 // open face when a vertex there beats the candidate, and clip_pocket when no
 // candidate is left). Each ear closed is one triangle of the result; the
 // walk clip_pocket makes to find the infinite vertex that closes a pocket is
-// not bounded that way (it is rare: never on the adversarial benchmark). The
+// not bounded that way (it is rare). The
 // section 5 deletion test is only made when triangle ADC exists ("if it
 // exists"), since step 1 leaves open faces.
 //

@@ -61,8 +61,8 @@ void run_both(First&& first, Second&& second, bool worth_a_thread = true) {
 /// Destroys `objects` (taken over) on a thread of their own, which the
 /// caller does not wait for; on this thread if none can be started. For
 /// what a call has finished with: freeing it is work the caller's result
-/// does not need (the builder's arrays alone are ~2,000 pages to unmap on
-/// adversarial_16000, 0.4-0.75 ms of the call).
+/// does not need (unmapping the builder's arrays alone is thousands of
+/// pages on a large input).
 template <class... Objects>
 void destroy_in_background(Objects&&... objects) {
   auto owned = std::make_shared<std::tuple<std::decay_t<Objects>...>>(std::move(objects)...);
