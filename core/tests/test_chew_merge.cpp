@@ -48,7 +48,8 @@ struct Setup {
     if (clean) builder = std::make_unique<StripBuilder>(graph, below_of, above_of, 2.0);
   }
   static std::vector<GEdge> sorted(std::vector<GEdge> e) {
-    std::sort(e.begin(), e.end(), [](const GEdge& a, const GEdge& b) { return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi; });
+    std::sort(e.begin(), e.end(),
+              [](const GEdge& a, const GEdge& b) { return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi; });
     return e;
   }
   int bottom() const { return graph.bottom(); }
@@ -195,7 +196,8 @@ TEST_CASE(merged_sides_add_the_rungs_a_side_did_not_track) {
   Setup s = three_rungs();
   REQUIRE(s.clean);
   const int g0 = s.g(0, 5), g1 = s.g(1, 4), g2 = s.g(2, 3);
-  Strip L{0, 3, {{s.bottom(), 10, -1}, {s.top(), -1, 11}}, {{s.bottom(), 100, -1}, {g0, 101, 102}, {g1, 103, 104}, {s.top(), -1, 105}}};
+  Strip L{0, 3, {{s.bottom(), 10, -1}, {s.top(), -1, 11}},
+          {{s.bottom(), 100, -1}, {g0, 101, 102}, {g1, 103, 104}, {s.top(), -1, 105}}};
   Strip R{3, 4, {{s.bottom(), 200, -1}, {g2, 201, 202}, {g0, 203, 204}, {s.top(), -1, 205}},
           {{s.bottom(), 300, -1}, {s.top(), -1, 301}}};
   StripMerge m(*s.builder, L, R);
@@ -230,7 +232,8 @@ TEST_CASE(regions_only_one_strip_reaches_move_whole) {
   const int g0 = s.g(0, 5), g1 = s.g(1, 4), g2 = s.g(2, 3);
   // R reaches nothing above g0 (no record there) but the region under the
   // top sentinel (205).
-  Strip L{0, 3, {{s.bottom(), 10, -1}, {s.top(), -1, 11}}, {{s.bottom(), 100, -1}, {g0, 101, 102}, {g1, 103, 104}, {s.top(), -1, 105}}};
+  Strip L{0, 3, {{s.bottom(), 10, -1}, {s.top(), -1, 11}},
+          {{s.bottom(), 100, -1}, {g0, 101, 102}, {g1, 103, 104}, {s.top(), -1, 105}}};
   Strip R{3, 4, {{s.bottom(), 200, -1}, {g2, 201, 202}, {g0, -1, 204}, {s.top(), -1, 205}},
           {{s.bottom(), 300, -1}, {s.top(), -1, 301}}};
   StripMerge m(*s.builder, L, R);
@@ -345,7 +348,8 @@ TEST_CASE(step_1_strips_the_shared_side_to_its_g_edge_pieces) {
   int checked = 0;
   for (const Rung& r : m.rungs()) {
     for (int side : {kAbove, kBelow}) {
-      for (const auto& [v, piece] : {std::pair{r.rec_l[side], r.piece_l[side]}, std::pair{r.rec_r[side], r.piece_r[side]}}) {
+      for (const auto& [v, piece] :
+           {std::pair{r.rec_l[side], r.piece_l[side]}, std::pair{r.rec_r[side], r.piece_r[side]}}) {
         if (v < 0) continue;
         CHECK_EQ(degree(E, v), 1);
         CHECK_EQ(E.out_of(v), piece);
@@ -458,7 +462,8 @@ TEST_CASE(step_2_zips_every_region_to_the_cdt) {
     Strip BC = std::move(m.merged());
     Strip A = s.builder->build(0, m1);
     merge_by_steps(*s.builder, A, BC);
-    CHECK_MSG(finite_edges(*s.builder) == incremental_edges(s), "trial " << trial << " n " << n << " at " << m1 << ", " << m2);
+    CHECK_MSG(finite_edges(*s.builder) == incremental_edges(s),
+              "trial " << trial << " n " << n << " at " << m1 << ", " << m2);
     ++compared;
   }
   std::printf("  %d merges compared, %d left strip sides closed in step 2\n", compared, sides_closed);
