@@ -8,10 +8,11 @@
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
-#include "chew_arena.hpp"
+#include "chew/arena.hpp"
 
 namespace blcore::detail::chew {
 using std::size_t;
@@ -30,7 +31,7 @@ class Edges {
   struct Half {
     int org, onext, oprev;
   };
-  /// The arrays every builder's Edges share (chew_arena.hpp): two Half
+  /// The arrays every builder's Edges share (chew/arena.hpp): two Half
   /// records per edge id, its kind, and per vertex id the edge out of it
   /// plus one (0: none, so that fresh zero pages mean no edge).
   struct Store {
@@ -53,7 +54,6 @@ class Edges {
   /// Next edge counter-clockwise around the face left of e.
   int lnext(int e) const { return oprev(e ^ 1); }
   EdgeKind kind(int e) const { return kind_[static_cast<size_t>(e >> 1)]; }
-  void set_kind(int e, EdgeKind k) { kind_[static_cast<size_t>(e >> 1)] = k; }
   bool alive(int e) const { return half_[static_cast<size_t>(e)].org >= 0; }
 
   /// A hint that half-edge e will be read soon (a scan that would otherwise
@@ -79,14 +79,27 @@ class Edges {
     return e;
   }
 
+  /// The G-edge out of v (the first around its ring): for an infinite
+  /// vertex, the side of the one G-edge it is on. THROWS std::logic_error
+  /// if v has no edge or no G-edge.
+  int g_edge_at(int v) const {
+    const int first = out_of(v);
+    if (first < 0) throw std::logic_error("chew: infinite vertex without edges");
+    int e = first;
+    do {
+      if (kind(e) == EdgeKind::kG) return e;
+      e = onext(e);
+    } while (e != first);
+    throw std::logic_error("chew: infinite vertex without its G-edge");
+  }
+
   /// Records that v, a vertex just made (finite in its leaf, or infinite),
   /// has no edge. Why a store where the entry is zero already: out_ is a
-  /// lazy mapping, and the first access to one of its pages was note_out's
-  /// load, which maps the kernel's shared zero page; the store after it
-  /// then faults again to copy that page and flushes the other core's TLB
-  /// (an IPI, a VM exit here). Those copies were 3.9% of the perf samples
-  /// of a process making 40 calls on adversarial_16000, 0.02% with this
-  /// store, which faults each page in once.
+  /// lazy mapping, and were the first access to one of its pages note_out's
+  /// load, it would map the kernel's shared zero page; the store after it
+  /// would then fault again to copy that page and flush the other core's TLB
+  /// (an IPI, a VM exit on a virtual machine). This store faults each page
+  /// in once.
   void note_new_vertex(int v) { out_[static_cast<size_t>(v)] = 0; }
 
   /// A new isolated edge a->b.
