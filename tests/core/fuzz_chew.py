@@ -12,10 +12,9 @@ passes ``cdt_checker.check_cdt``; in kinds 0 and 1 (general position) the
 edge set must equal the incremental engine's, in kind 2 the triangle count.
 Prints the number of cases; an assertion names the first failure.
 
-Written after the open sentinel regions (``kOpen``,
-core/src/chew_strips.hpp): the throwaway script it comes from ran 46,579
-cases (seeds 1, 7, 11) without a failure, and this one 4,834 cases with
-seed 3 in 30 s. Run it after changing core/src/chew_*.
+It aims at the open sentinel regions (``kOpen``, core/src/chew/strips.hpp),
+whose cases the fixed tests cannot enumerate. Run it after changing
+core/src/chew/.
 """
 
 from __future__ import annotations

@@ -49,7 +49,7 @@ def test_same_cdt_as_incremental_in_general_position(case):
 @given(S.stacked_breaklines())
 def test_stacked_breaklines_same_cdt_as_incremental(case):
     # Most merges here keep a region one half alone has vertices in and move
-    # its two infinite vertices to the merged strip's side (chew_strips.hpp).
+    # its two infinite vertices to the merged strip's side (chew/strips.hpp).
     pts, segs = case
     a = breakline.triangulate(pts, segs, engine="incremental")
     b = chew(pts, segs)
