@@ -94,8 +94,8 @@ def test_crossings_closer_than_the_tolerance():
     # tolerant chain search may route a segment through its neighbour's
     # crossing; the Steiner check must still accept the engine's correct
     # vertices, and reject a vertex its edges claim for the wrong pair. The
-    # triangulation is the one the engine built before it snapped crossings
-    # this close into one vertex (session 6), kept as data
+    # triangulation keeps the two crossings as separate vertices (the engine
+    # now snaps crossings this close into one), kept as data
     # (tests/data/checker-crossings-5e-12-apart.npz): it is still a valid CDT.
     import breakline
 

@@ -11,9 +11,9 @@ failures and a summary; with ``--save``, writes each failing case as a
 regression file (``tests/regression`` format, see its README) for
 minimizing.
 
-This is how the session 6 crossing fixes were found: before them about one
-case in 170 failed; after them none of 24,000 (seeds 1-8; the cases are in
-``tests/regression/README.md``). A fixed
+Crossings within ulps of each other and of input points are where exact
+crossing resolution is hardest (``tests/regression/README.md`` lists the
+cases it found). A fixed
 slice (one seed, 1,000 cases) runs in every test run
 (``tests/core/test_crossing_fuzz.py``); run longer ones by hand after changing
 ``constraint_inserter.cpp``.

@@ -2,9 +2,8 @@
 
 The generator is ``tests/core/fuzz_crossings.py``'s: 3-60 points on 10-200 grid
 steps of 0.1 mm, up to 25 random segments, so crossings fall within ulps of
-each other and of input points. Before session 6 about one case in 170
-failed the checker; the fuzzer's longer runs are for by hand, this keeps a
-fixed slice of them in every test run.
+each other and of input points. The fuzzer's longer runs are for by hand;
+this keeps a fixed slice of them in every test run.
 """
 
 from __future__ import annotations

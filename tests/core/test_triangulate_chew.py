@@ -118,7 +118,7 @@ def test_lattice_with_diagonal_and_row_constraints():
 
 
 def test_nested_constraints_that_every_delaunay_edge_crosses():
-    # issue 3's adversarial generator, small
+    # the adversarial generator of bench/inputs.py, small: nested breaklines
     m = 300
     j = np.arange(m, dtype=float)
     ends = np.empty((2 * m, 2))

@@ -191,9 +191,9 @@ def test_save_over_a_loaded_memory_map(valley: Surface, saved: Path) -> None:
 
 
 def test_index_of_a_loaded_surface_reads_its_memory_maps(valley: Surface, saved: Path) -> None:
-    # One copy of the mesh per process is what the TinIndex used to cost; a
-    # loaded surface's index reads the read-only maps (pages shared by every
-    # worker process) and the Tin's own x, y copy instead.
+    # A loaded surface's index reads the read-only maps (pages shared by
+    # every worker process) and the Tin's own x, y copy, not a copy of the
+    # mesh per process.
     back = Surface.load(saved)
     index = back.tin.index
     assert index.borrows_topology and index.borrows_vertices
