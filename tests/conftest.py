@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# CI (``.ci/run``) draws hypothesis examples from a fixed seed, so that a run
+# of the same commit always tests the same cases; by hand they are random
+# (and failures are replayed from the local example database).
+settings.register_profile("ci", derandomize=True, database=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 DEMO = Path(__file__).resolve().parents[1] / "data" / "demo"
 
