@@ -23,7 +23,7 @@ from . import builder
 from .db import rfc3339_now
 from .errors import Problem
 from .metrics import Metrics
-from .store import SurfaceRecord, SurfaceStore
+from .store import SurfaceDamaged, SurfaceRecord, SurfaceStore
 
 if TYPE_CHECKING:
     from breakline.progress import ProgressHook
@@ -66,7 +66,10 @@ def stored_record(store: SurfaceStore, surface_id: str) -> SurfaceRecord:
 
 def stored_surface(store: SurfaceStore, surface_id: str | None) -> Surface:
     """The loaded surface, or the 404 problem (also when it was deleted since its record was read)."""
-    surface = store.load(surface_id) if surface_id else None
+    try:
+        surface = store.load(surface_id) if surface_id else None
+    except SurfaceDamaged as exc:
+        raise Problem(500, "surface-damaged", str(exc), title="Stored surface damaged") from exc
     if surface is None:
         raise surface_not_found(surface_id)
     return surface

@@ -23,8 +23,8 @@ def job_url(job_id: str) -> str:
     return f"{JOBS_PATH}/{job_id}"
 
 
-def surface_public(rec: SurfaceRecord) -> SurfacePublic:
-    """A surface's metadata as the API shows it."""
+def surface_public(rec: SurfaceRecord, damaged: str | None = None) -> SurfacePublic:
+    """A surface's metadata as the API shows it (``damaged``: :meth:`SurfaceStore.damage`)."""
     return SurfacePublic(
         id=rec.id,
         name=rec.name,
@@ -35,6 +35,7 @@ def surface_public(rec: SurfaceRecord) -> SurfacePublic:
         z_range=rec.z_range,
         warnings=rec.warnings,
         options=rec.options,
+        damaged=damaged,
     )
 
 

@@ -102,6 +102,11 @@ class SurfacePublic(BaseModel):
     z_range: list[float] | None = Field(description="[min z, max z] of the triangles' vertices")
     warnings: list[str] = Field(description="every conflict resolved while building")
     options: dict[str, Any] = Field(description="the build options and input `crs` the surface was built with")
+    damaged: str | None = Field(
+        default=None,
+        description="why neither stored file gives the surface, once a load on this server found so "
+        "(its operations then answer 500 surface-damaged); null otherwise",
+    )
 
 
 class SurfacesPublic(BaseModel):

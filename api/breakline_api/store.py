@@ -12,17 +12,25 @@ complete one; the metadata row is inserted only after the files exist and
 deleted before them, so a row always has its files.
 
 Loading a surface (:meth:`SurfaceStore.load`): from the cache, else from
-``<id>.brk`` with ``Surface.load``, else (no binary file, an old format, a
-damaged file) by rebuilding from ``<id>.geojson`` and the stored options
-with the ``builder`` given to the store. Loaded surfaces are kept in an
+``<id>.brk`` with ``Surface.load`` (checksums verified), else (no binary
+file, an old format, a damaged file) by rebuilding from ``<id>.geojson`` and
+the stored options with the ``builder`` given to the store, and writing the
+rebuilt ``<id>.brk`` back. When neither file gives the surface, the load
+raises :class:`SurfaceDamaged` naming both failures (the API answers 500
+with that detail, never a client error) and :meth:`SurfaceStore.damage`
+reports it until the surface is deleted. Loaded surfaces are kept in an
 in-memory LRU cache bounded by the bytes of their arrays.
+
+Start-up sweeps the temporary files of interrupted writes in ``surfaces/``
+(:func:`breakline.atomic.sweep_stale_temps`: those of processes that are gone).
 
 Records are cached in memory too (:meth:`SurfaceStore.get` reads SQLite
 only on a miss): a record never changes once written, only disappears.
 Several server processes may share one data dir, so a cache hit (record
-or surface) is trusted only while ``<id>.geojson`` exists (one ``stat``):
-a surface deleted by another process is gone here at once, not at the
-next eviction. (The file outlives its row only while a delete runs.)
+or surface) is trusted only while one of its files exists (a ``stat`` or
+two): a surface deleted by another process is gone here at once, not at
+the next eviction. (The files outlive their row only while a delete runs;
+a surface that lost one file is damaged, not gone.)
 
 All methods are blocking (disk, SQLite, possibly a rebuild): call them from
 a worker thread. They are thread-safe.
@@ -43,11 +51,11 @@ from pathlib import Path
 from typing import Any
 
 from breakline import Surface
-from breakline.atomic import write_bytes_atomic
+from breakline.atomic import sweep_stale_temps, write_bytes_atomic
 
 from .db import DB_NAME, SURFACES, Database
 
-__all__ = ["SurfaceRecord", "SurfaceStore", "surface_nbytes"]
+__all__ = ["SurfaceDamaged", "SurfaceRecord", "SurfaceStore", "surface_nbytes"]
 
 log = logging.getLogger("breakline_api.store")
 
@@ -59,6 +67,15 @@ _COLUMNS = (
 
 #: ``builder(source_bytes, options) -> Surface``: rebuilds a surface from its stored source
 Builder = Callable[[bytes, dict[str, Any]], Surface]
+
+
+class SurfaceDamaged(Exception):
+    """A stored surface that neither of its files gives: the message names the surface and both failures."""
+
+    def __init__(self, surface_id: str, detail: str) -> None:
+        super().__init__(f"stored surface {surface_id} is damaged: {detail}")
+        self.surface_id = surface_id
+        self.detail = detail
 
 
 @dataclass(frozen=True)
@@ -187,12 +204,15 @@ class SurfaceStore:
         self.data_dir = Path(data_dir)
         self.files = self.data_dir / "surfaces"
         self.files.mkdir(parents=True, exist_ok=True)
+        for tmp in sweep_stale_temps(self.files):
+            log.warning("removed %s, left by an interrupted write", tmp)
         self.db_path = self.data_dir / DB_NAME
         self._builder = builder
         self._cache = _LRU(cache_bytes)
         self._records = _Records()
         self._load_locks: dict[str, threading.Lock] = {}
         self._locks_lock = threading.Lock()
+        self._damage: dict[str, str] = {}
         self._db = Database(self.db_path)
         self._db.create(SURFACES)
 
@@ -266,7 +286,7 @@ class SurfaceStore:
 
     def _still_stored(self, surface_id: str) -> bool:
         """False (and the caches dropped) once the surface is deleted, by any process."""
-        if self._paths(surface_id)[0].exists():
+        if any(p.exists() for p in self._paths(surface_id)):
             return True
         self._records.pop(surface_id)
         self._cache.pop(surface_id)
@@ -308,9 +328,14 @@ class SurfaceStore:
             gone = db.execute("DELETE FROM surfaces WHERE id = ?", (surface_id,)).rowcount > 0
         self._records.pop(surface_id)
         self._cache.pop(surface_id)
+        self._damage.pop(surface_id, None)
         if gone:
             self._unlink(surface_id)
         return gone
+
+    def damage(self, surface_id: str) -> str | None:
+        """Why the surface's files could not give it, if a load in this process found so; else None."""
+        return self._damage.get(surface_id)
 
     def _unlink(self, surface_id: str) -> None:
         for p in self._paths(surface_id):
@@ -344,13 +369,32 @@ class SurfaceStore:
                     self._load_locks.pop(surface_id, None)
 
     def _read(self, rec: SurfaceRecord) -> Surface:
+        """The surface from its binary file, else rebuilt from its source (and the binary written back)."""
         src, brk = self._paths(rec.id)
+        binary_failure = "no binary file"
         if rec.binary and brk.exists():
             try:
                 return Surface.load(brk)
-            except Exception:
+            except Exception as exc:
+                binary_failure = f"{brk.name}: {exc}"
                 log.warning("surface %s: cannot load %s; rebuilding from its source", rec.id, brk, exc_info=True)
-        return self._builder(src.read_bytes(), rec.options)
+        try:
+            source = src.read_bytes()
+            surface = self._builder(source, rec.options)
+        except Exception as exc:
+            reason = getattr(exc, "detail", None) or str(exc) or type(exc).__name__
+            detail = f"{binary_failure}; and {src.name}: {reason}"
+            self._damage[rec.id] = detail
+            log.error("surface %s: %s", rec.id, detail)
+            raise SurfaceDamaged(rec.id, detail) from exc
+        if rec.binary:
+            try:
+                surface.save(brk)  # atomic: the next load reads the rebuilt file
+            except OSError:
+                log.warning("surface %s: cannot write the rebuilt %s back", rec.id, brk, exc_info=True)
+            else:
+                return self._file_backed(surface, brk)
+        return surface
 
     @property
     def cache_bytes(self) -> int:

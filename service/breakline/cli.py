@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from importlib.metadata import entry_points
@@ -428,6 +429,14 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     return errors
 
 
+class _Terminated(Exception):
+    """SIGTERM, raised in the main thread so that every ``finally`` (scratch files) runs."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -437,6 +446,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
+    if args.command != "serve":  # the server has its own graceful shutdown
+        signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return int(args.func(args))
     except ModuleNotFoundError as exc:  # an optional dependency (e.g. pyvista for PLY/VTP/STL)
@@ -451,6 +462,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{parser.prog}: interrupted", file=sys.stderr)
         return 130
+    except _Terminated:
+        print(f"{parser.prog}: terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -18,17 +18,20 @@ results) and ``.<id>.*`` (a DEM's scratch files while it is written).
 from __future__ import annotations
 
 import json
+import logging
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from breakline.atomic import write_bytes_atomic
+from breakline.atomic import sweep_stale_temps, write_bytes_atomic
 
 from ..db import JOBS, Database, rfc3339_now
 from ..errors import Problem
 
 __all__ = ["FINISHED", "JobFiles", "JobQueue", "JobRecord", "QueueEvents", "QueueFull"]
+
+log = logging.getLogger("breakline_api.jobs")
 
 _COLUMNS = (
     "id, type, surface, params, status, progress, stage, created, started, finished, error, result, cancel_requested"
@@ -92,11 +95,13 @@ class JobRecord:
 
 
 class JobFiles:
-    """The job files in ``dir`` (created if missing)."""
+    """The job files in ``dir`` (created if missing; temporary files of interrupted writes swept)."""
 
     def __init__(self, dir: Path) -> None:
         self.dir = Path(dir)
         self.dir.mkdir(parents=True, exist_ok=True)
+        for tmp in sweep_stale_temps(self.dir):
+            log.warning("removed %s, left by an interrupted write", tmp)
 
     def path(self, name: str) -> Path:
         return self.dir / name

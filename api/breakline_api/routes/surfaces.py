@@ -166,12 +166,13 @@ async def list_surfaces(
     offset: Annotated[int, Query(ge=0, description="skip this many (oldest first)")] = 0,
 ) -> SurfacesPublic:
     recs, total = await run_in_threadpool(store.list, limit, offset)
-    return SurfacesPublic(data=[surface_public(r) for r in recs], count=total)
+    return SurfacesPublic(data=[surface_public(r, store.damage(r.id)) for r in recs], count=total)
 
 
 @router.get("/{surface_id}", response_model=SurfacePublic, summary="A surface's metadata", responses=problems(401, 404))
 async def get_surface(surface_id: str, store: StoreDep) -> SurfacePublic:
-    return surface_public(await run_in_threadpool(operations.stored_record, store, surface_id))
+    rec = await run_in_threadpool(operations.stored_record, store, surface_id)
+    return surface_public(rec, store.damage(rec.id))
 
 
 @router.delete("/{surface_id}", status_code=204, summary="Delete a surface", responses=problems(401, 404))
