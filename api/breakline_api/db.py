@@ -2,7 +2,8 @@
 
 One file, ``<data dir>/breakline.sqlite3``, shared by the server processes
 of a data dir (``breakline serve --workers N``): the surface records
-(:mod:`breakline_api.store`), the job queue and the liveness of the
+(:mod:`breakline_api.store`), the product cache's index
+(:mod:`breakline_api.products_cache`), the job queue and the liveness of the
 processes (:mod:`breakline_api.jobs`), and the metrics of each process
 (:mod:`breakline_api.metrics`). It runs in WAL mode, so readers never wait
 for the writer; every connection is opened for one unit of work and closed
@@ -21,7 +22,7 @@ from contextlib import closing, contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 
-__all__ = ["DB_NAME", "JOBS", "METRICS", "SURFACES", "Database", "rfc3339", "rfc3339_now"]
+__all__ = ["DB_NAME", "JOBS", "METRICS", "PRODUCTS", "SURFACES", "Database", "rfc3339", "rfc3339_now"]
 
 #: the database's file name in the data dir
 DB_NAME = "breakline.sqlite3"
@@ -69,6 +70,19 @@ CREATE TABLE IF NOT EXISTS job_processes (
     owner TEXT PRIMARY KEY,
     heartbeat REAL NOT NULL
 );
+"""
+
+#: the product cache's index: one row per built product file (see :mod:`breakline_api.products_cache`)
+PRODUCTS = """
+CREATE TABLE IF NOT EXISTS products (
+    key TEXT PRIMARY KEY,
+    surface TEXT NOT NULL,
+    kind TEXT NOT NULL,
+    file TEXT NOT NULL,
+    bytes INTEGER NOT NULL,
+    etag TEXT NOT NULL
+);
+CREATE INDEX IF NOT EXISTS products_surface ON products (surface);
 """
 
 #: each server process's cumulative metrics (one JSON row per process)

@@ -5,8 +5,9 @@ Run with ``breakline serve`` or
 ``BREAKLINE_*`` environment, see :mod:`breakline_api.settings`).
 
 Middleware, outermost first: CORS (when origins are configured, so that
-errors carry CORS headers too), metrics, API-key auth, body limit; then
-FastAPI's routing and the problem+json exception handlers.
+errors carry CORS headers too), metrics, API-key auth, body limit, HEAD
+(as GET without the body); then FastAPI's routing and the problem+json
+exception handlers.
 """
 
 from __future__ import annotations
@@ -32,7 +33,8 @@ from .jobs.queue import JobFiles, JobQueue
 from .jobs.runners import JobRunners
 from .jobs.worker import JobWorkers, Liveness
 from .metrics import Metrics, MetricsMiddleware
-from .middleware import PUBLIC_PATHS, ApiKeyMiddleware, BodyLimitMiddleware
+from .products_cache import ProductCache
+from .middleware import PUBLIC_PATHS, ApiKeyMiddleware, BodyLimitMiddleware, HeadMiddleware
 from .routes import evaluation, health, jobs, products, surfaces
 from .settings import Settings
 from .store import SurfaceStore
@@ -59,6 +61,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         per_process=True,
     )
 
+    product_cache = ProductCache(
+        settings.data_dir, settings.product_cache_bytes, metrics, lambda surface_id: store.get(surface_id) is not None
+    )
     db = Database.in_dir(settings.data_dir)
     files = JobFiles(settings.data_dir / "jobs")
     queue = JobQueue(db, files, max_queued=settings.max_queued_jobs, max_running=settings.max_running_jobs)
@@ -113,6 +118,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         Middleware(MetricsMiddleware, metrics=metrics),
         Middleware(ApiKeyMiddleware, keys=list(settings.api_keys)),
         Middleware(BodyLimitMiddleware, limit=settings.max_body_bytes),
+        Middleware(HeadMiddleware),
     ]
 
     app = FastAPI(
@@ -134,6 +140,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     app.state.store = store
+    app.state.products = product_cache
     app.state.metrics = metrics
     app.state.jobs = queue
     app.state.eval_pool = eval_pool

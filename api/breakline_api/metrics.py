@@ -8,8 +8,14 @@ Metrics:
     the label set stays small.
 ``breakline_http_request_duration_seconds{method, route}``
     histogram of the time to the end of the response.
+``breakline_http_response_bytes_total{route}``
+    counter of the response body bytes sent, by route template (as above).
 ``breakline_surface_build_seconds``
     histogram of surface builds (triangulation) time.
+``breakline_product_builds_total{kind}``, ``breakline_product_cache_hits_total{kind}``
+    counters of products (DEM, contours, mesh, preview) built and served
+    from the product cache (:mod:`breakline_api.products_cache`);
+    ``breakline_product_evictions_total``: products evicted from it.
 ``breakline_surfaces``
     gauge: stored surfaces (read from the store at scrape time).
 ``breakline_surface_cache_bytes``
@@ -130,6 +136,7 @@ class _Totals:
     def __init__(self, layouts: dict[str, tuple[float, ...]]) -> None:
         self.layouts = layouts
         self.requests: dict[tuple[str, ...], int] = {}
+        self.counters: dict[tuple[str, ...], float] = {}  # (name, *labels) -> value
         self.hists: dict[str, dict[tuple[str, ...], list[float]]] = {name: {} for name in layouts}
         self.gauges: dict[str, float] = {}
 
@@ -146,6 +153,9 @@ class _Totals:
         for *key, n in snap.get("requests", ()):
             k = tuple(key)
             self.requests[k] = self.requests.get(k, 0) + int(n)
+        for *key, v in snap.get("counters", ()):  # absent in rows written before counters existed
+            k = tuple(key)
+            self.counters[k] = self.counters.get(k, 0.0) + float(v)
         for name, h in snap.get("histograms", {}).items():
             series = self.hists.get(name)
             if series is None:
@@ -165,6 +175,7 @@ class _Totals:
         return {
             "v": _VERSION,
             "requests": [[*k, n] for k, n in sorted(self.requests.items())],
+            "counters": [[*k, v] for k, v in sorted(self.counters.items())],
             "histograms": {
                 name: {"buckets": list(self.layouts[name]), "series": [[list(k), d] for k, d in sorted(series.items())]}
                 for name, series in self.hists.items()
@@ -189,6 +200,10 @@ class Metrics:
         )
         self.build = Histogram("breakline_surface_build_seconds", "Surface build (triangulation) time in seconds.")
         self.histograms = (self.latency, self.build)
+        # labelled counters: name -> (help, label names); values by (name, *labels)
+        self.counters: dict[str, tuple[str, tuple[str, ...]]] = {}
+        self._counts: dict[tuple[str, ...], float] = {}
+        self.counter("breakline_http_response_bytes_total", "Response body bytes sent, by route.", ("route",))
         self.gauges: dict[str, tuple[str, Callable[[], float]]] = {}
         self._per_process: set[str] = set()
         # shared mode (see share())
@@ -205,6 +220,16 @@ class Metrics:
         with self._lock:
             self._requests[key] = self._requests.get(key, 0) + 1
         self.latency.observe(seconds, method, route)
+
+    def counter(self, name: str, help_: str, labels: Sequence[str] = ()) -> None:
+        """Declare a counter (rendered from the first :meth:`inc` on)."""
+        self.counters[name] = (help_, tuple(labels))
+
+    def inc(self, name: str, *labels: str, n: float = 1.0) -> None:
+        """Add ``n`` to the declared counter ``name`` with the values ``labels`` of its label names."""
+        key = (name, *labels)
+        with self._lock:
+            self._counts[key] = self._counts.get(key, 0.0) + n
 
     def gauge(self, name: str, help_: str, read: Callable[[], float], per_process: bool = False) -> None:
         """A gauge read at scrape time; ``per_process``: a value of this process, summed over the live ones."""
@@ -233,6 +258,7 @@ class Metrics:
         """This process's cumulative values (a row's data); ``final``: without the per-process gauges."""
         with self._lock:
             reqs = sorted(self._requests.items())
+            counts = sorted(self._counts.items())
         gauges: dict[str, float] = {}
         if not final:
             for name in sorted(self._per_process):
@@ -243,6 +269,7 @@ class Metrics:
         return {
             "v": _VERSION,
             "requests": [[*k, n] for k, n in reqs],
+            "counters": [[*k, v] for k, v in counts],
             "histograms": {
                 h.name: {"buckets": list(h.buckets), "series": [[list(k), d] for k, d in sorted(h.data().items())]}
                 for h in self.histograms
@@ -369,6 +396,11 @@ class Metrics:
         out = [f"# HELP {name} HTTP requests by method, route and status.", f"# TYPE {name} counter"]
         for key, n in sorted(totals.requests.items()):
             out.append(f"{name}{_labels(('method', 'route', 'status'), key)} {n}")
+        for cname, (help_, label_names) in sorted(self.counters.items()):
+            samples = sorted((k[1:], v) for k, v in totals.counters.items() if k[0] == cname)
+            if samples:
+                out += [f"# HELP {cname} {help_}", f"# TYPE {cname} counter"]
+                out += [f"{cname}{_labels(label_names, key)} {_num(v)}" for key, v in samples]
         for h in self.histograms:
             out += h.render(totals.hists[h.name])
         for gname, (help_, read) in sorted(self.gauges.items()):
@@ -396,11 +428,14 @@ class MetricsMiddleware:
             return
         start = time.perf_counter()
         status = 500
+        sent = 0
 
         async def send_wrapper(message: Message) -> None:
-            nonlocal status
+            nonlocal status, sent
             if message["type"] == "http.response.start":
                 status = int(message["status"])
+            elif message["type"] == "http.response.body":
+                sent += len(message.get("body", b""))
             await send(message)
 
         try:
@@ -409,3 +444,5 @@ class MetricsMiddleware:
             route: Any = scope.get("route")
             template = getattr(route, "path", None) or "unmatched"
             self.metrics.request(scope.get("method", ""), template, status, time.perf_counter() - start)
+            if sent:
+                self.metrics.inc("breakline_http_response_bytes_total", template, n=sent)

@@ -1,9 +1,12 @@
-"""ASGI middlewares: API-key authentication and the request body limit.
+"""ASGI middlewares: API-key authentication, the request body limit, and HEAD.
 
-Both run before routing and body parsing, so a refused request costs no
-work: a missing key is refused before its body is read, and a body over
-the limit is refused from its ``Content-Length`` at once, or, streamed
-without one, as soon as the bytes read pass the limit.
+The first two run before routing and body parsing, so a refused request
+costs no work: a missing key is refused before its body is read, and a
+body over the limit is refused from its ``Content-Length`` at once, or,
+streamed without one, as soon as the bytes read pass the limit.
+
+:class:`HeadMiddleware` answers HEAD wherever GET is routed (RFC 9110
+section 9.3.2).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from .errors import BodyTooLarge, problem_response
 
-__all__ = ["PUBLIC_PATHS", "ApiKeyMiddleware", "BodyLimitMiddleware"]
+__all__ = ["HEAD_REQUEST", "PUBLIC_PATHS", "ApiKeyMiddleware", "BodyLimitMiddleware", "HeadMiddleware"]
 
 # reachable without a key: liveness and the API description
 PUBLIC_PATHS = frozenset({"/healthz", "/openapi.json", "/docs", "/docs/oauth2-redirect", "/redoc"})
@@ -132,3 +135,37 @@ class BodyLimitMiddleware:
                 413, exc.kind, str(exc.detail), path, exc.title, {"Connection": "close"}, exc.extra
             )
             await response(scope, receive, send)
+
+
+#: scope key set on a HEAD request routed as GET: a response that can skip producing its body reads it
+HEAD_REQUEST = "breakline.head"
+
+
+class HeadMiddleware:
+    """HEAD is routed as GET and answered with GET's status and headers, without the body.
+
+    The routes declare GET only (FastAPI does not add HEAD, Starlette's
+    routes do): running the GET and dropping its body gives HEAD the very
+    headers GET sends, ``Content-Length`` included, on every GET route at
+    once. The scope carries :data:`HEAD_REQUEST`, so a file response can
+    skip reading the file. A method without a GET route still gets its 405.
+    """
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or scope.get("method") != "HEAD":
+            await self.app(scope, receive, send)
+            return
+        finished = False
+
+        async def headers_only(message: Message) -> None:
+            nonlocal finished
+            if message["type"] != "http.response.body":
+                await send(message)
+            elif not message.get("more_body", False) and not finished:
+                finished = True
+                await send({"type": "http.response.body", "body": b"", "more_body": False})
+
+        await self.app({**scope, "method": "GET", HEAD_REQUEST: True}, receive, headers_only)

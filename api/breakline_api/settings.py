@@ -14,6 +14,8 @@ variable                        meaning                              default
 ``BREAKLINE_MAX_ELEVATION_POINTS``  points in one elevations request 1,000,000
 ``BREAKLINE_MAX_RASTER_CELLS``  pixels in one DEM                    100,000,000
 ``BREAKLINE_CACHE_BYTES``       in-memory LRU of loaded surfaces     512 MiB
+``BREAKLINE_PRODUCT_CACHE_BYTES``  built products (DEMs, contours,   2 GiB
+                                meshes, previews) kept on disk, LRU
 ``BREAKLINE_API_KEYS``          comma-separated keys; empty: no auth  (none)
 ``BREAKLINE_CORS_ORIGINS``      comma-separated origins, ``*`` all   (none)
 ``BREAKLINE_JOB_WORKERS``       worker threads running jobs          2
@@ -64,6 +66,9 @@ class Settings(BaseModel):
     max_elevation_points: int = Field(default=1_000_000, gt=0, description="points in one elevations request")
     max_raster_cells: int = Field(default=100_000_000, gt=0, description="pixels in one DEM")
     cache_bytes: int = Field(default=512 * 1024 * 1024, ge=0, description="LRU cache of loaded surfaces")
+    product_cache_bytes: int = Field(
+        default=2 * 1024 * 1024 * 1024, ge=0, description="built products kept on disk (LRU by last use)"
+    )
     job_workers: int = Field(default=2, gt=0, le=64, description="worker threads running jobs")
     max_queued_jobs: int = Field(default=100, gt=0, description="jobs waiting at most (429 beyond)")
     max_running_jobs: int | None = Field(
@@ -115,6 +120,7 @@ class Settings(BaseModel):
             "max_elevation_points",
             "max_raster_cells",
             "cache_bytes",
+            "product_cache_bytes",
             "job_workers",
             "max_queued_jobs",
             "max_running_jobs",

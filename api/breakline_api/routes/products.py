@@ -1,28 +1,55 @@
-"""``/v1/surfaces/{id}/contours``, ``/dem``, ``/mesh`` and ``/preview.png``: products made from a stored surface."""
+"""``/v1/surfaces/{id}/contours``, ``/dem``, ``/mesh`` and ``/preview.png``: products made from a stored surface.
+
+Each is a cached resource (:mod:`breakline_api.products_cache`): built on
+the first request, served as a file with validators and ranges after it.
+A route checks the request, names the product (:class:`ProductSpec`, every
+parameter with its default) and says how to build it.
+"""
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import orjson
-from fastapi import APIRouter, Query, Response
+from fastapi import APIRouter, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
-from starlette.background import BackgroundTask
-from starlette.responses import FileResponse
 
 from breakline import Surface
+from breakline.atomic import write_bytes_atomic
 from breakline.options import ElevationMethod, MeshFormat
 
 from .. import operations
-from ..deps import SettingsDep, StoreDep
+from ..deps import ProductsDep, SettingsDep, StoreDep
 from ..errors import Problem
 from ..http import COG, problems
 from ..presenters import SURFACES_PATH
+from ..products_cache import ProductSpec
+from ..store import SurfaceStore
 
 router = APIRouter(prefix=SURFACES_PATH, tags=["surfaces"])
+
+#: what every product's description ends with
+CACHED = (
+    " Built on the first request and kept (`BREAKLINE_PRODUCT_CACHE_BYTES`, least recently used go first): "
+    "a strong `ETag` (the bytes' sha256), `Last-Modified`, `If-None-Match`/`If-Modified-Since` (304), "
+    "`Range` (one or several: 206, `multipart/byteranges`), `If-Range`, HEAD."
+)
+#: the conditional and range responses of a product
+CACHE_RESPONSES: dict[int | str, dict[str, Any]] = {
+    206: {"description": "the requested range(s) (`Range`)"},
+    304: {"description": "not modified (`If-None-Match`, `If-Modified-Since`)"},
+    **problems(416),
+}
+
+
+def _bytes_builder(store: SurfaceStore, surface_id: str, make: Any, *args: Any) -> Any:
+    """A product builder writing ``make(surface, *args)`` (bytes) atomically."""
+
+    def build(path: Path) -> None:
+        write_bytes_atomic(path, make(operations.stored_surface(store, surface_id), *args))
+
+    return build
 
 
 # ---------------------------------------------------------------- contours
@@ -46,7 +73,7 @@ def _contours(surface: Surface, kwargs: dict[str, Any]) -> bytes:
     description=(
         "Contour lines every `interval` z units from `base`, as a GeoJSON FeatureCollection of "
         "LineStrings with properties `elevation`, `index`, `closed`; coordinates in `crs` "
-        "(default the surface's CRS)."
+        "(default the surface's CRS)." + CACHED
     ),
     responses={
         200: {
@@ -65,13 +92,16 @@ def _contours(surface: Surface, kwargs: dict[str, Any]) -> bytes:
                 }
             }
         },
+        **CACHE_RESPONSES,
         **problems(401, 404, 422, 501),
     },
     response_class=Response,
 )
 async def contours(
+    request: Request,
     surface_id: str,
     store: StoreDep,
+    products: ProductsDep,
     interval: Annotated[float, Query(gt=0, allow_inf_nan=False, description="spacing of the levels (z units)")],
     base: Annotated[float, Query(allow_inf_nan=False, description="the level the interval counts from")] = 0.0,
     index_every: Annotated[int | None, Query(ge=1, description="mark every k-th level as index")] = None,
@@ -84,7 +114,6 @@ async def contours(
 ) -> Response:
     rec = await run_in_threadpool(operations.stored_record, store, surface_id)
     operations.check_contour_levels(rec.z_range, interval, base, "query.interval")
-    surface = await run_in_threadpool(operations.stored_surface, store, surface_id)
     kwargs: dict[str, Any] = {
         "interval": interval,
         "base": base,
@@ -94,25 +123,11 @@ async def contours(
     }
     if filled:
         kwargs["filled"] = True
-    content = await run_in_threadpool(_contours, surface, kwargs)
-    return Response(content, media_type="application/geo+json")
+    spec = ProductSpec(rec, "contours", {**kwargs, "filled": filled}, "geojson", "application/geo+json")
+    return await products.respond(request, spec, _bytes_builder(store, surface_id, _contours, kwargs))
 
 
 # ---------------------------------------------------------------- DEM
-
-
-def _dem(surface: Surface, resolution: float | None, crs: str | None, max_cells: int, tmp_dir: Path) -> Path:
-    """Write the COG to a temporary file (refused first if over the pixel limit)."""
-    tmp_dir.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix="dem-", suffix=".tif", dir=tmp_dir)
-    os.close(fd)
-    tmp = Path(name)
-    try:
-        operations.write_dem(surface, tmp, resolution, crs, max_cells, "query.resolution")
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return tmp
 
 
 @router.get(
@@ -121,36 +136,32 @@ def _dem(surface: Surface, resolution: float | None, crs: str | None, max_cells:
     description=(
         "The surface sampled at pixel centres on a north-up grid, float32, nodata NaN outside the "
         "surface; `resolution` in the units of `crs` (default the surface's CRS; without a "
-        "resolution about 1000 pixels on the long side). Streamed as a COG."
+        "resolution about 1000 pixels on the long side). A COG: a GIS client reads a window with a few "
+        "ranges (GDAL `/vsicurl/`)." + CACHED
     ),
-    responses={200: {"content": {COG: {}}}, **problems(401, 404, 422, 501)},
+    responses={200: {"content": {COG: {}}}, **CACHE_RESPONSES, **problems(401, 404, 422, 501)},
     response_class=Response,
 )
 async def dem(
+    request: Request,
     surface_id: str,
     settings: SettingsDep,
     store: StoreDep,
+    products: ProductsDep,
     resolution: Annotated[
         float | None, Query(gt=0, allow_inf_nan=False, description="pixel size in `crs` units", examples=[1.0])
     ] = None,
     crs: Annotated[str | None, Query(description="CRS of the raster", examples=["EPSG:2056"])] = None,
 ) -> Response:
-    await run_in_threadpool(operations.stored_record, store, surface_id)
-    surface = await run_in_threadpool(operations.stored_surface, store, surface_id)
-    tmp = await run_in_threadpool(_dem, surface, resolution, crs, settings.max_raster_cells, settings.data_dir / "tmp")
+    rec = await run_in_threadpool(operations.stored_record, store, surface_id)
 
-    def cleanup() -> None:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
+    def build(path: Path) -> None:  # to_geotiff writes atomically (temporary file + rename)
+        surface = operations.stored_surface(store, surface_id)
+        operations.write_dem(surface, path, resolution, crs, settings.max_raster_cells, "query.resolution")
 
-    return FileResponse(
-        tmp,
-        media_type=COG,
-        filename=f"{surface_id}.tif",
-        background=BackgroundTask(cleanup),
-    )
+    disposition = {"Content-Disposition": f'attachment; filename="{surface_id}.tif"'}
+    spec = ProductSpec(rec, "dem", {"resolution": resolution, "crs": crs}, "tif", COG, disposition)
+    return await products.respond(request, spec, build)
 
 
 # ---------------------------------------------------------------- mesh
@@ -189,17 +200,20 @@ def _mesh(surface: Surface, fmt: str, kwargs: dict[str, Any]) -> bytes:
         "the surface has a CRS, `application/geo+json`). Coordinates in the surface's CRS except "
         "geojson. PLY and STL store float32: pass `offset=auto` to write ply/vtp/stl/obj coordinates "
         "relative to a local origin (the bounding box's lower-left corner rounded down to 1000 units). "
-        "Sent as an attachment (`Content-Disposition`)."
+        "Sent as an attachment (`Content-Disposition`)." + CACHED
     ),
     responses={
         200: {"content": {t: {} for t in dict.fromkeys(t for t, _ in MESH_TYPES.values())}},
+        **CACHE_RESPONSES,
         **problems(401, 404, 422, 501),
     },
     response_class=Response,
 )
 async def mesh(
+    request: Request,
     surface_id: str,
     store: StoreDep,
+    products: ProductsDep,
     format: Annotated[MeshFormat, Query(description="the file format")],
     offset: Annotated[
         Literal["auto"] | None, Query(description="ply/vtp/stl/obj: write coordinates relative to a local origin")
@@ -218,14 +232,10 @@ async def mesh(
         kwargs["offset"] = offset
     if format == MeshFormat.LANDXML:
         kwargs["name"] = rec.name or "breakline"
-    surface = await run_in_threadpool(operations.stored_surface, store, surface_id)
-    content = await run_in_threadpool(_mesh, surface, format.value, kwargs)
     media_type, ext = MESH_TYPES[format]
-    return Response(
-        content,
-        media_type=media_type,
-        headers={"Content-Disposition": f'attachment; filename="{surface_id}.{ext}"'},
-    )
+    disposition = {"Content-Disposition": f'attachment; filename="{surface_id}.{ext}"'}
+    spec = ProductSpec(rec, "mesh", {"format": format, "offset": offset}, ext, media_type, disposition)
+    return await products.respond(request, spec, _bytes_builder(store, surface_id, _mesh, format.value, kwargs))
 
 
 # ---------------------------------------------------------------- preview
@@ -242,18 +252,19 @@ def _preview(surface: Surface, size: tuple[int, int]) -> bytes:
     summary="A PNG picture of the surface",
     description=(
         "Shaded relief with contours, breaklines and lakes, `width` x `height` pixels "
-        f"({MIN_PREVIEW}..{MAX_PREVIEW} each)."
+        f"({MIN_PREVIEW}..{MAX_PREVIEW} each)." + CACHED
     ),
-    responses={200: {"content": {"image/png": {}}}, **problems(401, 404, 422)},
+    responses={200: {"content": {"image/png": {}}}, **CACHE_RESPONSES, **problems(401, 404, 422)},
     response_class=Response,
 )
 async def preview(
+    request: Request,
     surface_id: str,
     store: StoreDep,
+    products: ProductsDep,
     width: Annotated[int, Query(ge=MIN_PREVIEW, le=MAX_PREVIEW, description="pixels")] = 1200,
     height: Annotated[int, Query(ge=MIN_PREVIEW, le=MAX_PREVIEW, description="pixels")] = 900,
 ) -> Response:
-    await run_in_threadpool(operations.stored_record, store, surface_id)
-    surface = await run_in_threadpool(operations.stored_surface, store, surface_id)
-    content = await run_in_threadpool(_preview, surface, (width, height))
-    return Response(content, media_type="image/png")
+    rec = await run_in_threadpool(operations.stored_record, store, surface_id)
+    spec = ProductSpec(rec, "preview", {"width": width, "height": height}, "png", "image/png")
+    return await products.respond(request, spec, _bytes_builder(store, surface_id, _preview, (width, height)))

@@ -10,7 +10,7 @@ from fastapi.concurrency import run_in_threadpool
 from breakline.options import CrossingZ, DuplicateZ, Engine
 
 from .. import builder, operations, uploads
-from ..deps import JobsDep, MetricsDep, SettingsDep, StoreDep
+from ..deps import JobsDep, MetricsDep, ProductsDep, SettingsDep, StoreDep
 from ..http import MULTIPART, check_json_type, media_type, parse_json, problems
 from ..jobs.queue import JobQueue, JobRecord
 from ..metrics import Metrics
@@ -175,7 +175,8 @@ async def get_surface(surface_id: str, store: StoreDep) -> SurfacePublic:
 
 
 @router.delete("/{surface_id}", status_code=204, summary="Delete a surface", responses=problems(401, 404))
-async def delete_surface(surface_id: str, store: StoreDep) -> Response:
+async def delete_surface(surface_id: str, store: StoreDep, products: ProductsDep) -> Response:
     if not await run_in_threadpool(store.delete, surface_id):
         raise operations.surface_not_found(surface_id)
+    await run_in_threadpool(products.drop_surface, surface_id)
     return Response(status_code=204)
