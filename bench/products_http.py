@@ -26,17 +26,24 @@ server counts them). Then ``--clients`` threads (one keep-alive
 ``httpx.Client`` each) GET random 16 KiB ranges of the warm DEM for
 ``--seconds``: requests per second.
 
+``--compare DIR`` runs a second server whose ``breakline_api`` is
+imported from ``DIR`` (``PYTHONPATH``; e.g. ``git archive`` of an older
+commit's ``api/``) in the same run, alternating with this one
+``--rounds`` times; the table gives the medians and the ratios.
+
 Usage::
 
-    python -m bench.products_http [--resolution 10] [--clients 16] [--seconds 10] [--json out.json]
+    python -m bench.products_http [--resolution 10] [--clients 16] [--seconds 10] [--compare DIR --rounds 2]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -163,8 +170,13 @@ def ranges_per_second(dem_url: str, size: int, clients: int, seconds: float) -> 
     for t in threads:
         t.join()
     elapsed = time.perf_counter() - t0
-    return {"clients": clients, "seconds": elapsed, "requests": sum(counts), "errors": sum(errors),
-            "rps": sum(counts) / elapsed}
+    return {
+        "clients": clients,
+        "seconds": elapsed,
+        "requests": sum(counts),
+        "errors": sum(errors),
+        "rps": sum(counts) / elapsed,
+    }
 
 
 def run(url: str, resolution: float, clients: int, seconds: float) -> dict[str, Any]:
@@ -179,20 +191,63 @@ def run(url: str, resolution: float, clients: int, seconds: float) -> dict[str, 
     return {"resolution": resolution, "dem_bytes": length, "rows": rows, "ranges": load}
 
 
-def render(result: dict[str, Any]) -> str:
+def serve_and_run(api_path: str | None, args: argparse.Namespace) -> dict[str, Any]:
+    """:func:`run` against a fresh server; ``api_path``: the ``breakline_api`` it imports comes from there."""
+    saved = os.environ.get("PYTHONPATH")
+    if api_path is not None:  # start_server passes the environment on to the server process
+        os.environ["PYTHONPATH"] = api_path
+    try:
+        with tempfile.TemporaryDirectory(prefix="breakline-products-") as tmp:
+            proc, url, log = start_server(Path(tmp) / "data", Path(tmp) / "server.log")
+            try:
+                return run(url, args.resolution, args.clients, args.seconds)
+            finally:
+                stop_server(proc)
+                log.close()
+    finally:
+        if saved is None:
+            os.environ.pop("PYTHONPATH", None)
+        else:
+            os.environ["PYTHONPATH"] = saved
+
+
+def _median(values: list[float]) -> float:
+    return float(statistics.median(values))
+
+
+def summarize(results: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
+    """Per version: the median over the rounds of each row's time, and its builds and bytes (the same each round)."""
+    out: dict[str, Any] = {}
+    for label, rounds in results.items():
+        rows = []
+        for k, row in enumerate(rounds[0]["rows"]):
+            rows.append({**row, "seconds": _median([r["rows"][k]["seconds"] for r in rounds])})
+        rps = _median([r["ranges"]["rps"] for r in rounds])
+        out[label] = {"dem_bytes": rounds[0]["dem_bytes"], "rows": rows, "rps": rps, "rounds": len(rounds)}
+    return out
+
+
+def render(summary: dict[str, Any], clients: int) -> str:
+    labels = list(summary)
+    head = " | ".join(f"{lab}: time (s) | builds | bytes sent" for lab in labels)
+    ratio = " | before / after" if len(labels) == 2 else ""
     lines = [
-        f"DEM {result['dem_bytes']} bytes; "
-        f"{result['ranges']['clients']} clients: {result['ranges']['rps']:.1f} cached 16 KiB ranges/s "
-        f"({result['ranges']['requests']} in {result['ranges']['seconds']:.1f} s, {result['ranges']['errors']} errors)",
-        "",
-        "| request | product | time (s) | builds | bytes sent |",
-        "| --- | --- | ---: | ---: | ---: |",
+        f"| request | product | {head}{ratio} |",
+        "| --- | --- |" + " ---: | ---: | ---: |" * len(labels) + (" ---: |" if ratio else ""),
     ]
-    for r in result["rows"]:
-        sent = f"{int(r['sent'])}" if r["sent"] else "-"
-        lines.append(
-            f"| {r['what']} | {'warm' if r['warm'] else 'cold'} | {r['seconds']:.3f} | {int(r['builds'])} | {sent} |"
-        )
+    first = summary[labels[0]]["rows"]
+    for k, row in enumerate(first):
+        cells = []
+        for lab in labels:
+            r = summary[lab]["rows"][k]
+            sent = f"{int(r['sent']):,}" if r["sent"] else "not counted"
+            cells.append(f"{r['seconds']:.3f} | {int(r['builds'])} | {sent}")
+        tail = ""
+        if ratio:
+            tail = f" | {row['seconds'] / summary[labels[1]]['rows'][k]['seconds']:.0f}x"
+        lines.append(f"| {row['what']} | {'warm' if row['warm'] else 'cold'} | {' | '.join(cells)}{tail} |")
+    rps = [f"{lab}: {summary[lab]['rps']:.1f}" for lab in labels]
+    lines += ["", f"Random 16 KiB ranges of the warm DEM, {clients} clients, requests/s: {', '.join(rps)}."]
     return "\n".join(lines)
 
 
@@ -201,18 +256,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resolution", type=float, default=10.0, help="DEM pixel size in metres")
     ap.add_argument("--clients", type=int, default=16, help="threads requesting cached ranges")
     ap.add_argument("--seconds", type=float, default=10.0, help="duration of the ranges load")
+    ap.add_argument(
+        "--compare",
+        metavar="DIR",
+        help="also run a server importing breakline_api from DIR (e.g. an older version's api/), alternating",
+    )
+    ap.add_argument("--rounds", type=int, default=1, help="runs of each server (medians are reported)")
     ap.add_argument("--json", type=Path, help="write the results here too")
     args = ap.parse_args(argv)
-    with tempfile.TemporaryDirectory(prefix="breakline-products-") as tmp:
-        proc, url, log = start_server(Path(tmp) / "data", Path(tmp) / "server.log")
-        try:
-            result = run(url, args.resolution, args.clients, args.seconds)
-        finally:
-            stop_server(proc)
-            log.close()
-    print(render(result))
+    servers: dict[str, str | None] = {"before": args.compare, "after": None} if args.compare else {"this": None}
+    results: dict[str, list[dict[str, Any]]] = {label: [] for label in servers}
+    for _ in range(args.rounds):
+        for label, api_path in servers.items():
+            results[label].append(serve_and_run(api_path, args))
+    summary = summarize(results)
+    print(render(summary, args.clients))
     if args.json:
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
+        args.json.write_text(json.dumps({"summary": summary, "runs": results}, indent=2) + "\n")
     return 0
 
 

@@ -33,8 +33,8 @@ from .jobs.queue import JobFiles, JobQueue
 from .jobs.runners import JobRunners
 from .jobs.worker import JobWorkers, Liveness
 from .metrics import Metrics, MetricsMiddleware
-from .products_cache import ProductCache
 from .middleware import PUBLIC_PATHS, ApiKeyMiddleware, BodyLimitMiddleware, HeadMiddleware
+from .products_cache import ProductCache
 from .routes import evaluation, health, jobs, products, surfaces
 from .settings import Settings
 from .store import SurfaceStore

@@ -34,9 +34,13 @@ the products in flight. Its index is the ``products`` table of the data
 dir's SQLite database (a row per file, written once after the file); the
 recency is the file's atime, set on use (at most once a minute per file),
 so the order survives a restart. At start the index and the directory are
-reconciled: rows without their file, files without their row and the
+reconciled: rows without their file, files without their row (older
+than an hour: a younger one may be another process's build) and the
 products of deleted surfaces go. A deleted surface's directory goes with
-it (:meth:`ProductCache.drop_surface`).
+it (:meth:`ProductCache.drop_surface`). Several server processes sharing
+a data dir (``--workers N``) each keep their own index in memory, and
+each keeps the bound over the products it built or found at start; a
+product another process evicted is built again when asked.
 
 Methods are blocking (disk, SQLite, builds) unless ``async``: call them
 from a worker thread. They are thread-safe.
@@ -44,6 +48,7 @@ from a worker thread. They are thread-safe.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import logging
@@ -78,6 +83,7 @@ from .store import SurfaceRecord
 __all__ = [
     "CACHE_CONTROL",
     "PRODUCT_FORMAT",
+    "Builder",
     "Product",
     "ProductCache",
     "ProductSpec",
@@ -94,6 +100,8 @@ CACHE_CONTROL = "private, max-age=0, must-revalidate"
 MAX_RANGES = 100
 #: seconds between two atime updates of one product file
 _TOUCH_INTERVAL = 60.0
+#: an unindexed file younger than this may be another server process's build in progress: kept at start
+_ORPHAN_AGE = 3600.0
 
 #: ``build(path)`` writes the product to ``path`` atomically (temporary file + rename)
 Builder = Callable[[Path], None]
@@ -183,9 +191,7 @@ class ProductCache:
             deleted (a product built meanwhile is thrown away).
     """
 
-    def __init__(
-        self, data_dir: Path, max_bytes: int, metrics: Metrics, surface_exists: Callable[[str], bool]
-    ) -> None:
+    def __init__(self, data_dir: Path, max_bytes: int, metrics: Metrics, surface_exists: Callable[[str], bool]) -> None:
         self.root = Path(data_dir) / "products"
         self.root.mkdir(parents=True, exist_ok=True)
         self.max_bytes = max_bytes
@@ -230,8 +236,9 @@ class ProductCache:
             with self._db.transaction() as db:
                 db.executemany("DELETE FROM products WHERE key = ?", [(k,) for k in stale])
         known = {p.path for p in found}
+        old = time.time() - _ORPHAN_AGE
         for path in self.root.rglob("*"):
-            if path.is_file() and path not in known:
+            if path.is_file() and path not in known and path.stat().st_mtime < old:
                 path.unlink(missing_ok=True)  # a build interrupted before its row, a stale key's file
         for d in self.root.iterdir():
             if d.is_dir() and not any(d.iterdir()):
@@ -300,15 +307,22 @@ class ProductCache:
         path.parent.mkdir(parents=True, exist_ok=True)
         build(path)
         self.metrics.inc("breakline_product_builds_total", spec.kind)
-        st = path.stat()
-        p = Product(key, surface, spec.kind, path, st.st_size, _file_sha256(path), st.st_mtime, st.st_atime, pins=1)
-        with self._db.transaction() as db:
-            db.execute(
-                "INSERT OR REPLACE INTO products (key, surface, kind, file, bytes, etag) VALUES (?, ?, ?, ?, ?, ?)",
-                (key, surface, spec.kind, str(path.relative_to(self.root)), p.size, p.etag),
-            )
+        try:
+            st = path.stat()
+            etag = _file_sha256(path)
+            p = Product(key, surface, spec.kind, path, st.st_size, etag, st.st_mtime, st.st_atime, pins=1)
+            with self._db.transaction() as db:
+                db.execute(
+                    "INSERT OR REPLACE INTO products (key, surface, kind, file, bytes, etag) VALUES (?, ?, ?, ?, ?, ?)",
+                    (key, surface, spec.kind, str(path.relative_to(self.root)), p.size, p.etag),
+                )
+        except BaseException:
+            path.unlink(missing_ok=True)
+            raise
         if not self._exists(surface):  # deleted while it was built: its products dir is gone or going
             self._remove([p])
+            with contextlib.suppress(OSError):
+                path.parent.rmdir()
             raise operations.surface_not_found(surface)
         with self._lock:
             self._items[key] = p
@@ -499,4 +513,3 @@ class _ProductFile(FileResponse):
             await super().__call__(self._scope(scope), receive, send)
         finally:
             await self._release(self.product)
-

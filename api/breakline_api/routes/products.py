@@ -8,6 +8,7 @@ parameter with its default) and says how to build it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -24,7 +25,7 @@ from ..deps import ProductsDep, SettingsDep, StoreDep
 from ..errors import Problem
 from ..http import COG, problems
 from ..presenters import SURFACES_PATH
-from ..products_cache import ProductSpec
+from ..products_cache import Builder, ProductSpec
 from ..store import SurfaceStore
 
 router = APIRouter(prefix=SURFACES_PATH, tags=["surfaces"])
@@ -43,7 +44,7 @@ CACHE_RESPONSES: dict[int | str, dict[str, Any]] = {
 }
 
 
-def _bytes_builder(store: SurfaceStore, surface_id: str, make: Any, *args: Any) -> Any:
+def _bytes_builder(store: SurfaceStore, surface_id: str, make: Callable[..., bytes], *args: Any) -> Builder:
     """A product builder writing ``make(surface, *args)`` (bytes) atomically."""
 
     def build(path: Path) -> None:
