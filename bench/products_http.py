@@ -157,7 +157,11 @@ def ranges_per_second(dem_url: str, size: int, clients: int, seconds: float) -> 
         with httpx.Client(timeout=60.0) as c:
             while time.perf_counter() < stop:
                 start = rng.randrange(0, max(1, size - 16384))
-                r = c.get(dem_url, headers={"Range": f"bytes={start}-{start + 16383}"})
+                try:
+                    r = c.get(dem_url, headers={"Range": f"bytes={start}-{start + 16383}"})
+                except httpx.HTTPError:  # a timeout (a server rebuilding on every request)
+                    errors[k] += 1
+                    continue
                 if r.status_code == 206 and len(r.content) == min(16384, size - start):
                     counts[k] += 1
                 else:
@@ -223,7 +227,9 @@ def summarize(results: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
         for k, row in enumerate(rounds[0]["rows"]):
             rows.append({**row, "seconds": _median([r["rows"][k]["seconds"] for r in rounds])})
         rps = _median([r["ranges"]["rps"] for r in rounds])
-        out[label] = {"dem_bytes": rounds[0]["dem_bytes"], "rows": rows, "rps": rps, "rounds": len(rounds)}
+        errors = sum(r["ranges"]["errors"] for r in rounds)
+        out[label] = {"dem_bytes": rounds[0]["dem_bytes"], "rows": rows, "rps": rps, "errors": errors}
+        out[label]["rounds"] = len(rounds)
     return out
 
 
@@ -247,7 +253,12 @@ def render(summary: dict[str, Any], clients: int) -> str:
             tail = f" | {row['seconds'] / summary[labels[1]]['rows'][k]['seconds']:.0f}x"
         lines.append(f"| {row['what']} | {'warm' if row['warm'] else 'cold'} | {' | '.join(cells)}{tail} |")
     rps = [f"{lab}: {summary[lab]['rps']:.1f}" for lab in labels]
-    lines += ["", f"Random 16 KiB ranges of the warm DEM, {clients} clients, requests/s: {', '.join(rps)}."]
+    errors = [f"{lab}: {summary[lab]['errors']}" for lab in labels]
+    lines += [
+        "",
+        f"Random 16 KiB ranges of the warm DEM, {clients} clients, requests/s: {', '.join(rps)} "
+        f"(failed requests: {', '.join(errors)}).",
+    ]
     return "\n".join(lines)
 
 
