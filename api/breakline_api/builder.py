@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import functools
+import re
 from collections.abc import Callable
 from typing import Any
 
@@ -24,6 +25,7 @@ __all__ = [
     "build_surface",
     "check_geojson_object",
     "count_positions",
+    "count_positions_over",
     "crs_string",
     "give_back_free_memory",
     "rebuild",
@@ -63,6 +65,74 @@ def count_positions(obj: Any) -> int:
             else:
                 stack.extend(("coords", c) for c in coords if isinstance(c, list))
     return n
+
+
+# A JSON string, rewritten by _STRING_MARK: "coordinates" stays, a string with an escape becomes "\" (it may
+# spell "coordinates"), every other string "" -- what is left outside strings is the document's structure.
+_STRING = re.compile(rb'"(?:(coordinates)"|[^"\\]*(?:(\\).[^"\\]*)?(?:\\.[^"\\]*)*")', re.DOTALL)
+_STRING_MARK = rb'"\1\2"'
+_COORDINATES_KEYS = (b'"coordinates":[', b'"\\":[')
+_JSON_BLANKS = b" \t\n\r"
+
+
+def _key_openings(a: np.ndarray[Any, np.dtype[np.uint8]], quotes: np.ndarray[Any, np.dtype[np.intp]]) -> Any:
+    """Indices in ``a`` of the ``[`` opening each ``coordinates`` member's value (sorted)."""
+    found = []
+    for key in _COORDINATES_KEYS:
+        q = quotes[quotes + len(key) <= a.size]
+        hit = np.ones(q.size, dtype=bool)
+        for i, byte in enumerate(key):
+            hit &= a[q + i] == byte
+        found.append(q[hit] + len(key) - 1)
+    return np.sort(np.concatenate(found))
+
+
+def count_positions_over(body: bytes, limit: int) -> int | None:
+    """None if the GeoJSON ``body`` holds at most ``limit`` positions; else an upper bound of them (> ``limit``).
+
+    Decided on the bytes, before parsing (which costs about 20 times the
+    body's size in Python objects; this about twice its size). A position
+    (as :func:`count_positions` counts them) is a non-empty array, outside
+    strings, whose first element is not an array, inside the value of a
+    ``coordinates`` member: the count is all of those. It is
+    :func:`count_positions` of the parsed body for GeoJSON, and more only
+    when ``coordinates`` members also appear where the parsed count does
+    not look (in properties, in a Feature) or a position holds arrays.
+
+    Steps, each cheaper than the next and each skipping the rest when it
+    settles the question: a body shorter than ``limit + 1`` of the
+    shortest positions (``[0],``); the non-empty innermost arrays of the
+    whole body (positions, bboxes, arrays in properties); the same inside
+    ``coordinates`` values, found by bracket depth.
+    """
+    if len(body) < 4 * limit + 3:
+        return None
+    text = _STRING.sub(_STRING_MARK, body).translate(None, _JSON_BLANKS)
+    a = np.frombuffer(text, dtype=np.uint8)
+    opens = a == ord("[")
+    after = a[1:]
+    innermost = opens[:-1] & (after != ord("[")) & (after != ord("]"))
+    if int(np.count_nonzero(innermost)) <= limit:
+        return None
+    idx = np.int32 if a.size < 2**31 else np.int64
+    brackets = np.flatnonzero(opens | (a == ord("]"))).astype(idx)
+    is_open = opens[brackets]
+    depth_after = np.cumsum(np.where(is_open, 1, -1).astype(idx), dtype=idx)
+    starts = _key_openings(a, np.flatnonzero(a == ord('"')))
+    if starts.size == 0:
+        return None
+    # the value opened at ``s`` (depth before it d) ends at the first "]" after s that brings the depth back to d
+    rank = np.searchsorted(brackets, starts)
+    level = (depth_after[rank] - 1).astype(np.int64)
+    closes = ~is_open & np.isin(depth_after, np.unique(level))
+    span = np.int64(a.size + 1)
+    keys = np.sort(depth_after[closes].astype(np.int64) * span + brackets[closes])
+    at = np.searchsorted(keys, level * span + starts)
+    ends = np.where(at < keys.size, keys[np.minimum(at, keys.size - 1)] % span, a.size)
+    outer = ends > np.maximum.accumulate(np.concatenate([[-1], ends[:-1]]))  # drop values inside another
+    inner = np.flatnonzero(innermost)
+    n = int((np.searchsorted(inner, ends[outer], "right") - np.searchsorted(inner, starts[outer], "left")).sum())
+    return n if n > limit else None
 
 
 def check_geojson_object(obj: Any) -> dict[str, Any]:

@@ -1,8 +1,9 @@
 """The work a request becomes, for the routes and the job runners alike: lookups, limits, build-and-store, DEMs.
 
 Each rule the API adds to :mod:`breakline` is written here once: which
-stored surface an id names (404), how many points, contour levels and DEM
-pixels one request may ask for, how a built surface is stored. Everything
+stored surface an id names (404), how many points, profile samples,
+contour levels, answer bytes and DEM or preview pixels one request may ask
+for (each checked before the work starts), how a built surface is stored. Everything
 is blocking (SQLite, disk, triangulation): call it from a worker thread.
 
 ``where`` arguments name the request member a refusal is about, as the
@@ -17,7 +18,7 @@ import os
 import time
 from typing import TYPE_CHECKING, Any
 
-from breakline import Surface
+from breakline import Surface, contours, profile
 
 from . import builder
 from .db import rfc3339_now
@@ -30,12 +31,18 @@ if TYPE_CHECKING:
     from breakline.rasters import GridSpec
 
 __all__ = [
+    "CONTOUR_VERTEX_BYTES",
     "MAX_CONTOUR_LEVELS",
     "build_and_store",
     "build_timed",
+    "check_body_points",
+    "check_contour_answer",
     "check_contour_levels",
     "check_point_limit",
+    "check_preview_pixels",
+    "check_profile_samples",
     "check_surface_points",
+    "contour_answer_bytes",
     "contour_level_count",
     "raster_grid",
     "store_built",
@@ -47,6 +54,10 @@ __all__ = [
 
 #: most contour levels one request traces
 MAX_CONTOUR_LEVELS = 2000
+
+#: bytes one contour vertex takes in a GeoJSON answer: ``[2600012.345678901,1200034.56789012],``
+#: (orjson writes the shortest round-trip form; interpolated coordinates carry about 16 digits)
+CONTOUR_VERTEX_BYTES = 40
 
 
 # ---------------------------------------------------------------- stored surfaces
@@ -91,6 +102,91 @@ def check_surface_points(obj: Any, limit: int, where: str) -> int:
     n = builder.count_positions(obj)
     check_point_limit(n, limit, where, "coordinates", "surface", "BREAKLINE_MAX_SURFACE_POINTS")
     return n
+
+
+def check_body_points(body: bytes, limit: int, where: str) -> None:
+    """Refuse (413) a GeoJSON body with more than ``limit`` positions before it is parsed.
+
+    Counted on the bytes by :func:`builder.count_positions_over` (the
+    positions :func:`check_surface_points` counts after parsing, for
+    GeoJSON): a parse costs about 20 times the body's size, the count about
+    twice.
+    """
+    n = builder.count_positions_over(body, limit)
+    if n is not None:
+        check_point_limit(n, limit, where, "coordinates", "surface", "BREAKLINE_MAX_SURFACE_POINTS")
+
+
+def check_profile_samples(
+    surface: Surface, line: Any, spacing: float | None, crs: str | None, limit: int, where: str
+) -> None:
+    """422 if the profile samples ``spacing`` makes along ``line`` exceed ``limit`` (``BREAKLINE_MAX_ELEVATION_POINTS``).
+
+    Counted before sampling (:func:`breakline.profile.sample_count`): the
+    vertices and a point every ``spacing`` along each segment.
+    """
+    n = profile.sample_count(surface, line, spacing, crs)
+    if n > limit:
+        raise Problem(
+            422,
+            "too-many-samples",
+            f"{where}: spacing {spacing} gives {n} samples along the line, more than the limit of {limit} "
+            "points per request (BREAKLINE_MAX_ELEVATION_POINTS); use a larger spacing",
+            title="Too many profile samples",
+        )
+
+
+def contour_answer_bytes(surface: Surface, params: dict[str, Any]) -> tuple[int, int]:
+    """(segments, estimated bytes) of the GeoJSON answer of ``surface.contours(**params)``, before tracing.
+
+    A line gains one vertex per segment; filled bands hold each contour
+    segment twice, once in the band on either side
+    (:func:`breakline.contours.segment_count`).
+    """
+    segments = contours.segment_count(
+        surface,
+        params.get("interval"),
+        params.get("base", 0.0),
+        params.get("levels"),
+        params.get("method", "tin"),
+    )
+    per_segment = 2 * CONTOUR_VERTEX_BYTES if params.get("filled") else CONTOUR_VERTEX_BYTES
+    return segments, segments * per_segment
+
+
+def check_contour_answer(surface: Surface, params: dict[str, Any], limit: int, setting: str, where: str) -> None:
+    """Refuse (413) contours whose GeoJSON answer would exceed ``limit`` bytes, before tracing them.
+
+    ``setting`` names the limit: ``BREAKLINE_MAX_RESPONSE_BYTES`` for an
+    answer sent at once (the refusal suggests a job),
+    ``BREAKLINE_MAX_JOB_RESULT_BYTES`` for a job's result file.
+    """
+    segments, size = contour_answer_bytes(surface, params)
+    if size > limit:
+        hint = (
+            "POST /v1/jobs with type contours (its result is a file) or use a larger interval"
+            if setting == "BREAKLINE_MAX_RESPONSE_BYTES"
+            else "use a larger interval"
+        )
+        raise Problem(
+            413,
+            "answer-too-large",
+            f"{where}: the answer would be about {size} bytes ({segments} contour segments), over the limit of "
+            f"{limit} bytes ({setting}); {hint}",
+            title="Answer too large",
+        )
+
+
+def check_preview_pixels(width: int, height: int, limit: int, where: str) -> None:
+    """422 if a ``width`` x ``height`` preview exceeds ``limit`` pixels (``BREAKLINE_MAX_PREVIEW_PIXELS``)."""
+    if width * height > limit:
+        raise Problem(
+            422,
+            "too-many-pixels",
+            f"{where}: {width} x {height} is {width * height} pixels, more than the limit of {limit} "
+            "(BREAKLINE_MAX_PREVIEW_PIXELS)",
+            title="Preview too large",
+        )
 
 
 def contour_level_count(z_range: list[float], interval: float, base: float) -> int:

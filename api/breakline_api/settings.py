@@ -13,6 +13,12 @@ variable                        meaning                              default
 ``BREAKLINE_MAX_SURFACE_POINTS``  coordinates in one surface input   2,000,000
 ``BREAKLINE_MAX_ELEVATION_POINTS``  points in one elevations request 1,000,000
 ``BREAKLINE_MAX_RASTER_CELLS``  pixels in one DEM                    100,000,000
+``BREAKLINE_MAX_RESPONSE_BYTES``  estimated size of a contours       64 MiB
+                                answer (413 beyond, before tracing)
+``BREAKLINE_MAX_JOB_RESULT_BYTES``  estimated size of a contours     1 GiB
+                                job's result file (the job fails
+                                with 413 before tracing)
+``BREAKLINE_MAX_PREVIEW_PIXELS``  pixels in one preview PNG          16,000,000
 ``BREAKLINE_CACHE_BYTES``       in-memory LRU of loaded surfaces     512 MiB
 ``BREAKLINE_API_KEYS``          comma-separated keys; empty: no auth  (none)
 ``BREAKLINE_CORS_ORIGINS``      comma-separated origins, ``*`` all   (none)
@@ -63,6 +69,13 @@ class Settings(BaseModel):
     max_surface_points: int = Field(default=2_000_000, gt=0, description="coordinates in one surface input")
     max_elevation_points: int = Field(default=1_000_000, gt=0, description="points in one elevations request")
     max_raster_cells: int = Field(default=100_000_000, gt=0, description="pixels in one DEM")
+    max_response_bytes: int = Field(
+        default=64 * 1024 * 1024, gt=0, description="estimated bytes of a contours answer (413 beyond)"
+    )
+    max_job_result_bytes: int = Field(
+        default=1024 * 1024 * 1024, gt=0, description="estimated bytes of a contours job's result file"
+    )
+    max_preview_pixels: int = Field(default=16_000_000, gt=0, description="pixels in one preview PNG")
     cache_bytes: int = Field(default=512 * 1024 * 1024, ge=0, description="LRU cache of loaded surfaces")
     job_workers: int = Field(default=2, gt=0, le=64, description="worker threads running jobs")
     max_queued_jobs: int = Field(default=100, gt=0, description="jobs waiting at most (429 beyond)")
@@ -114,6 +127,9 @@ class Settings(BaseModel):
             "max_surface_points",
             "max_elevation_points",
             "max_raster_cells",
+            "max_response_bytes",
+            "max_job_result_bytes",
+            "max_preview_pixels",
             "cache_bytes",
             "job_workers",
             "max_queued_jobs",

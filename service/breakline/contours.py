@@ -69,7 +69,7 @@ if TYPE_CHECKING:
     from .surface_data import SurfaceData
     from .tin import Band
 
-__all__ = ["MAX_LEVELS", "contour_levels", "contours", "write_geojson"]
+__all__ = ["MAX_LEVELS", "contour_levels", "contours", "segment_count", "write_geojson"]
 
 #: Most levels one call traces (a guard against an interval far too small).
 MAX_LEVELS = 100_000
@@ -109,6 +109,75 @@ def contour_levels(zmin: float, zmax: float, interval: float, base: float = 0.0)
         )
     lv = np.array([_tidy(base + k * step) for k in range(k0, k1 + 1)], dtype=np.float64)
     return lv[(lv > zmin) & (lv <= zmax)]
+
+
+def _levels(
+    surface: SurfaceData, interval: float | None, base: float, levels: Sequence[float] | npt.ArrayLike | None
+) -> tuple[npt.NDArray[np.float64], float | None]:
+    """(sorted levels, interval or None) of a :func:`contours` call."""
+    if levels is not None:
+        lv = np.unique(np.asarray(levels, dtype=np.float64).ravel())
+        if not np.isfinite(lv).all():
+            raise InputError("levels must be finite numbers")
+        return lv, _positive(interval, "interval") if interval is not None else None
+    if interval is None:
+        raise InputError("give an interval or levels")
+    z = surface.tin.z[surface.triangles]
+    step = _positive(interval, "interval")
+    return contour_levels(float(z.min()), float(z.max()), step, float(base)), step
+
+
+def _straddled(lo: npt.NDArray[np.float64], hi: npt.NDArray[np.float64], lv: npt.NDArray[np.float64]) -> int:
+    """Sum over the cells (min ``lo``, max ``hi``) of the sorted levels ``h`` with ``lo < h <= hi``."""
+    per_cell = np.searchsorted(lv, hi, side="right") - np.searchsorted(lv, lo, side="right")
+    return int(per_cell.sum(dtype=np.int64))
+
+
+def segment_count(
+    surface: SurfaceData,
+    interval: float | None = None,
+    base: float = 0.0,
+    levels: Sequence[float] | npt.ArrayLike | None = None,
+    method: str = "tin",
+    *,
+    resolution: float | None = None,
+    shape: tuple[int, int] | None = None,
+) -> int:
+    """The contour segments :func:`contours` with these arguments traces, counted before tracing.
+
+    The size of its answer is about proportional to this count (every
+    segment adds one vertex to a line; filled bands repeat each contour
+    segment in the bands on both its sides), so a caller can refuse an
+    answer too large before any of it is made. The count is the cheap part:
+    per triangle (or grid cell) the levels within its z range, found by
+    binary search over the sorted levels.
+
+    ``"tin"``: a triangle yields exactly one segment at each level ``h``
+    with ``min z < h <= max z`` (a vertex at ``z >= h`` counts as above, as
+    in :meth:`breakline.tin.Tin.contours`), so the count is exact.
+    ``"raster"``: the grid cells (2 x 2 pixel centres, on the grid
+    :func:`contours` samples) whose range holds the level; marching squares
+    draws one segment in each, two in a saddle cell, so the count is a
+    lower bound within a factor 2.
+
+    Raises:
+        InputError: as :func:`contours` for the same arguments.
+    """
+    if method not in ("tin", "raster"):
+        raise InputError(f"unknown contour method {method!r}; use 'tin' or 'raster'")
+    if surface.triangles.shape[0] == 0:
+        raise InputError("the surface has no triangles, so it has no contours")
+    lv, _ = _levels(surface, interval, base, levels)
+    if lv.size == 0:
+        return 0
+    if method == "tin":
+        z = surface.tin.z[surface.triangles]
+        return _straddled(z.min(axis=1), z.max(axis=1), lv)
+    img, _ = surface.grid(resolution=resolution, shape=shape)
+    corners = np.stack([img[:-1, :-1], img[:-1, 1:], img[1:, :-1], img[1:, 1:]])
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    ok = np.isfinite(lo)  # a cell with a NaN corner has no line (find_contours masks it)
+    return _straddled(lo[ok], hi[ok], lv)
 
 
 def _is_index(levels: npt.NDArray[np.float64], interval: float | None, base: float, every: int | None) -> list[bool]:
@@ -260,17 +329,7 @@ def contours(
     if surface.triangles.shape[0] == 0:
         raise InputError("the surface has no triangles, so it has no contours")
     base = float(base)
-    if levels is not None:
-        lv = np.unique(np.asarray(levels, dtype=np.float64).ravel())
-        if not np.isfinite(lv).all():
-            raise InputError("levels must be finite numbers")
-        step = _positive(interval, "interval") if interval is not None else None
-    elif interval is not None:
-        z = surface.tin.z[surface.triangles]
-        step = _positive(interval, "interval")
-        lv = contour_levels(float(z.min()), float(z.max()), step, base)
-    else:
-        raise InputError("give an interval or levels")
+    lv, step = _levels(surface, interval, base, levels)
     if filled:
         fc_bands: dict[str, Any] = {"type": "FeatureCollection", "features": _band_features(surface, lv, crs)}
         out_crs = crs if crs is not None else surface.crs

@@ -10,7 +10,9 @@ bytes on every machine (no X server, OpenGL or fonts involved):
   between constrained edges inside a lake's shore, see :func:`lake_triangles`)
   filled blue;
 - contour lines at a "nice" interval (10 to 20 levels, every 5th an index
-  contour drawn thicker), traced exactly on the TIN (``Tin.contours``);
+  contour drawn thicker), traced exactly on the TIN (``Tin.contours``) one
+  level at a time and stamped into a line mask in bounded batches, so the
+  memory is that of the image, however many contour segments there are;
 - constrained edges: breaklines red, lake shores dark blue, the surface
   outline dark grey;
 - a scale bar and a north arrow (north is up: the image is in the working
@@ -26,6 +28,7 @@ import math
 import os
 import struct
 import zlib
+from collections.abc import Callable
 from typing import TYPE_CHECKING, TypedDict, Unpack
 
 import numpy as np
@@ -210,31 +213,16 @@ class _Canvas:
         if segments.shape[0] == 0:
             return
         pts2 = segments.reshape(-1, 2)
+        mask = self.line_mask(pts2.min(axis=0), pts2.max(axis=0), width)
+        if mask is not None:
+            mask.add(segments)
+            mask.paint(color, alpha)
+
+    def line_mask(self, lo: FloatArray, hi: FloatArray, width: float) -> _LineMask | None:
+        """An empty mask for lines ``width`` wide within the pixel-space box lo..hi; None if off the canvas."""
         r = width / 2.0 + 1.0
-        win = self._window(pts2.min(axis=0) - r, pts2.max(axis=0) + r)
-        if win is None:
-            return
-        y0, y1, x0, x1 = win
-        s = _SS
-        mask = np.zeros(((y1 - y0) * s, (x1 - x0) * s), dtype=bool)
-        p0 = (segments[:, 0] - [x0, y0]) * s
-        p1 = (segments[:, 1] - [x0, y0]) * s
-        length = np.hypot(*(p1 - p0).T)
-        n = np.ceil(length / 0.7).astype(np.int64) + 1
-        seg = np.repeat(np.arange(n.size), n)
-        first = np.repeat(np.cumsum(n) - n, n)
-        frac = (np.arange(seg.size) - first) / np.maximum(n[seg] - 1, 1)
-        pts = p0[seg] + (p1[seg] - p0[seg]) * frac[:, None]
-        ij = np.floor(pts[:, ::-1]).astype(np.int64)
-        ij = ij[(ij[:, 0] >= -s * r) & (ij[:, 0] < mask.shape[0] + s * r)]
-        ij = np.unique(ij[:, 0] * (mask.shape[1] + 64) + ij[:, 1])
-        ii, jj = np.divmod(ij, mask.shape[1] + 64)
-        for dy, dx in _disk(width * s / 2.0):
-            y, x = ii + dy, jj + dx
-            ok = (y >= 0) & (y < mask.shape[0]) & (x >= 0) & (x < mask.shape[1])
-            mask[y[ok], x[ok]] = True
-        self._reduce(mask, win)
-        self.paint_window(self._cov, win, color, alpha)
+        win = self._window(lo - r, hi + r)
+        return None if win is None else _LineMask(self, win, width)
 
     def text(self, s: str, x: int, y: int, scale: int = 2, color: tuple[float, float, float] = (0, 0, 0)) -> None:
         """Bitmap text with its top-left corner at pixel (x, y), on a white halo."""
@@ -280,6 +268,58 @@ class _Canvas:
             inside &= cross * np.sign(area) >= 0
         self._reduce(inside, win)
         self.paint_window(self._cov, win, color, alpha)
+
+
+#: samples stamped per batch of line segments: the memory of drawing lines does not grow with their number
+_BATCH_SAMPLES = 1 << 20
+
+
+class _LineMask:
+    """The supersampled mask of lines ``width`` wide over a canvas window, filled batch by batch.
+
+    Its memory is the window's (``_SS**2`` bytes a pixel) plus one batch of
+    samples, however many segments are added; painted once, so lines that
+    overlap are not darkened twice.
+    """
+
+    def __init__(self, canvas: _Canvas, win: tuple[int, int, int, int], width: float) -> None:
+        self.canvas, self.win, self.width = canvas, win, width
+        y0, y1, x0, x1 = win
+        self.mask = np.zeros(((y1 - y0) * _SS, (x1 - x0) * _SS), dtype=bool)
+        self.disk = _disk(width * _SS / 2.0)
+
+    def add(self, segments: FloatArray) -> None:
+        """Stamp (k, 2, 2) pixel-space segments (x, y), about :data:`_BATCH_SAMPLES` samples at a time."""
+        if segments.shape[0] == 0:
+            return
+        y0, _, x0, _ = self.win
+        p0 = (segments[:, 0] - [x0, y0]) * _SS
+        p1 = (segments[:, 1] - [x0, y0]) * _SS
+        n = np.ceil(np.hypot(*(p1 - p0).T) / 0.7).astype(np.int64) + 1  # samples 0.7 subpixels apart
+        bounds = np.searchsorted(np.cumsum(n), np.arange(_BATCH_SAMPLES, int(n.sum()), _BATCH_SAMPLES))
+        for a, b in zip(np.concatenate([[0], bounds]), np.concatenate([bounds, [n.size]]), strict=True):
+            if b > a:
+                self._stamp(p0[a:b], p1[a:b], n[a:b])
+
+    def _stamp(self, p0: FloatArray, p1: FloatArray, n: npt.NDArray[np.int64]) -> None:
+        mask, s = self.mask, _SS
+        r = self.width / 2.0 + 1.0
+        seg = np.repeat(np.arange(n.size), n)
+        first = np.repeat(np.cumsum(n) - n, n)
+        frac = (np.arange(seg.size) - first) / np.maximum(n[seg] - 1, 1)
+        pts = p0[seg] + (p1[seg] - p0[seg]) * frac[:, None]
+        ij = np.floor(pts[:, ::-1]).astype(np.int64)
+        ij = ij[(ij[:, 0] >= -s * r) & (ij[:, 0] < mask.shape[0] + s * r)]
+        ij = np.unique(ij[:, 0] * (mask.shape[1] + 64) + ij[:, 1])
+        ii, jj = np.divmod(ij, mask.shape[1] + 64)
+        for dy, dx in self.disk:
+            y, x = ii + dy, jj + dx
+            ok = (y >= 0) & (y < mask.shape[0]) & (x >= 0) & (x < mask.shape[1])
+            mask[y[ok], x[ok]] = True
+
+    def paint(self, color: tuple[float, float, float], alpha: float) -> None:
+        self.canvas._reduce(self.mask, self.win)
+        self.canvas.paint_window(self.canvas._cov, self.win, color, alpha)
 
 
 def _nice_length(limit: float) -> float:
@@ -402,17 +442,18 @@ def render(
         if not interval or interval <= 0:
             raise InputError(f"interval must be > 0, got {interval!r}")
         levels = np.arange(math.ceil(zmin / step), math.floor(zmax / step) + 1, dtype=np.float64) * step
-    minor: list[FloatArray] = []
-    major: list[FloatArray] = []
-    for level, lines in surface.tin.contours(levels):
-        k = int(round(level / step)) if step else 0
-        for coords, _closed in lines:
-            p = to_px(np.asarray(coords))
-            segs = np.stack([p[:-1], p[1:]], axis=1)
-            (major if k % every == 0 else minor).append(segs)
-    empty = np.empty((0, 2, 2))
-    canvas.lines(np.concatenate(minor) if minor else empty, _CONTOUR, 1.0, 0.45)
-    canvas.lines(np.concatenate(major) if major else empty, _CONTOUR, 2.0, 0.7)
+    # one level traced at a time into the mask of its kind: memory does not grow with the contours drawn
+    box = to_px(np.array([verts[used, :2].min(axis=0), verts[used, :2].max(axis=0)]))
+    is_major = np.array([(int(round(level / step)) if step else 0) % every == 0 for level in levels], dtype=bool)
+    for kind, width, alpha in ((False, 1.0, 0.45), (True, 2.0, 0.7)):
+        mask = canvas.line_mask(box.min(axis=0), box.max(axis=0), width)
+        if mask is None or not (is_major == kind).any():
+            continue
+        for level in levels[is_major == kind]:
+            segs = [np.stack([p[:-1], p[1:]], axis=1) for p in _level_lines(surface, level, to_px)]
+            if segs:
+                mask.add(np.concatenate(segs))
+        mask.paint(_CONTOUR, alpha)
 
     # constrained edges, by kind
     ce = np.asarray(surface.constrained_edges, dtype=np.int64).reshape(-1, 2)
@@ -440,6 +481,11 @@ def render(
 
     _decorations(canvas, cell, _unit(surface), f"{step:g}")
     return np.round(np.clip(rgb, 0.0, 1.0) * 255).astype(np.uint8)
+
+
+def _level_lines(surface: SurfaceData, level: float, to_px: Callable[[FloatArray], FloatArray]) -> list[FloatArray]:
+    """The contour lines of one level, in pixel coordinates."""
+    return [to_px(np.asarray(coords)) for _, lines in surface.tin.contours(np.array([level])) for coords, _ in lines]
 
 
 def _decorations(canvas: _Canvas, cell: float, unit: str, interval: str) -> None:

@@ -21,6 +21,8 @@ from .validation import finite, xy_array
 if TYPE_CHECKING:
     from .surface_data import SurfaceData
 
+__all__ = ["profile", "sample_count"]
+
 FloatArray = npt.NDArray[np.float64]
 
 
@@ -38,6 +40,41 @@ def _edge_crossings(a: FloatArray, b: FloatArray, edges_p: FloatArray, edges_q: 
     hit = ok & (t > 0) & (t < 1) & (u >= 0) & (u <= 1)
     crossings: FloatArray = t[hit]
     return crossings
+
+
+def _working_line(surface: SurfaceData, line: npt.ArrayLike, crs: _crs.CrsLike | None) -> FloatArray:
+    """The checked (k, 2) vertices of ``line``, in the surface's working CRS."""
+    pts = finite(xy_array(line, "profile line", min_rows=2, rows="k"), "profile line")
+    if crs is not None and surface.crs is None:
+        raise NoCrsError()
+    return pts if crs is None or surface.crs is None else _crs.transform_xy(pts, crs, surface.crs)
+
+
+def _check_spacing(spacing: float | None) -> None:
+    if spacing is not None and not (np.isfinite(spacing) and spacing > 0):
+        raise InputError(f"profile spacing must be a positive number, got {spacing!r}")
+
+
+def sample_count(
+    surface: SurfaceData, line: npt.ArrayLike, spacing: float | None = None, crs: _crs.CrsLike | None = None
+) -> int:
+    """The points :func:`profile` samples at the vertices and every ``spacing``, counted before sampling.
+
+    Its answer holds these plus one point per TIN edge the line crosses.
+    Counted from the segments' lengths in the working CRS, so a caller can
+    refuse a spacing far too small for the line before any array is made.
+
+    Raises:
+        InputError: as :func:`profile` for the same line, spacing and crs.
+    """
+    work = _working_line(surface, line, crs)
+    _check_spacing(spacing)
+    count = float(work.shape[0])
+    if spacing is not None:
+        lengths = np.hypot(*np.diff(work, axis=0).T)
+        # np.arange(spacing, length, spacing) has ceil(length / spacing) - 1 points (none when length <= spacing)
+        count += float(np.maximum(np.ceil(lengths / spacing) - 1.0, 0.0).sum())
+    return int(min(count, float(2**62)))
 
 
 def profile(
@@ -67,13 +104,9 @@ def profile(
         InputError: fewer than two vertices, a non-finite coordinate (named
             by index), or a spacing that is not a positive number.
     """
-    pts = finite(xy_array(line, "profile line", min_rows=2, rows="k"), "profile line")
-    if spacing is not None and not (np.isfinite(spacing) and spacing > 0):
-        raise InputError(f"profile spacing must be a positive number, got {spacing!r}")
-    if crs is not None and surface.crs is None:
-        raise NoCrsError()
+    work = _working_line(surface, line, crs)
+    _check_spacing(spacing)
     own = surface.crs
-    work = pts if crs is None or own is None else _crs.transform_xy(pts, crs, own)
     tris = surface.triangles
     vxy = np.ascontiguousarray(surface.vertices[:, :2])
     corner = vxy[tris] if tris.shape[0] else np.empty((0, 3, 2))

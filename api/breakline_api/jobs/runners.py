@@ -100,6 +100,8 @@ class JobRunners:
         hook("load", 0, 1)
         surface = operations.stored_surface(self.store, job.surface)
         hook("load", 1, 1)
+        max_bytes = self.settings.max_job_result_bytes
+        operations.check_contour_answer(surface, job.params, max_bytes, "BREAKLINE_MAX_JOB_RESULT_BYTES", "params")
         try:
             fc = contours_in_batches(surface, job.params, hook)
         except ImportError as exc:

@@ -145,7 +145,9 @@ def _profile(store: SurfaceStore, settings: Settings, surface_id: str, content_t
     )
     surface = operations.stored_surface(store, surface_id)
     line = np.array([c[:2] for c in req.line.coordinates], dtype=np.float64)
-    p = surface.profile(line, spacing=req.spacing, crs=_request_crs(req.crs, rec), method=req.method)
+    crs = _request_crs(req.crs, rec)
+    operations.check_profile_samples(surface, line, req.spacing, crs, settings.max_elevation_points, "body.spacing")
+    p = surface.profile(line, spacing=req.spacing, crs=crs, method=req.method)
     return orjson.dumps(p, option=orjson.OPT_SERIALIZE_NUMPY)
 
 

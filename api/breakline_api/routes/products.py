@@ -28,7 +28,8 @@ router = APIRouter(prefix=SURFACES_PATH, tags=["surfaces"])
 # ---------------------------------------------------------------- contours
 
 
-def _contours(surface: Surface, kwargs: dict[str, Any]) -> bytes:
+def _contours(surface: Surface, kwargs: dict[str, Any], max_bytes: int) -> bytes:
+    operations.check_contour_answer(surface, kwargs, max_bytes, "BREAKLINE_MAX_RESPONSE_BYTES", "query.interval")
     try:
         fc = surface.contours(**kwargs)
     except ImportError as exc:
@@ -46,7 +47,8 @@ def _contours(surface: Surface, kwargs: dict[str, Any]) -> bytes:
     description=(
         "Contour lines every `interval` z units from `base`, as a GeoJSON FeatureCollection of "
         "LineStrings with properties `elevation`, `index`, `closed`; coordinates in `crs` "
-        "(default the surface's CRS)."
+        "(default the surface's CRS). An answer estimated over `BREAKLINE_MAX_RESPONSE_BYTES` is refused "
+        "(413) before tracing: ask for it as a job (`POST /v1/jobs`, type `contours`)."
     ),
     responses={
         200: {
@@ -65,12 +67,13 @@ def _contours(surface: Surface, kwargs: dict[str, Any]) -> bytes:
                 }
             }
         },
-        **problems(401, 404, 422, 501),
+        **problems(401, 404, 413, 422, 501),
     },
     response_class=Response,
 )
 async def contours(
     surface_id: str,
+    settings: SettingsDep,
     store: StoreDep,
     interval: Annotated[float, Query(gt=0, allow_inf_nan=False, description="spacing of the levels (z units)")],
     base: Annotated[float, Query(allow_inf_nan=False, description="the level the interval counts from")] = 0.0,
@@ -94,7 +97,7 @@ async def contours(
     }
     if filled:
         kwargs["filled"] = True
-    content = await run_in_threadpool(_contours, surface, kwargs)
+    content = await run_in_threadpool(_contours, surface, kwargs, settings.max_response_bytes)
     return Response(content, media_type="application/geo+json")
 
 
@@ -242,17 +245,19 @@ def _preview(surface: Surface, size: tuple[int, int]) -> bytes:
     summary="A PNG picture of the surface",
     description=(
         "Shaded relief with contours, breaklines and lakes, `width` x `height` pixels "
-        f"({MIN_PREVIEW}..{MAX_PREVIEW} each)."
+        f"({MIN_PREVIEW}..{MAX_PREVIEW} each, at most `BREAKLINE_MAX_PREVIEW_PIXELS` in all)."
     ),
     responses={200: {"content": {"image/png": {}}}, **problems(401, 404, 422)},
     response_class=Response,
 )
 async def preview(
     surface_id: str,
+    settings: SettingsDep,
     store: StoreDep,
     width: Annotated[int, Query(ge=MIN_PREVIEW, le=MAX_PREVIEW, description="pixels")] = 1200,
     height: Annotated[int, Query(ge=MIN_PREVIEW, le=MAX_PREVIEW, description="pixels")] = 900,
 ) -> Response:
+    operations.check_preview_pixels(width, height, settings.max_preview_pixels, "query.width, query.height")
     await run_in_threadpool(operations.stored_record, store, surface_id)
     surface = await run_in_threadpool(operations.stored_surface, store, surface_id)
     content = await run_in_threadpool(_preview, surface, (width, height))

@@ -29,6 +29,7 @@ def _create(
     body: bytes, options: dict[str, Any], settings: Settings, store: SurfaceStore, metrics: Metrics, jobs: JobQueue
 ) -> SurfaceRecord | JobRecord:
     """The new surface's record; or, over ``sync_build_max_points`` coordinates, a queued build job."""
+    operations.check_body_points(body, settings.max_surface_points, "request body")
     obj = parse_json(body)
     n = operations.check_surface_points(obj, settings.max_surface_points, "request body")
     if n > settings.sync_build_max_points:
