@@ -14,6 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pyproj
 
 from breakline import Surface
@@ -75,14 +76,15 @@ _COORDINATES_KEYS = (b'"coordinates":[', b'"\\":[')
 _JSON_BLANKS = b" \t\n\r"
 
 
-def _key_openings(a: np.ndarray[Any, np.dtype[np.uint8]], quotes: np.ndarray[Any, np.dtype[np.intp]]) -> Any:
-    """Indices in ``a`` of the ``[`` opening each ``coordinates`` member's value (sorted)."""
+def _key_openings(text: npt.NDArray[np.uint8]) -> npt.NDArray[np.int64]:
+    """Indices in ``text`` of the ``[`` opening each ``coordinates`` member's value (sorted)."""
+    quotes = np.flatnonzero(text == ord('"'))
     found = []
     for key in _COORDINATES_KEYS:
-        q = quotes[quotes + len(key) <= a.size]
+        q = quotes[quotes + len(key) <= text.size]
         hit = np.ones(q.size, dtype=bool)
         for i, byte in enumerate(key):
-            hit &= a[q + i] == byte
+            hit &= text[q + i] == byte
         found.append(q[hit] + len(key) - 1)
     return np.sort(np.concatenate(found))
 
@@ -99,38 +101,35 @@ def count_positions_over(body: bytes, limit: int) -> int | None:
     when ``coordinates`` members also appear where the parsed count does
     not look (in properties, in a Feature) or a position holds arrays.
 
-    Steps, each cheaper than the next and each skipping the rest when it
-    settles the question: a body shorter than ``limit + 1`` of the
-    shortest positions (``[0],``); the non-empty innermost arrays of the
-    whole body (positions, bboxes, arrays in properties); the same inside
-    ``coordinates`` values, found by bracket depth.
+    Steps, each skipping the rest when it settles the question: a body
+    shorter than ``limit + 1`` of the shortest positions (``[0],``); the
+    non-empty innermost arrays of the whole body (positions, bboxes, arrays
+    in properties); those inside ``coordinates`` values, whose ends are
+    found by bracket depth. The arrays are indices of brackets only.
     """
     if len(body) < 4 * limit + 3:
         return None
-    text = _STRING.sub(_STRING_MARK, body).translate(None, _JSON_BLANKS)
-    a = np.frombuffer(text, dtype=np.uint8)
-    opens = a == ord("[")
-    after = a[1:]
-    innermost = opens[:-1] & (after != ord("[")) & (after != ord("]"))
-    if int(np.count_nonzero(innermost)) <= limit:
+    text = np.frombuffer(_STRING.sub(_STRING_MARK, body).translate(None, _JSON_BLANKS), dtype=np.uint8)
+    opens = np.flatnonzero(text == ord("["))
+    first = text[np.minimum(opens + 1, text.size - 1)]
+    inner = opens[(first != ord("[")) & (first != ord("]"))]  # non-empty, first element not an array
+    del first
+    if inner.size <= limit:
         return None
-    idx = np.int32 if a.size < 2**31 else np.int64
-    brackets = np.flatnonzero(opens | (a == ord("]"))).astype(idx)
-    is_open = opens[brackets]
-    depth_after = np.cumsum(np.where(is_open, 1, -1).astype(idx), dtype=idx)
-    starts = _key_openings(a, np.flatnonzero(a == ord('"')))
+    starts = _key_openings(text)
     if starts.size == 0:
         return None
-    # the value opened at ``s`` (depth before it d) ends at the first "]" after s that brings the depth back to d
-    rank = np.searchsorted(brackets, starts)
-    level = (depth_after[rank] - 1).astype(np.int64)
-    closes = ~is_open & np.isin(depth_after, np.unique(level))
-    span = np.int64(a.size + 1)
-    keys = np.sort(depth_after[closes].astype(np.int64) * span + brackets[closes])
-    at = np.searchsorted(keys, level * span + starts)
-    ends = np.where(at < keys.size, keys[np.minimum(at, keys.size - 1)] % span, a.size)
+    closes = np.flatnonzero(text == ord("]"))
+    # depth after each "]"; a value opened at depth d ends at the first "]" after it that is back at d
+    close_depth = np.searchsorted(opens, closes, "right") - np.arange(1, closes.size + 1)
+    level = np.searchsorted(opens, starts) - np.searchsorted(closes, starts)
+    span = np.int64(text.size + 1)
+    at_levels = np.isin(close_depth, np.unique(level))
+    keys = np.sort(close_depth[at_levels] * span + closes[at_levels])
+    del close_depth, at_levels
+    found = np.append(keys, -1)[np.searchsorted(keys, level * span + starts)]
+    ends = np.where(found // span == level, found % span, text.size)  # never closed: to the end
     outer = ends > np.maximum.accumulate(np.concatenate([[-1], ends[:-1]]))  # drop values inside another
-    inner = np.flatnonzero(innermost)
     n = int((np.searchsorted(inner, ends[outer], "right") - np.searchsorted(inner, starts[outer], "left")).sum())
     return n if n > limit else None
 

@@ -31,7 +31,8 @@ if TYPE_CHECKING:
     from breakline.rasters import GridSpec
 
 __all__ = [
-    "CONTOUR_VERTEX_BYTES",
+    "BAND_SEGMENT_BYTES",
+    "CONTOUR_SEGMENT_BYTES",
     "MAX_CONTOUR_LEVELS",
     "build_and_store",
     "build_timed",
@@ -55,9 +56,12 @@ __all__ = [
 #: most contour levels one request traces
 MAX_CONTOUR_LEVELS = 2000
 
-#: bytes one contour vertex takes in a GeoJSON answer: ``[2600012.345678901,1200034.56789012],``
-#: (orjson writes the shortest round-trip form; interpolated coordinates carry about 16 digits)
-CONTOUR_VERTEX_BYTES = 40
+#: bytes of GeoJSON answer per contour segment, lines and filled bands: a vertex
+#: ``[500123.4567890123,5000123.456789012],`` (about 40: interpolated coordinates carry about 16
+#: digits) and a share of each line's Feature; measured 52 and 83 on a noisy surface (short lines,
+#: the most Features per segment), so smooth surfaces' answers come about 25 % under the estimate
+CONTOUR_SEGMENT_BYTES = 52
+BAND_SEGMENT_BYTES = 84
 
 
 # ---------------------------------------------------------------- stored surfaces
@@ -139,9 +143,11 @@ def check_profile_samples(
 def contour_answer_bytes(surface: Surface, params: dict[str, Any]) -> tuple[int, int]:
     """(segments, estimated bytes) of the GeoJSON answer of ``surface.contours(**params)``, before tracing.
 
-    A line gains one vertex per segment; filled bands hold each contour
-    segment twice, once in the band on either side
-    (:func:`breakline.contours.segment_count`).
+    The segments are counted exactly by
+    :func:`breakline.contours.segment_count`; the bytes per segment are
+    :data:`CONTOUR_SEGMENT_BYTES` (a line gains a vertex per segment) or
+    :data:`BAND_SEGMENT_BYTES` (filled bands hold each contour segment in the
+    bands on both its sides, with fewer Features).
     """
     segments = contours.segment_count(
         surface,
@@ -150,8 +156,7 @@ def contour_answer_bytes(surface: Surface, params: dict[str, Any]) -> tuple[int,
         params.get("levels"),
         params.get("method", "tin"),
     )
-    per_segment = 2 * CONTOUR_VERTEX_BYTES if params.get("filled") else CONTOUR_VERTEX_BYTES
-    return segments, segments * per_segment
+    return segments, segments * (BAND_SEGMENT_BYTES if params.get("filled") else CONTOUR_SEGMENT_BYTES)
 
 
 def check_contour_answer(surface: Surface, params: dict[str, Any], limit: int, setting: str, where: str) -> None:

@@ -72,8 +72,10 @@ def sample_count(
     count = float(work.shape[0])
     if spacing is not None:
         lengths = np.hypot(*np.diff(work, axis=0).T)
-        # np.arange(spacing, length, spacing) has ceil(length / spacing) - 1 points (none when length <= spacing)
-        count += float(np.maximum(np.ceil(lengths / spacing) - 1.0, 0.0).sum())
+        # np.arange(spacing, length, spacing) has ceil(length / spacing) - 1 points (none when length <= spacing);
+        # a subnormal spacing overflows to inf, clamped below
+        with np.errstate(over="ignore"):
+            count += float(np.maximum(np.ceil(lengths / spacing) - 1.0, 0.0).sum())
     return int(min(count, float(2**62)))
 
 
