@@ -18,7 +18,8 @@ variable                        meaning                              default
 ``BREAKLINE_MAX_JOB_RESULT_BYTES``  estimated size of a contours     1 GiB
                                 job's result file (the job fails
                                 with 413 before tracing)
-``BREAKLINE_MAX_PREVIEW_PIXELS``  pixels in one preview PNG          16,000,000
+``BREAKLINE_MAX_PREVIEW_PIXELS``  pixels in one preview PNG (about   4,000,000
+                                170 bytes of memory each)
 ``BREAKLINE_CACHE_BYTES``       in-memory LRU of loaded surfaces     512 MiB
 ``BREAKLINE_API_KEYS``          comma-separated keys; empty: no auth  (none)
 ``BREAKLINE_CORS_ORIGINS``      comma-separated origins, ``*`` all   (none)
@@ -75,7 +76,7 @@ class Settings(BaseModel):
     max_job_result_bytes: int = Field(
         default=1024 * 1024 * 1024, gt=0, description="estimated bytes of a contours job's result file"
     )
-    max_preview_pixels: int = Field(default=16_000_000, gt=0, description="pixels in one preview PNG")
+    max_preview_pixels: int = Field(default=4_000_000, gt=0, description="pixels in one preview PNG")
     cache_bytes: int = Field(default=512 * 1024 * 1024, ge=0, description="LRU cache of loaded surfaces")
     job_workers: int = Field(default=2, gt=0, le=64, description="worker threads running jobs")
     max_queued_jobs: int = Field(default=100, gt=0, description="jobs waiting at most (429 beyond)")

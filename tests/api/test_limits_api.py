@@ -36,7 +36,11 @@ def _noisy(n: int = 300, seed: int = 0) -> dict[str, Any]:
     return {
         "type": "FeatureCollection",
         "features": [
-            {"type": "Feature", "properties": {"role": "survey"}, "geometry": {"type": "MultiPoint", "coordinates": pts}}
+            {
+                "type": "Feature",
+                "properties": {"role": "survey"},
+                "geometry": {"type": "MultiPoint", "coordinates": pts},
+            }
         ],
     }
 
@@ -203,7 +207,9 @@ def _multipoint_body(n: int) -> bytes:
 def test_body_refuses_positions_over_the_limit(c: httpx.Client, problem: Any) -> None:
     for n, status in ((MAX_SURFACE_POINTS + 1, 413), (MAX_SURFACE_POINTS, 201)):
         body = _multipoint_body(n)
-        r = c.post("/v1/surfaces", params={"crs": "EPSG:32632"}, content=body, headers={"content-type": "application/json"})
+        r = c.post(
+            "/v1/surfaces", params={"crs": "EPSG:32632"}, content=body, headers={"content-type": "application/json"}
+        )
         if status == 413:
             problem(r, 413, str(n), str(MAX_SURFACE_POINTS), "BREAKLINE_MAX_SURFACE_POINTS")
         else:
