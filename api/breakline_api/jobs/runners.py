@@ -2,7 +2,10 @@
 
 ``contours``
     ``Surface.contours(**params)`` of a stored surface; the result (GeoJSON)
-    is stored as ``jobs/<id>.geojson`` and returned by value.
+    is stored as ``jobs/<id>.geojson`` and returned by value. Its size is
+    estimated before tracing and bounded by ``BREAKLINE_MAX_JOB_RESULT_BYTES``
+    (the job fails with a 413 problem), a larger bound than the
+    ``BREAKLINE_MAX_RESPONSE_BYTES`` of ``GET .../contours``.
 ``dem``
     ``Surface.to_geotiff(..., progress=hook)`` of a stored surface; the COG
     is stored as ``jobs/<id>.tif`` and returned by reference.
@@ -101,7 +104,9 @@ class JobRunners:
         surface = operations.stored_surface(self.store, job.surface)
         hook("load", 1, 1)
         max_bytes = self.settings.max_job_result_bytes
-        operations.check_contour_answer(surface, job.params, max_bytes, "BREAKLINE_MAX_JOB_RESULT_BYTES", "params")
+        operations.check_contour_answer(
+            surface, job.params, max_bytes, "BREAKLINE_MAX_JOB_RESULT_BYTES", "params.interval"
+        )
         try:
             fc = contours_in_batches(surface, job.params, hook)
         except ImportError as exc:
