@@ -310,8 +310,9 @@ class _LineMask:
         pts = p0[seg] + (p1[seg] - p0[seg]) * frac[:, None]
         ij = np.floor(pts[:, ::-1]).astype(np.int64)
         ij = ij[(ij[:, 0] >= -s * r) & (ij[:, 0] < mask.shape[0] + s * r)]
-        ij = np.unique(ij[:, 0] * (mask.shape[1] + 64) + ij[:, 1])
-        ii, jj = np.divmod(ij, mask.shape[1] + 64)
+        key = np.sort(ij[:, 0] * (mask.shape[1] + 64) + ij[:, 1])  # sorted and deduplicated: faster than np.unique
+        key = np.concatenate([key[:1], key[1:][key[1:] != key[:-1]]])
+        ii, jj = np.divmod(key, mask.shape[1] + 64)
         for dy, dx in self.disk:
             y, x = ii + dy, jj + dx
             ok = (y >= 0) & (y < mask.shape[0]) & (x >= 0) & (x < mask.shape[1])
