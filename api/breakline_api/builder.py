@@ -92,8 +92,9 @@ def _key_openings(text: npt.NDArray[np.uint8]) -> npt.NDArray[np.int64]:
 def count_positions_over(body: bytes, limit: int) -> int | None:
     """None if the GeoJSON ``body`` holds at most ``limit`` positions; else an upper bound of them (> ``limit``).
 
-    Decided on the bytes, before parsing (which costs about 20 times the
-    body's size in Python objects; this about twice its size). A position
+    Decided on the bytes, before parsing (which costs about 17 times the
+    body's size in Python objects; this about 3 times: two rewritten copies
+    of the bytes and index arrays of its brackets). A position
     (as :func:`count_positions` counts them) is a non-empty array, outside
     strings, whose first element is not an array, inside the value of a
     ``coordinates`` member: the count is all of those. It is

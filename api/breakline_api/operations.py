@@ -113,8 +113,8 @@ def check_body_points(body: bytes, limit: int, where: str) -> None:
 
     Counted on the bytes by :func:`builder.count_positions_over` (the
     positions :func:`check_surface_points` counts after parsing, for
-    GeoJSON): a parse costs about 20 times the body's size, the count about
-    twice.
+    GeoJSON): a parse costs about 17 times the body's size, the count about
+    3 times.
     """
     n = builder.count_positions_over(body, limit)
     if n is not None:
