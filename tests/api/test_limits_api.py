@@ -101,7 +101,7 @@ def test_profile_answers_a_spacing_under_the_sample_limit(c: httpx.Client, sid: 
 # ---------------------------------------------------------------- contour answers
 
 
-def _contour_levels_over(surface: Surface, limit: int, per_segment: int) -> float:
+def _interval_over(surface: Surface, limit: int, per_segment: int) -> float:
     """The largest interval (of a few) whose estimated answer exceeds ``limit`` bytes."""
     from breakline.contours import segment_count
 
@@ -111,7 +111,8 @@ def _contour_levels_over(surface: Surface, limit: int, per_segment: int) -> floa
     raise AssertionError("no interval over the limit")
 
 
-def _local(limited: Any) -> Surface:
+def _local() -> Surface:
+    """The limited server's surface, built here to count its segments."""
     return Surface.from_geojson(_noisy(), crs="EPSG:32632")
 
 
@@ -122,7 +123,7 @@ def test_contours_refuse_an_answer_over_the_response_limit(
     from breakline_api.operations import BAND_SEGMENT_BYTES, CONTOUR_SEGMENT_BYTES
 
     per = BAND_SEGMENT_BYTES if filled else CONTOUR_SEGMENT_BYTES
-    interval = _contour_levels_over(_local(limited), MAX_RESPONSE_BYTES, per)
+    interval = _interval_over(_local(), MAX_RESPONSE_BYTES, per)
     params: dict[str, Any] = {"interval": interval, **({"filled": "true"} if filled else {})}
     r = c.get(f"/v1/surfaces/{sid}/contours", params=params)
     body = problem(r, 413, "query.interval", str(MAX_RESPONSE_BYTES), "BREAKLINE_MAX_RESPONSE_BYTES", "/v1/jobs")
@@ -143,7 +144,7 @@ def test_contour_estimate_is_close_to_the_answer(c: httpx.Client, sid: str, limi
     from breakline.contours import segment_count
     from breakline_api.operations import BAND_SEGMENT_BYTES, CONTOUR_SEGMENT_BYTES
 
-    segments = segment_count(_local(limited), 4.0)
+    segments = segment_count(_local(), 4.0)
     for per, params in ((CONTOUR_SEGMENT_BYTES, {}), (BAND_SEGMENT_BYTES, {"filled": "true"})):
         r = c.get(f"/v1/surfaces/{sid}/contours", params={"interval": 4.0, **params})
         assert r.status_code == 200, r.text
@@ -164,13 +165,13 @@ def _job(c: httpx.Client, sid: str, params: dict[str, Any]) -> dict[str, Any]:
 def test_contour_jobs_have_their_own_larger_limit(c: httpx.Client, sid: str, limited: Any) -> None:
     from breakline_api.operations import CONTOUR_SEGMENT_BYTES
 
-    surface = _local(limited)
-    over_response = _contour_levels_over(surface, MAX_RESPONSE_BYTES, CONTOUR_SEGMENT_BYTES)
-    if _contour_levels_over(surface, MAX_JOB_RESULT_BYTES, CONTOUR_SEGMENT_BYTES) == over_response:
+    surface = _local()
+    over_response = _interval_over(surface, MAX_RESPONSE_BYTES, CONTOUR_SEGMENT_BYTES)
+    if _interval_over(surface, MAX_JOB_RESULT_BYTES, CONTOUR_SEGMENT_BYTES) == over_response:
         pytest.skip("no interval between the two limits on this surface")
     job = _job(c, sid, {"interval": over_response})  # too large to send, small enough for a job
     assert job["status"] == "succeeded", job
-    over_job = _contour_levels_over(surface, MAX_JOB_RESULT_BYTES, CONTOUR_SEGMENT_BYTES)
+    over_job = _interval_over(surface, MAX_JOB_RESULT_BYTES, CONTOUR_SEGMENT_BYTES)
     job = _job(c, sid, {"interval": over_job})
     assert job["status"] == "failed", job
     assert job["error"]["status"] == 413, job
