@@ -9,10 +9,12 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import functools
+import re
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pyproj
 
 from breakline import Surface
@@ -24,6 +26,7 @@ __all__ = [
     "build_surface",
     "check_geojson_object",
     "count_positions",
+    "count_positions_over",
     "crs_string",
     "give_back_free_memory",
     "rebuild",
@@ -63,6 +66,73 @@ def count_positions(obj: Any) -> int:
             else:
                 stack.extend(("coords", c) for c in coords if isinstance(c, list))
     return n
+
+
+# A JSON string, rewritten by _STRING_MARK: "coordinates" stays, a string with an escape becomes "\" (it may
+# spell "coordinates"), every other string "" -- what is left outside strings is the document's structure.
+_STRING = re.compile(rb'"(?:(coordinates)"|[^"\\]*(?:(\\).[^"\\]*)?(?:\\.[^"\\]*)*")', re.DOTALL)
+_STRING_MARK = rb'"\1\2"'
+_COORDINATES_KEYS = (b'"coordinates":[', b'"\\":[')
+_JSON_BLANKS = b" \t\n\r"
+
+
+def _key_openings(text: npt.NDArray[np.uint8]) -> npt.NDArray[np.int64]:
+    """Indices in ``text`` of the ``[`` opening each ``coordinates`` member's value (sorted)."""
+    quotes = np.flatnonzero(text == ord('"'))
+    found = []
+    for key in _COORDINATES_KEYS:
+        q = quotes[quotes + len(key) <= text.size]
+        hit = np.ones(q.size, dtype=bool)
+        for i, byte in enumerate(key):
+            hit &= text[q + i] == byte
+        found.append(q[hit] + len(key) - 1)
+    return np.sort(np.concatenate(found))
+
+
+def count_positions_over(body: bytes, limit: int) -> int | None:
+    """None if the GeoJSON ``body`` holds at most ``limit`` positions; else an upper bound of them (> ``limit``).
+
+    Decided on the bytes, before parsing (which costs about 17 times the
+    body's size in Python objects; this about 3 times: two rewritten copies
+    of the bytes and index arrays of its brackets). A position
+    (as :func:`count_positions` counts them) is a non-empty array, outside
+    strings, whose first element is not an array, inside the value of a
+    ``coordinates`` member: the count is all of those. It is
+    :func:`count_positions` of the parsed body for GeoJSON, and more only
+    when ``coordinates`` members also appear where the parsed count does
+    not look (in properties, in a Feature) or a position holds arrays.
+
+    Steps, each skipping the rest when it settles the question: a body
+    shorter than ``limit + 1`` of the shortest positions (``[0],``); the
+    non-empty innermost arrays of the whole body (positions, bboxes, arrays
+    in properties); those inside ``coordinates`` values, whose ends are
+    found by bracket depth. The arrays are indices of brackets only.
+    """
+    if len(body) < 4 * limit + 3:
+        return None
+    text = np.frombuffer(_STRING.sub(_STRING_MARK, body).translate(None, _JSON_BLANKS), dtype=np.uint8)
+    opens = np.flatnonzero(text == ord("["))
+    first = text[np.minimum(opens + 1, text.size - 1)]
+    inner = opens[(first != ord("[")) & (first != ord("]"))]  # non-empty, first element not an array
+    del first
+    if inner.size <= limit:
+        return None
+    starts = _key_openings(text)
+    if starts.size == 0:
+        return None
+    closes = np.flatnonzero(text == ord("]"))
+    # depth after each "]"; a value opened at depth d ends at the first "]" after it that is back at d
+    close_depth = np.searchsorted(opens, closes, "right") - np.arange(1, closes.size + 1)
+    level = np.searchsorted(opens, starts) - np.searchsorted(closes, starts)
+    span = np.int64(text.size + 1)
+    at_levels = np.isin(close_depth, np.unique(level))
+    keys = np.sort(close_depth[at_levels] * span + closes[at_levels])
+    del close_depth, at_levels
+    found = np.append(keys, -1)[np.searchsorted(keys, level * span + starts)]
+    ends = np.where(found // span == level, found % span, text.size)  # never closed: to the end
+    outer = ends > np.maximum.accumulate(np.concatenate([[-1], ends[:-1]]))  # drop values inside another
+    n = int((np.searchsorted(inner, ends[outer], "right") - np.searchsorted(inner, starts[outer], "left")).sum())
+    return n if n > limit else None
 
 
 def check_geojson_object(obj: Any) -> dict[str, Any]:

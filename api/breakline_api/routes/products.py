@@ -56,7 +56,8 @@ def _bytes_builder(store: SurfaceStore, surface_id: str, make: Callable[..., byt
 # ---------------------------------------------------------------- contours
 
 
-def _contours(surface: Surface, kwargs: dict[str, Any]) -> bytes:
+def _contours(surface: Surface, kwargs: dict[str, Any], max_bytes: int) -> bytes:
+    operations.check_contour_answer(surface, kwargs, max_bytes, "BREAKLINE_MAX_RESPONSE_BYTES", "query.interval")
     try:
         fc = surface.contours(**kwargs)
     except ImportError as exc:
@@ -74,7 +75,8 @@ def _contours(surface: Surface, kwargs: dict[str, Any]) -> bytes:
     description=(
         "Contour lines every `interval` z units from `base`, as a GeoJSON FeatureCollection of "
         "LineStrings with properties `elevation`, `index`, `closed`; coordinates in `crs` "
-        "(default the surface's CRS)." + CACHED
+        "(default the surface's CRS). An answer estimated over `BREAKLINE_MAX_RESPONSE_BYTES` is refused "
+        "(413) before tracing: ask for it as a job (`POST /v1/jobs`, type `contours`)." + CACHED
     ),
     responses={
         200: {
@@ -94,13 +96,14 @@ def _contours(surface: Surface, kwargs: dict[str, Any]) -> bytes:
             }
         },
         **CACHE_RESPONSES,
-        **problems(401, 404, 422, 501),
+        **problems(401, 404, 413, 422, 501),
     },
     response_class=Response,
 )
 async def contours(
     request: Request,
     surface_id: str,
+    settings: SettingsDep,
     store: StoreDep,
     products: ProductsDep,
     interval: Annotated[float, Query(gt=0, allow_inf_nan=False, description="spacing of the levels (z units)")],
@@ -125,7 +128,8 @@ async def contours(
     if filled:
         kwargs["filled"] = True
     spec = ProductSpec(rec, "contours", {**kwargs, "filled": filled}, "geojson", "application/geo+json")
-    return await products.respond(request, spec, _bytes_builder(store, surface_id, _contours, kwargs))
+    build = _bytes_builder(store, surface_id, _contours, kwargs, settings.max_response_bytes)
+    return await products.respond(request, spec, build)
 
 
 # ---------------------------------------------------------------- DEM
@@ -253,7 +257,7 @@ def _preview(surface: Surface, size: tuple[int, int]) -> bytes:
     summary="A PNG picture of the surface",
     description=(
         "Shaded relief with contours, breaklines and lakes, `width` x `height` pixels "
-        f"({MIN_PREVIEW}..{MAX_PREVIEW} each)." + CACHED
+        f"({MIN_PREVIEW}..{MAX_PREVIEW} each, at most `BREAKLINE_MAX_PREVIEW_PIXELS` in all)." + CACHED
     ),
     responses={200: {"content": {"image/png": {}}}, **CACHE_RESPONSES, **problems(401, 404, 422)},
     response_class=Response,
@@ -261,11 +265,13 @@ def _preview(surface: Surface, size: tuple[int, int]) -> bytes:
 async def preview(
     request: Request,
     surface_id: str,
+    settings: SettingsDep,
     store: StoreDep,
     products: ProductsDep,
     width: Annotated[int, Query(ge=MIN_PREVIEW, le=MAX_PREVIEW, description="pixels")] = 1200,
     height: Annotated[int, Query(ge=MIN_PREVIEW, le=MAX_PREVIEW, description="pixels")] = 900,
 ) -> Response:
+    operations.check_preview_pixels(width, height, settings.max_preview_pixels, "query.width, query.height")
     rec = await run_in_threadpool(operations.stored_record, store, surface_id)
     spec = ProductSpec(rec, "preview", {"width": width, "height": height}, "png", "image/png")
     return await products.respond(request, spec, _bytes_builder(store, surface_id, _preview, (width, height)))
