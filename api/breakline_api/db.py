@@ -21,7 +21,11 @@ from contextlib import closing, contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 
-__all__ = ["DB_NAME", "JOBS", "METRICS", "SURFACES", "Database", "rfc3339", "rfc3339_now"]
+__all__ = ["DB_NAME", "JOBS", "MAX_INTEGER", "METRICS", "SURFACES", "Database", "rfc3339", "rfc3339_now"]
+
+#: the largest INTEGER SQLite binds (a signed 64-bit integer): the bound of
+#: every number a request passes to a query (``offset``)
+MAX_INTEGER = 2**63 - 1
 
 #: the database's file name in the data dir
 DB_NAME = "breakline.sqlite3"

@@ -21,6 +21,7 @@ __all__ = [
     "COG",
     "JSON_TYPES",
     "MULTIPART",
+    "body_schema",
     "check_json_media",
     "check_json_type",
     "media_type",
@@ -41,6 +42,32 @@ M = TypeVar("M", bound=BaseModel)
 def problems(*codes: int) -> dict[int | str, dict[str, Any]]:
     """The OpenAPI ``responses`` entries of the problem+json errors ``codes``."""
     return {c: {"model": ProblemDetails, "content": {PROBLEM_JSON: {}}} for c in codes}
+
+
+def body_schema(model: type[BaseModel]) -> dict[str, Any]:
+    """``model``'s JSON schema with every ``$defs`` member written in place, for an ``openapi_extra`` body.
+
+    pydantic refers to nested models as ``#/$defs/Name``, a pointer into the
+    model's own schema; placed inside the OpenAPI document it points at
+    nothing (the document has no ``$defs`` at its root). The body models
+    nest without cycles, so writing the definitions in place terminates.
+    """
+    schema = model.model_json_schema()
+    defs = schema.pop("$defs", {})
+
+    def inline(node: Any) -> Any:
+        if isinstance(node, dict):
+            ref = node.get("$ref")
+            if isinstance(ref, str) and ref.startswith("#/$defs/"):
+                rest = {k: v for k, v in node.items() if k != "$ref"}
+                return {**inline(defs[ref.removeprefix("#/$defs/")]), **inline(rest)}
+            return {k: inline(v) for k, v in node.items()}
+        if isinstance(node, list):
+            return [inline(v) for v in node]
+        return node
+
+    result: dict[str, Any] = inline(schema)
+    return result
 
 
 def media_type(ctype: str | None) -> str:
@@ -94,7 +121,7 @@ def parse_json(body: bytes, what: str = "request body") -> Any:
     except orjson.JSONDecodeError:
         pass
     try:
-        return json.loads(body)
+        obj = json.loads(body)
     except UnicodeDecodeError as exc:
         raise Problem(400, "invalid-json", f"{what} is not UTF-8: {exc}", title="Invalid JSON") from None
     except json.JSONDecodeError as exc:
@@ -106,3 +133,20 @@ def parse_json(body: bytes, what: str = "request body") -> Any:
         ) from None
     except RecursionError:
         raise Problem(400, "invalid-json", f"{what} is nested too deeply", title="Invalid JSON") from None
+    except ValueError as exc:  # an integer literal over Python's int-from-string limit (4,300 digits)
+        raise Problem(400, "invalid-json", f"{what}: {exc}", title="Invalid JSON") from None
+    _check_encodable(obj, what)
+    return obj
+
+
+def _check_encodable(obj: Any, what: str) -> None:
+    """400 if the document holds a string with a lone surrogate (``"\\ud800"``).
+
+    The stdlib parser accepts one, but such a string has no UTF-8 form: it
+    could be neither stored nor sent back. orjson, which refuses it, is the
+    test (on this fallback path only, taken for NaN/Infinity tokens).
+    """
+    try:
+        orjson.dumps(obj)
+    except orjson.JSONEncodeError as exc:
+        raise Problem(400, "invalid-json", f"{what}: {exc}", title="Invalid JSON") from None

@@ -31,18 +31,21 @@ def _header(scope: Scope, name: bytes) -> str | None:
 class ApiKeyMiddleware:
     """401 problem unless the request carries one of ``keys``.
 
-    The key goes in ``X-API-Key: <key>`` or ``Authorization: Bearer <key>``.
+    The key goes in ``X-API-Key: <key>`` or ``Authorization: Bearer <key>``,
+    as its UTF-8 bytes (a header is bytes; a non-ASCII key is sent in UTF-8).
     No keys configured: every request passes.
     """
 
     def __init__(self, app: ASGIApp, keys: Sequence[str]) -> None:
         self.app = app
-        self.keys = [k.encode() for k in keys]
+        self.keys = [k.encode("utf-8") for k in keys]
 
     def _ok(self, given: str | None) -> bool:
         if not given:
             return False
-        g = given.encode("utf-8", "surrogateescape")
+        # the header's own bytes (it was decoded as latin-1, which maps each byte to one character):
+        # the keys are compared as their UTF-8 bytes, so a non-ASCII key sent as UTF-8 matches
+        g = given.encode("latin-1")
         ok = False
         for k in self.keys:  # compare with every key: time does not depend on which matched
             ok |= hmac.compare_digest(g, k)

@@ -18,6 +18,7 @@ import time
 from typing import TYPE_CHECKING, Any
 
 from breakline import Surface
+from breakline.errors import InputError
 
 from . import builder
 from .db import rfc3339_now
@@ -93,9 +94,16 @@ def check_surface_points(obj: Any, limit: int, where: str) -> int:
     return n
 
 
-def contour_level_count(z_range: list[float], interval: float, base: float) -> int:
-    """Levels ``base + k * interval`` (k integer) with ``z_range[0] <= level <= z_range[1]``."""
-    return math.floor((z_range[1] - base) / interval) - math.ceil((z_range[0] - base) / interval) + 1
+def contour_level_count(z_range: list[float], interval: float, base: float) -> float:
+    """Levels ``base + k * interval`` (k integer) with ``z_range[0] <= level <= z_range[1]``.
+
+    Infinite when they cannot be counted: an interval so small (5e-324),
+    or a base so far, that the quotients overflow.
+    """
+    hi, lo = (z_range[1] - base) / interval, (z_range[0] - base) / interval
+    if not (math.isfinite(hi) and math.isfinite(lo)):
+        return math.inf
+    return math.floor(hi) - math.ceil(lo) + 1
 
 
 def check_contour_levels(z_range: list[float] | None, interval: float, base: float, where: str) -> None:
@@ -124,16 +132,14 @@ def raster_grid(surface: Surface, resolution: float | None, crs: str | None, max
         from breakline import rasters
     except ImportError as exc:
         raise Problem(501, "not-available", f"DEM export needs {exc.name}, not installed on this server") from exc
-    spec = rasters.grid_spec(rasters.surface_bounds(surface, crs), resolution, None, snap=resolution is not None)
-    h, w = spec.shape
-    if h * w > max_cells:
-        raise Problem(
-            422,
-            "too-many-pixels",
-            f"{where}: {resolution} gives a {h} x {w} grid ({h * w} pixels), more than the limit "
-            f"of {max_cells} (BREAKLINE_MAX_RASTER_CELLS)",
-            title="Raster too large",
-        )
+    try:
+        spec = rasters.grid_spec(rasters.surface_bounds(surface, crs), resolution, None, snap=resolution is not None)
+    except InputError as exc:  # the grid cannot be made (a resolution far too fine): named by its parameter
+        raise Problem(422, "invalid-input", f"{where}: {exc}", title="Invalid input") from None
+    try:
+        rasters.check_pixels(spec, max_cells, "BREAKLINE_MAX_RASTER_CELLS")
+    except InputError as exc:
+        raise Problem(422, "too-many-pixels", f"{where}: {resolution} gives {exc}", title="Raster too large") from None
     return spec
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StrictFloat
 
 from breakline.options import CrossingZ, DuplicateZ, ElevationMethod, Engine
 
@@ -118,7 +118,8 @@ class ElevationsRequest(BaseModel):
         json_schema_extra={"examples": [*ELEVATIONS_EXAMPLES]},
     )
 
-    points: list[tuple[float, float]] = Field(description="[x, y] pairs (finite numbers)")
+    # strict: "5" and true are not numbers (lax pydantic took them as 5.0 and 1.0)
+    points: list[tuple[StrictFloat, StrictFloat]] = Field(description="[x, y] pairs (finite numbers)")
     crs: str | None = Field(default=None, description="CRS of the points; default the surface's CRS")
     method: str = Field(default="linear", description='"linear" (in the containing triangle)')
 
@@ -129,7 +130,7 @@ class LineString(BaseModel):
     model_config = ConfigDict(extra="allow", allow_inf_nan=False)
 
     type: Literal["LineString"]
-    coordinates: list[list[float]] = Field(min_length=2, description="[x, y] (or [x, y, z]) positions")
+    coordinates: list[list[StrictFloat]] = Field(min_length=2, description="[x, y] (or [x, y, z]) positions")
 
 
 class ProfileRequest(BaseModel):

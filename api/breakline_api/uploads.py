@@ -31,6 +31,30 @@ def _form_problem(detail: str) -> Problem:
     return Problem(422, "invalid-input", detail, title="Invalid input")
 
 
+#: the longest file name (in UTF-8 bytes) most file systems store
+_MAX_NAME_BYTES = 255
+
+
+def _file_name(given: str) -> str:
+    """The points file's name, its last path component; 422 if it cannot name a file.
+
+    The name labels the surface and its error messages, and the upload is
+    written under it to be read: ``..``, NUL and other control characters,
+    and names over 255 bytes are refused here, not by the file system.
+    """
+    name = Path(given).name if given else "points.csv"
+    if (
+        name in ("", ".", "..")
+        or any(ord(c) < 32 or ord(c) == 127 for c in name)
+        or len(name.encode("utf-8", "surrogatepass")) > _MAX_NAME_BYTES
+    ):
+        raise _form_problem(
+            f"form.points: the file name {name[:60]!r} cannot name a file (empty, '.', '..', a control "
+            f"character, or over {_MAX_NAME_BYTES} bytes)"
+        )
+    return name
+
+
 def _feature_collection(
     points: bytes, points_name: str, geojson: bytes | None, columns: str | None, delimiter: str | None, tmp_dir: Path
 ) -> bytes:
@@ -51,7 +75,7 @@ def _feature_collection(
         ):
             raise _form_problem("form.geojson: expected a GeoJSON FeatureCollection with a features array")
         fc = {**obj, "features": list(obj["features"])}
-    name = Path(points_name or "points.csv").name or "points.csv"
+    name = _file_name(points_name)
     fc.setdefault("name", Path(name).stem)
     Path(tmp_dir).mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=tmp_dir, prefix="upload-") as tmp:

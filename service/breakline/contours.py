@@ -101,8 +101,13 @@ def contour_levels(zmin: float, zmax: float, interval: float, base: float = 0.0)
     step = _positive(interval, "interval")
     if not (math.isfinite(base) and math.isfinite(zmin) and math.isfinite(zmax)):
         raise InputError(f"base and the z range must be finite, got {base!r}, {zmin!r}..{zmax!r}")
-    k0 = math.floor((zmin - base) / step)
-    k1 = math.floor((zmax - base) / step)
+    q0, q1 = (zmin - base) / step, (zmax - base) / step
+    if not (math.isfinite(q0) and math.isfinite(q1)):  # 5e-324, or a base far away: uncountably many
+        raise InputError(
+            f"interval {interval!r} from base {base!r} gives more levels over z {zmin:g}..{zmax:g} than can be "
+            f"counted; at most {MAX_LEVELS}"
+        )
+    k0, k1 = math.floor(q0), math.floor(q1)
     if k1 - k0 > MAX_LEVELS:
         raise InputError(
             f"interval {interval!r} gives {k1 - k0} levels over z {zmin:g}..{zmax:g}; at most {MAX_LEVELS}"

@@ -30,6 +30,7 @@ if TYPE_CHECKING:
 __all__ = [
     "CrsLike",
     "as_crs",
+    "check_surface_crs",
     "geodesic_area",
     "geodesic_length",
     "is_geographic",
@@ -62,6 +63,25 @@ def as_crs(crs: CrsLike) -> pyproj.CRS:
         return pyproj.CRS.from_user_input(crs)
     except pyproj.exceptions.CRSError as exc:
         raise InputError(f"unknown CRS {crs!r}: {exc}") from None
+
+
+def check_surface_crs(crs: pyproj.CRS) -> pyproj.CRS:
+    """``crs`` if surface coordinates can be in it: projected, or geographic (then projected to UTM).
+
+    A geocentric CRS has x, y, z in the Earth's centre's frame, not x, y on
+    the ground and a height; an engineering (local) CRS transforms to no
+    other CRS, so no product could be asked in another one, nor its lon/lat
+    given. Planar coordinates of a local grid are input without a CRS.
+
+    Raises:
+        InputError: any other kind of CRS (names it and its kind).
+    """
+    if crs.is_projected or crs.is_geographic:
+        return crs
+    raise InputError(
+        f"crs {crs.name!r}: a surface cannot be built in a {crs.type_name.lower()}; give a projected CRS or a "
+        "geographic (lon/lat) one, or no crs for planar coordinates of a local grid"
+    )
 
 
 def is_geographic(crs: pyproj.CRS) -> bool:

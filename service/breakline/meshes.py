@@ -104,7 +104,8 @@ def _offset(vertices: npt.NDArray[np.float64], offset: Offset) -> npt.NDArray[np
             return np.zeros(3)
         # the lower-left corner of the bounding box, rounded down to 1000 units
         lo = vertices[:, :2].min(axis=0)
-        return np.array([math.floor(lo[0] / 1000) * 1000, math.floor(lo[1] / 1000) * 1000, 0.0])
+        # in floats: at 1e308 the floor is an integer beyond float64, and an array of it an object array
+        return np.array([math.floor(lo[0] / 1000) * 1000.0, math.floor(lo[1] / 1000) * 1000.0, 0.0])
     o = np.asarray(offset, dtype=np.float64).ravel()
     if o.shape != (3,) or not np.isfinite(o).all():
         raise InputError(f"offset must be a finite (x, y, z) triple, got {offset!r}")
@@ -187,8 +188,15 @@ def _polydata(surface: SurfaceData, offset: Offset) -> tuple[pv.PolyData, npt.ND
 
 def _write_pyvista(surface: SurfaceData, fmt: str, path: Path | None, offset: Offset) -> bytes | None:
     mesh, local = _polydata(surface, offset)
+    if not np.isfinite(local).all():  # coordinates near +-1.8e308 on both sides of the offset
+        raise InputError(f"offset: the coordinates relative to the offset overflow ({fmt}); write them without one")
     if fmt in _FLOAT32 and local.size:
         big = float(np.abs(local).max())
+        if big > float(np.finfo(np.float32).max):
+            raise InputError(
+                f"{fmt.upper()} stores float32 coordinates: |coordinate| up to {big:.6g} (after any offset) is "
+                "beyond the float32 range; write vtp or obj"
+            )
         lost = float(np.spacing(np.float32(big))) / 2
         if lost > 1e-3:
             warnings.warn(

@@ -63,7 +63,17 @@ if TYPE_CHECKING:
     from .surface_data import SurfaceData
     from .tin import Tin
 
-__all__ = ["DEFAULT_SIZE", "Bounds", "GridSpec", "grid", "grid_spec", "surface_bounds", "write_geotiff"]
+__all__ = [
+    "DEFAULT_SIZE",
+    "MAX_PIXELS",
+    "Bounds",
+    "GridSpec",
+    "check_pixels",
+    "grid",
+    "grid_spec",
+    "surface_bounds",
+    "write_geotiff",
+]
 
 #: (xmin, ymin, xmax, ymax)
 Bounds = tuple[float, float, float, float]
@@ -115,6 +125,21 @@ def _finite_bounds(bounds: Sequence[float]) -> Bounds:
     return (b[0], b[1], b[2], b[3])
 
 
+#: the most pixels :func:`write_geotiff` writes unless told otherwise: 400 M
+#: float32 pixels are 1.6 GB uncompressed, minutes of sampling
+MAX_PIXELS = 400_000_000
+
+#: the most pixels a grid may have on a side (GDAL's int sizes)
+_MAX_SIDE = 2**31 - 1
+
+
+def check_pixels(spec: GridSpec, limit: int, name: str = "max_pixels") -> None:
+    """Refuse a grid of more than ``limit`` pixels (``name`` is the setting that sets it)."""
+    h, w = spec.shape
+    if h * w > limit:
+        raise InputError(f"a {h} x {w} grid is {h * w} pixels, more than the limit of {limit} ({name})")
+
+
 def _pixels(extent: float, res: float) -> int:
     # A relative slack so an extent that is a multiple of res (up to
     # rounding) does not get an extra column.
@@ -159,12 +184,20 @@ def grid_spec(
             res = float(resolution)
             if not (math.isfinite(res) and res > 0):
                 raise InputError(f"resolution must be a finite number > 0, got {resolution!r}")
+        # checked before any quotient is made an integer: a tiny resolution
+        # (5e-324) over a real extent is an infinite pixel count, and
+        # snapping divides the corners themselves by it
+        cols, rows, corner = dx / res, dy / res, max(abs(xmin), abs(ymax), abs(xmax), abs(ymin)) / res
+        if not (cols <= _MAX_SIDE and rows <= _MAX_SIDE and (math.isfinite(corner) or not snap)):
+            raise InputError(
+                f"resolution {res!r} gives a grid of {rows:.3g} x {cols:.3g} pixels, more than {_MAX_SIDE} on a side"
+            )
         if snap:
             xmin, ymax = math.floor(xmin / res) * res, math.ceil(ymax / res) * res
             xmax, ymin = math.ceil(xmax / res) * res, math.floor(ymin / res) * res
         w, h = _pixels(xmax - xmin, res), _pixels(ymax - ymin, res)
         spec = GridSpec(Affine(res, 0.0, xmin, 0.0, -res, ymax), (h, w))
-    if max(spec.shape) > 2**31 - 1:
+    if max(spec.shape) > _MAX_SIDE:
         raise InputError(f"a grid of {spec.shape[0]} x {spec.shape[1]} pixels is too large")
     return spec
 
@@ -305,6 +338,7 @@ def write_geotiff(
     *,
     cog: bool = True,
     progress: ProgressHook | None = None,
+    max_pixels: int = MAX_PIXELS,
 ) -> GridSpec:
     """Write the surface as a float32 GeoTIFF, window by window.
 
@@ -322,6 +356,8 @@ def write_geotiff(
             down to one tile). False: a plain tiled GeoTIFF, no overviews.
         progress: called ``("dem", windows done, windows)``, then
             ``("cog", 0|1, 1)`` around the COG copy.
+        max_pixels: a larger grid is refused before any work
+            (:func:`check_pixels`).
 
     Returns:
         the grid written.
@@ -337,6 +373,7 @@ def write_geotiff(
     from rasterio.windows import Window
 
     spec = _resolve(surface, resolution, shape, bounds, crs)
+    check_pixels(spec, max_pixels)
     sample = _sampler(surface, spec, crs)
     h, w = spec.shape
     step = _TILE * max(1, _WINDOW_BYTES // (_TILE * w * 4))

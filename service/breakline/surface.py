@@ -318,13 +318,16 @@ class Surface:
         *,
         cog: bool = True,
         progress: ProgressHook | None = None,
+        max_pixels: int = _rasters.MAX_PIXELS,
     ) -> _rasters.GridSpec:
         """Write a float32 Cloud-Optimized GeoTIFF (nodata NaN), window by window.
 
-        See :func:`breakline.rasters.write_geotiff` (``cog``, ``progress``);
-        returns the :class:`~breakline.rasters.GridSpec` written.
+        See :func:`breakline.rasters.write_geotiff` (``cog``, ``progress``,
+        ``max_pixels``); returns the :class:`~breakline.rasters.GridSpec` written.
         """
-        return _rasters.write_geotiff(self, path, resolution, shape, bounds, crs, cog=cog, progress=progress)
+        return _rasters.write_geotiff(
+            self, path, resolution, shape, bounds, crs, cog=cog, progress=progress, max_pixels=max_pixels
+        )
 
     def contours(
         self,

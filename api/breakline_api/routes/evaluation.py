@@ -15,7 +15,7 @@ import orjson
 from fastapi import APIRouter, Request, Response
 
 from .. import operations
-from ..http import check_json_media, parse_model, problems
+from ..http import body_schema, check_json_media, parse_model, problems
 from ..presenters import SURFACES_PATH
 from ..schemas import (
     ELEVATIONS_EXAMPLES,
@@ -48,6 +48,8 @@ def _fast_elevations_body(body: bytes) -> tuple[FloatArray, str | None, str] | N
     pairs, no extra members); anything else, and every error, goes to the
     pydantic model, whose messages name the failing location.
     """
+    if b"true" in body or b"false" in body:  # numpy takes booleans among numbers as 1.0 / 0.0
+        return None
     try:
         obj = orjson.loads(body)
     except orjson.JSONDecodeError:  # also NaN / Infinity tokens: the model reports them
@@ -110,7 +112,7 @@ def _elevations(
             "required": True,
             "content": {
                 "application/json": {
-                    "schema": ElevationsRequest.model_json_schema(),
+                    "schema": body_schema(ElevationsRequest),
                     "examples": {
                         "surface CRS": {"value": ELEVATIONS_EXAMPLES[0]},
                         "lon/lat": {"value": ELEVATIONS_EXAMPLES[1]},
@@ -160,7 +162,7 @@ def _profile(store: SurfaceStore, settings: Settings, surface_id: str, content_t
             "required": True,
             "content": {
                 "application/json": {
-                    "schema": ProfileRequest.model_json_schema(),
+                    "schema": body_schema(ProfileRequest),
                     "example": PROFILE_EXAMPLE,
                 }
             },

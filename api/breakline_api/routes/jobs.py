@@ -13,9 +13,10 @@ from pydantic import BaseModel, ValidationError
 from starlette.responses import FileResponse
 
 from .. import operations
+from ..db import MAX_INTEGER
 from ..deps import JobsDep, StoreDep
 from ..errors import Problem
-from ..http import COG, check_json_type, parse_model, problems
+from ..http import COG, body_schema, check_json_type, parse_model, problems
 from ..jobs.queue import FINISHED, JobQueue, JobRecord
 from ..presenters import JOBS_PATH, job_accepted, job_public, job_url, surface_public, surface_url
 from ..schemas import BuildParams, ContoursParams, DemParams, JobPublic, JobRequest, JobsPublic
@@ -73,7 +74,7 @@ def _prepare(req: JobRequest, store: SurfaceStore) -> tuple[dict[str, Any], byte
         **problems(400, 401, 404, 413, 415, 422, 429),
     },
     openapi_extra={
-        "requestBody": {"required": True, "content": {"application/json": {"schema": JobRequest.model_json_schema()}}}
+        "requestBody": {"required": True, "content": {"application/json": {"schema": body_schema(JobRequest)}}}
     },
 )
 async def create_job(request: Request, store: StoreDep, jobs: JobsDep) -> Response:
@@ -95,7 +96,7 @@ async def create_job(request: Request, store: StoreDep, jobs: JobsDep) -> Respon
 async def list_jobs(
     jobs: JobsDep,
     limit: Annotated[int, Query(ge=1, le=1000, description="at most this many")] = 100,
-    offset: Annotated[int, Query(ge=0, description="skip this many (newest first)")] = 0,
+    offset: Annotated[int, Query(ge=0, le=MAX_INTEGER, description="skip this many (newest first)")] = 0,
     status: Annotated[
         Literal["queued", "running", "succeeded", "failed", "cancelled"] | None,
         Query(description="only jobs with this status"),

@@ -10,6 +10,7 @@ from fastapi.concurrency import run_in_threadpool
 from breakline.options import CrossingZ, DuplicateZ, Engine
 
 from .. import builder, operations, uploads
+from ..db import MAX_INTEGER
 from ..deps import JobsDep, MetricsDep, SettingsDep, StoreDep
 from ..http import MULTIPART, check_json_type, media_type, parse_json, problems
 from ..jobs.queue import JobQueue, JobRecord
@@ -163,7 +164,7 @@ async def create_surface(
 async def list_surfaces(
     store: StoreDep,
     limit: Annotated[int, Query(ge=1, le=1000, description="at most this many")] = 100,
-    offset: Annotated[int, Query(ge=0, description="skip this many (oldest first)")] = 0,
+    offset: Annotated[int, Query(ge=0, le=MAX_INTEGER, description="skip this many (oldest first)")] = 0,
 ) -> SurfacesPublic:
     recs, total = await run_in_threadpool(store.list, limit, offset)
     return SurfacesPublic(data=[surface_public(r) for r in recs], count=total)

@@ -20,7 +20,7 @@ def working_crs(inputs: Sequence[SurfaceInput]) -> pyproj.CRS | None:
     """The CRS a surface is built in: the first projected CRS of the inputs,
     else (all lon/lat) the UTM zone of their centroid; None without any CRS.
     Never degrees: the core's geometry is planar."""
-    crss = [i.crs for i in inputs if i.crs is not None]
+    crss = [_crs.check_surface_crs(i.crs) for i in inputs if i.crs is not None]
     projected = [c for c in crss if not _crs.is_geographic(c)]
     if projected:
         return projected[0]

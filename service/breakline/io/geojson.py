@@ -13,7 +13,7 @@ import numpy as np
 from .. import crs as _crs
 from ..errors import InputError
 from ..options import Role, values
-from .model import FloatArray, Line, PointSet, Polygon, SurfaceInput, Where
+from .model import FloatArray, Line, PointSet, Polygon, SurfaceInput, Where, shown
 from .shapes import make_line, make_polygon, positions
 
 if TYPE_CHECKING:
@@ -100,7 +100,7 @@ def _features(obj: object, top: str) -> tuple[JsonObject, list[object]]:
         return obj, feats
     if obj["type"] == "Feature":
         return obj, [obj]
-    raise InputError(f"{top}: expected a FeatureCollection or Feature, got type {obj['type']!r}")
+    raise InputError(f"{top}: expected a FeatureCollection or Feature, got type {shown(obj['type'])}")
 
 
 def _geojson_crs(obj: JsonObject, name: str | None) -> pyproj.CRS | None:
@@ -110,7 +110,7 @@ def _geojson_crs(obj: JsonObject, name: str | None) -> pyproj.CRS | None:
         return None
     props = member.get("properties") if isinstance(member, Mapping) else None
     if not isinstance(props, Mapping) or "name" not in props:
-        raise InputError(f"{name or 'GeoJSON'}: unsupported 'crs' member {member!r} (expected a named CRS)")
+        raise InputError(f"{name or 'GeoJSON'}: unsupported 'crs' member {shown(member)} (expected a named CRS)")
     return _crs.as_crs(props["name"])
 
 
@@ -142,7 +142,7 @@ def _feature_members(feat: object, i: int, name: str | None) -> tuple[JsonObject
     top = name or "GeoJSON"
     if not isinstance(feat, Mapping) or feat.get("type") != "Feature":
         got = feat.get("type") if isinstance(feat, Mapping) else type(feat).__name__
-        raise InputError(f"{top}: feature {i}: expected a Feature, got {got!r}")
+        raise InputError(f"{top}: feature {i}: expected a Feature, got {shown(got)}")
     props = feat.get("properties") or {}
     if not isinstance(props, Mapping):
         raise InputError(f"{Where('feature', name, i).label()}: 'properties' must be an object or null")
@@ -159,7 +159,7 @@ def _geometry_type(geom: JsonObject, i: int, top: str) -> str:
     gtype = geom["type"]
     if not isinstance(gtype, str) or gtype not in _GEOMETRY_ROLES:  # a list or object is unhashable
         raise InputError(
-            f"{top}: feature {i}: unsupported geometry type {gtype!r} "
+            f"{top}: feature {i}: unsupported geometry type {shown(gtype)} "
             "(expected Point, MultiPoint, LineString, MultiLineString, Polygon or MultiPolygon)"
         )
     return gtype
@@ -173,7 +173,7 @@ def _role(props: JsonObject, gtype: str, i: int, top: str) -> str:
             raise InputError(f"{top}: feature {i}: a {gtype} needs properties.role 'lake' or 'boundary'")
         role = _GEOMETRY_ROLES[gtype][0]
     if role not in values(Role):
-        raise InputError(f"{top}: feature {i}: unknown role {role!r} (expected one of {', '.join(values(Role))})")
+        raise InputError(f"{top}: feature {i}: unknown role {shown(role)} (expected one of {', '.join(values(Role))})")
     if role not in _GEOMETRY_ROLES[gtype]:
         raise InputError(f"{top}: feature {i}: role {role!r} cannot be a {gtype}")
     return role

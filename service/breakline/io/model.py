@@ -7,6 +7,7 @@ source, feature, part, ring and coordinate it came from.
 
 from __future__ import annotations
 
+import reprlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
@@ -19,10 +20,22 @@ from ..options import Role
 if TYPE_CHECKING:
     import pyproj
 
-__all__ = ["FloatArray", "IndexArray", "Line", "PointSet", "Polygon", "SurfaceInput", "Where"]
+__all__ = ["FloatArray", "IndexArray", "Line", "PointSet", "Polygon", "SurfaceInput", "Where", "shown"]
 
 FloatArray = npt.NDArray[np.float64]
 IndexArray = npt.NDArray[np.int64]
+
+# A value quoted in a message is the input's own: bounded in depth and
+# length, so that a value nested 1,000 deep or a 128 KiB field makes a
+# one-line message (the full repr recursed past Python's limit, or ran to
+# the size of the input).
+_SHOWN = reprlib.Repr()
+_SHOWN.maxlevel, _SHOWN.maxlist, _SHOWN.maxdict, _SHOWN.maxstring, _SHOWN.maxother = 3, 6, 4, 60, 60
+
+
+def shown(value: object) -> str:
+    """``repr(value)`` for an error message, cut to a few levels and characters."""
+    return _SHOWN.repr(value)
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ naming the offending :class:`~breakline.io.model.Where` and coordinate.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import replace
@@ -15,7 +16,7 @@ import numpy.typing as npt
 
 from ..errors import InputError
 from ..options import Role
-from .model import FloatArray, IndexArray, Line, Polygon, Where
+from .model import FloatArray, IndexArray, Line, Polygon, Where, shown
 
 __all__ = ["drop_repeats", "lake_level", "make_line", "make_polygon", "make_ring", "positions"]
 
@@ -41,7 +42,12 @@ def _numeric_table(coords: Sequence[object] | npt.NDArray[np.generic]) -> npt.ND
         arr = np.asarray(coords)
     except (ValueError, TypeError):
         return None
-    return arr if arr.ndim == 2 and arr.dtype.kind in "fiu" and arr.shape[1] >= 2 else None
+    if not (arr.ndim == 2 and arr.dtype.kind in "fiu" and arr.shape[1] >= 2):
+        return None
+    # numpy makes true/false among numbers 1.0/0.0: a position of parsed JSON must hold numbers only
+    if isinstance(coords, list) and bool in set(map(type, itertools.chain.from_iterable(coords))):
+        return None
+    return arr
 
 
 def _check_each_position(coords: Sequence[object] | npt.NDArray[np.generic], where: Where) -> None:
@@ -53,7 +59,7 @@ def _check_each_position(coords: Sequence[object] | npt.NDArray[np.generic], whe
             or len(pos) < 2
             or not all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool) for v in pos)
         ):
-            raise InputError(f"{where.label(j)}: a position must be 2 or 3 numbers, got {pos!r}")
+            raise InputError(f"{where.label(j)}: a position must be 2 or 3 numbers, got {shown(pos)}")
         d = min(len(pos), 3)
         if dims is None:
             dims = d
@@ -121,7 +127,7 @@ def lake_level(value: object, rings: Sequence[FloatArray], where: Where) -> floa
     """A lake's water level: ``value`` if given, else the (constant) z of its outer ring."""
     if value is not None:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise InputError(f"{where.label()}: lake elevation must be a finite number, got {value!r}")
+            raise InputError(f"{where.label()}: lake elevation must be a finite number, got {shown(value)}")
         return float(value)
     outer = rings[0]
     if outer.shape[1] < 3:

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import crs as _crs
 from ..errors import InputError
-from .model import FloatArray, IndexArray, PointSet, SurfaceInput
+from .model import FloatArray, IndexArray, PointSet, SurfaceInput, shown
 
 __all__ = ["read_points_text"]
 
@@ -132,7 +132,7 @@ def _header_columns(head: list[str], name: str, first_no: int) -> list[int]:
     for axis, names in (("x", _NAME_X), ("y", _NAME_Y), ("z", _NAME_Z)):
         hit = next((lower.index(nm) for nm in names if nm in lower), None)
         if hit is None:
-            raise InputError(f"{name} line {first_no}: no {axis} column in header {head} (pass columns=)")
+            raise InputError(f"{name} line {first_no}: no {axis} column in header {shown(head)} (pass columns=)")
         col.append(hit)
     return col
 
@@ -146,7 +146,7 @@ def _named_columns(columns: Sequence[str], head: list[str], name: str, first_no:
     col = []
     for nm in names:
         if nm.lower() not in lower:
-            raise InputError(f"{name} line {first_no}: no column {nm!r} in header {head}")
+            raise InputError(f"{name} line {first_no}: no column {shown(nm)} in header {shown(head)}")
         col.append(lower.index(nm.lower()))
     return col
 
@@ -161,7 +161,7 @@ def _parse_rows(
     for r, (no, ln) in enumerate(body):
         f = _split(ln, delimiter)
         if len(f) < need:
-            raise InputError(f"{name} line {no}: expected at least {need} fields, got {len(f)}: {ln.strip()!r}")
+            raise InputError(f"{name} line {no}: expected at least {need} fields, got {len(f)}: {shown(ln.strip())}")
         for a, c in enumerate(col):
             xyz[r, a] = _number(f[c], "xyz"[a], name, no)
         line_no[r] = no
@@ -173,7 +173,7 @@ def _number(field: str, axis: str, name: str, no: int) -> float:
     try:
         v = float(field)
     except ValueError:
-        raise InputError(f"{name} line {no}: {axis} is not a number: {field!r}") from None
+        raise InputError(f"{name} line {no}: {axis} is not a number: {shown(field)}") from None
     if not math.isfinite(v):
-        raise InputError(f"{name} line {no}: {axis} is NaN or infinite: {field!r}")
+        raise InputError(f"{name} line {no}: {axis} is NaN or infinite: {shown(field)}")
     return v
