@@ -97,7 +97,7 @@ def run_serve(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
     from .main import create_app
-    from .settings import Settings
+    from .settings import Settings, data_dir_problem
 
     try:
         settings = Settings.from_env(data_dir=args.data_dir, max_body_bytes=args.max_body_bytes)
@@ -109,6 +109,10 @@ def run_serve(args: argparse.Namespace) -> int:
         return 2
     if workers < 1:
         print(f"breakline serve: --workers must be at least 1, got {workers}", file=sys.stderr)
+        return 2
+    problem = data_dir_problem(settings.data_dir)
+    if problem is not None:
+        print(f"breakline serve: {problem}", file=sys.stderr)
         return 2
     if getattr(args, "demo", False):
         load_demo(settings)

@@ -7,7 +7,8 @@ errors (FastAPI's and pydantic's) to 422 naming every failing location,
 Starlette/FastAPI HTTP errors to their status; anything else is a bug or a
 server fault, not the client's: a 500 problem that does not leak internals,
 whose ``request_id`` member (and ``X-Request-ID`` header) names the log
-line with the traceback.
+line with the traceback; except a data dir that refuses a write (read-only,
+full): a 503 ``storage-unavailable`` problem, with ``Retry-After``.
 
 Body members: ``type`` (a URN naming the kind of problem), ``title`` (the
 same for every occurrence of that kind), ``status``, ``detail`` (this
@@ -17,8 +18,10 @@ Validation problems add ``errors``: every failing location.
 
 from __future__ import annotations
 
+import errno
 import logging
 import re
+import sqlite3
 import uuid
 from collections.abc import Mapping, Sequence
 from http import HTTPStatus
@@ -165,6 +168,18 @@ def request_id(request: Request) -> str:
     return given if given is not None and _REQUEST_ID.match(given) else uuid.uuid4().hex
 
 
+#: errors of a data dir that cannot be written (read-only, full, permissions)
+_STORAGE_ERRNOS = frozenset({errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOSPC, errno.EDQUOT})
+_STORAGE_SQLITE = ("readonly", "read-only", "disk is full", "disk i/o error")
+
+
+def _storage_unwritable(exc: BaseException) -> bool:
+    """Whether ``exc`` is a write to the data dir that the file system refused."""
+    if isinstance(exc, sqlite3.OperationalError):
+        return any(m in str(exc).lower() for m in _STORAGE_SQLITE)
+    return isinstance(exc, OSError) and exc.errno in _STORAGE_ERRNOS
+
+
 def install(app: FastAPI) -> None:
     """Register the problem+json exception handlers on ``app``."""
 
@@ -201,8 +216,7 @@ def install(app: FastAPI) -> None:
     async def _input(request: Request, exc: BreaklineError) -> JSONResponse:
         return respond(request, input_problem(exc))
 
-    @app.exception_handler(Exception)
-    async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+    def internal_error(request: Request, exc: Exception) -> JSONResponse:
         # a bug or a server fault, never the client's: the trace goes to the log under the id the client gets
         rid = request_id(request)
         log.error("unhandled error on %s %s (request id %s)", request.method, request.url.path, rid, exc_info=exc)
@@ -214,3 +228,27 @@ def install(app: FastAPI) -> None:
             headers={"X-Request-ID": rid},
             extra={"request_id": rid},
         )
+
+    # (its own handler, not the catch-all's: Starlette re-raises what that one handled and drops the connection)
+    @app.exception_handler(OSError)
+    @app.exception_handler(sqlite3.Error)
+    async def _storage(request: Request, exc: Exception) -> JSONResponse:
+        if not _storage_unwritable(exc):
+            return internal_error(request, exc)
+        # the server's fault too, but one the client can wait out: 503, and the reads still work
+        rid = request_id(request)
+        log.error("data dir not writable on %s %s (request id %s): %s", request.method, request.url.path, rid, exc)
+        return problem_response(
+            503,
+            "storage-unavailable",
+            "the server cannot write its data dir now (read-only or full); requests that only read still "
+            f"work (request id {rid})",
+            _instance(request),
+            title="Storage unavailable",
+            headers={"X-Request-ID": rid, "Retry-After": "60"},
+            extra={"request_id": rid},
+        )
+
+    @app.exception_handler(Exception)
+    async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+        return internal_error(request, exc)

@@ -34,7 +34,7 @@ from .jobs.worker import JobWorkers, Liveness
 from .metrics import Metrics, MetricsMiddleware
 from .middleware import PUBLIC_PATHS, ApiKeyMiddleware, BodyLimitMiddleware
 from .routes import evaluation, health, jobs, products, surfaces
-from .settings import Settings
+from .settings import Settings, data_dir_problem
 from .store import SurfaceStore
 
 __all__ = ["create_app"]
@@ -49,6 +49,9 @@ def _operation_id(route: APIRoute) -> str:
 def create_app(settings: Settings | None = None) -> FastAPI:
     """The Breakline HTTP app; ``settings`` default: :meth:`Settings.from_env`."""
     settings = settings if settings is not None else Settings.from_env()
+    problem = data_dir_problem(settings.data_dir)
+    if problem is not None:  # a message, not a traceback from the first write (uvicorn prints SystemExit's text)
+        raise SystemExit(f"breakline api: {problem}")
     metrics = Metrics()
     store = SurfaceStore(settings.data_dir, builder=rebuild, cache_bytes=settings.cache_bytes)
     metrics.gauge("breakline_surfaces", "Stored surfaces.", store.count)

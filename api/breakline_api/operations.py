@@ -137,7 +137,7 @@ def raster_grid(surface: Surface, resolution: float | None, crs: str | None, max
     except InputError as exc:  # the grid cannot be made (a resolution far too fine): named by its parameter
         raise Problem(422, "invalid-input", f"{where}: {exc}", title="Invalid input") from None
     try:
-        rasters.check_pixels(spec, max_cells, "BREAKLINE_MAX_RASTER_CELLS")
+        rasters.check_pixels(spec.shape, max_cells, "BREAKLINE_MAX_RASTER_CELLS")
     except InputError as exc:
         raise Problem(422, "too-many-pixels", f"{where}: {resolution} gives {exc}", title="Raster too large") from None
     return spec

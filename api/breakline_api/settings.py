@@ -34,19 +34,38 @@ variable                        meaning                              default
                                 profiles (first come first served)   (at least 2)
 ``BREAKLINE_WORKERS``           server processes (``breakline serve``) 1
 ==============================  ===================================  ==============
+
+The data dir must be writable: the server writes to it on every start and
+all the time after (the job queue, the counters, the process liveness rows
+in its SQLite database), so a read-only one is refused at start-up with a
+one-line message (:func:`data_dir_problem`). If it stops being writable
+while the server runs (remounted read-only, disk full), the requests that
+write get a 503 problem and the reads still work.
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-__all__ = ["Settings"]
+__all__ = ["Settings", "data_dir_problem"]
 
 _PREFIX = "BREAKLINE_"
+
+
+def data_dir_problem(data_dir: Path) -> str | None:
+    """Why the server cannot use ``data_dir`` (created if missing), or None: it must be able to write there."""
+    try:
+        Path(data_dir).mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=data_dir, prefix=".write-test-"):
+            pass
+    except OSError as exc:
+        return f"the data dir {str(data_dir)!r} is not writable ({exc.strerror}); the server needs to write there"
+    return None
 
 
 def _csv(value: str) -> list[str]:

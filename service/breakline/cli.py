@@ -8,7 +8,8 @@ stderr and exit with status 2; a progress bar is drawn on stderr for long
 work when stderr is a terminal (``--quiet`` turns it off).
 
 ``--crs`` is the CRS of the *inputs* that carry none (CSV/XYZ, LAS without
-one in its header); outputs are in the surface's working CRS (the
+one in its header, GeoJSON without a ``crs`` member: the user's statement
+that the file is not RFC 7946 lon/lat); outputs are in the surface's working CRS (the
 inputs' projected CRS, or the UTM zone for lon/lat input) unless
 ``--out-crs`` says otherwise.
 
@@ -120,10 +121,15 @@ def _progress(args: argparse.Namespace) -> Any:
 
 
 def _cmd_dem(args: argparse.Namespace) -> int:
-    if args.bounds:
-        from .rasters import grid_spec
+    from .rasters import MAX_PIXELS, check_pixels, grid_spec
 
-        grid_spec(tuple(args.bounds), args.resolution, tuple(args.shape) if args.shape else None)  # validate now
+    max_pixels = args.max_pixels if args.max_pixels is not None else MAX_PIXELS
+    # validated now, before the (slow) build
+    if args.bounds:
+        spec = grid_spec(tuple(args.bounds), args.resolution, tuple(args.shape) if args.shape else None)
+        check_pixels(spec.shape, max_pixels, "--max-pixels")
+    elif args.shape:
+        check_pixels(tuple(args.shape), max_pixels, "--max-pixels")
     surface = _surface(args)
     spec = surface.to_geotiff(
         args.output,
@@ -133,6 +139,7 @@ def _cmd_dem(args: argparse.Namespace) -> int:
         crs=args.out_crs,
         cog=not args.no_cog,
         progress=_progress(args),
+        max_pixels=max_pixels,
     )
     if not args.quiet:
         h, w = spec.shape
@@ -181,6 +188,16 @@ def _read_xy(path: str) -> tuple[list[str], list[str], list[float], list[float]]
     from .errors import InputError
 
     name = Path(path).name
+    try:
+        return _read_xy_rows(path, name)
+    except csv.Error as exc:  # a field over csv's limit (128 KiB), a NUL byte, ...
+        raise InputError(f"{name}: {exc}") from None
+
+
+def _read_xy_rows(path: str, name: str) -> tuple[list[str], list[str], list[float], list[float]]:
+    from .errors import InputError
+    from .io.model import shown
+
     with open(path, newline="", encoding="utf-8-sig") as f:
         sample = f.read(4096)
         f.seek(0)
@@ -206,7 +223,7 @@ def _read_xy(path: str) -> tuple[list[str], list[str], list[float], list[float]]
                 xt, yt = row[ix], row[iy]
                 float(xt), float(yt)
             except (ValueError, IndexError):
-                raise InputError(f"{name}: line {n}: expected numbers x, y, got {row!r}") from None
+                raise InputError(f"{name}: line {n}: expected numbers x, y, got {shown(row)}") from None
             xs_t.append(xt)
             ys_t.append(yt)
     return xs_t, ys_t, [float(v) for v in xs_t], [float(v) for v in ys_t]
@@ -261,8 +278,8 @@ def _add_inputs(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--crs",
         metavar="CRS",
-        help="CRS of inputs that carry none (CSV/XYZ; LAS without one), e.g. EPSG:32616; "
-        "GeoJSON follows its 'crs' member, else WGS84 lon/lat",
+        help="CRS of inputs that carry none (CSV/XYZ; LAS without one; GeoJSON without a 'crs' member, "
+        "which is otherwise WGS84 lon/lat), e.g. EPSG:32616",
     )
     p.add_argument(
         "--max-edge-length",
@@ -335,6 +352,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     dem.add_argument("--out-crs", metavar="CRS", help="CRS of the raster; default the surface's working CRS")
     dem.add_argument("--no-cog", action="store_true", help="plain tiled GeoTIFF without overviews")
+    dem.add_argument(
+        "--max-pixels",
+        type=_positive_int,
+        metavar="N",
+        help="refuse a raster of more pixels, before any work (default breakline.rasters.MAX_PIXELS: 400 M)",
+    )
     dem.set_defaults(func=_cmd_dem)
 
     con = sub.add_parser(

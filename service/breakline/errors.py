@@ -45,10 +45,16 @@ class NoCrsError(InputError):
 def core_errors() -> Iterator[None]:
     """Around a call into ``breakline._core``: its ValueError becomes an :class:`InputError`.
 
-    The core raises ValueError only for bad input, with a message naming it
-    (the point, segment or triangle); anything else it raises is left as is.
+    The core raises ValueError for bad input, with a message naming it (the
+    point, segment or triangle); anything else it raises is left as is. A
+    standard-library length error ("cannot create std::vector larger than
+    max_size()") arrives as a ValueError too, but names no input: it is an
+    allocation that could not be made, so a MemoryError, never a message
+    shown as the caller's mistake.
     """
     try:
         yield
     except ValueError as e:
+        if "std::" in str(e) or "vector::" in str(e):
+            raise MemoryError(str(e)) from e
         raise InputError(str(e)) from e

@@ -38,6 +38,7 @@ if TYPE_CHECKING:
     from .surface_data import SurfaceData
 
 __all__ = [
+    "MAX_SIZE",
     "RenderOptions",
     "contour_levels",
     "encode_png",
@@ -47,6 +48,9 @@ __all__ = [
     "render",
     "render_png",
 ]
+
+#: the largest preview side, in pixels (8192 x 8192 is a 1.5 GiB canvas)
+MAX_SIZE = 8192
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -358,6 +362,8 @@ def render(
     w, h = (int(v) for v in size)
     if w < 16 or h < 16:
         raise InputError(f"size must be at least (16, 16), got {size}")
+    if w > MAX_SIZE or h > MAX_SIZE:  # the canvas is float64 RGB: 24 bytes a pixel, allocated first
+        raise InputError(f"size must be at most ({MAX_SIZE}, {MAX_SIZE}), got {size}")
     rgb = np.empty((h, w, 3))
     rgb[:] = _BACKGROUND
     canvas = _Canvas(rgb)

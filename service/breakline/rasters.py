@@ -133,9 +133,9 @@ MAX_PIXELS = 400_000_000
 _MAX_SIDE = 2**31 - 1
 
 
-def check_pixels(spec: GridSpec, limit: int, name: str = "max_pixels") -> None:
-    """Refuse a grid of more than ``limit`` pixels (``name`` is the setting that sets it)."""
-    h, w = spec.shape
+def check_pixels(shape: tuple[int, int], limit: int, name: str = "max_pixels") -> None:
+    """Refuse a (rows, cols) grid of more than ``limit`` pixels (``name`` is the setting that sets it)."""
+    h, w = shape
     if h * w > limit:
         raise InputError(f"a {h} x {w} grid is {h * w} pixels, more than the limit of {limit} ({name})")
 
@@ -180,6 +180,8 @@ def grid_spec(
             if not max(dx, dy) > 0:
                 raise InputError(f"bounds {bounds!r} have zero extent; give a resolution")
             res, snap = max(dx, dy) / DEFAULT_SIZE, False
+            if not res > 0:  # a subnormal extent: its thousandth is zero
+                raise InputError(f"bounds {bounds!r}: an extent of {max(dx, dy)!r} is too small to divide into pixels")
         else:
             res = float(resolution)
             if not (math.isfinite(res) and res > 0):
@@ -373,7 +375,7 @@ def write_geotiff(
     from rasterio.windows import Window
 
     spec = _resolve(surface, resolution, shape, bounds, crs)
-    check_pixels(spec, max_pixels)
+    check_pixels(spec.shape, max_pixels)
     sample = _sampler(surface, spec, crs)
     h, w = spec.shape
     step = _TILE * max(1, _WINDOW_BYTES // (_TILE * w * 4))

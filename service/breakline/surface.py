@@ -166,16 +166,14 @@ class Surface:
     ) -> Surface:
         """A surface from GeoJSON, CSV/XYZ and LAS/LAZ files, merged.
 
-        ``crs`` is the CRS of CSV/XYZ files (and of LAS files without one
-        in their header); GeoJSON files follow their ``crs`` member or RFC
-        7946 (WGS84 lon/lat). Files in different CRSs are projected to one
-        working CRS: the first projected CRS, else the UTM zone.
+        ``crs`` is the CRS of every file that names none of its own: CSV/XYZ,
+        LAS without one in its header, GeoJSON without a ``crs`` member
+        (without ``crs``, those are RFC 7946 WGS84 lon/lat). Files in
+        different CRSs are projected to one working CRS: the first projected
+        CRS, else the UTM zone.
         """
         opts = SurfaceOptions(**options)
-        read = [
-            _in.read_geojson(p) if str(p).lower().endswith((".geojson", ".json")) else _in.read_file(p, crs=crs)
-            for p in paths
-        ]
+        read = [_in.read_file(p, default_crs=crs) for p in paths]
         if not read:
             raise InputError("from_files: no files given")
         return cls._built(read, opts)

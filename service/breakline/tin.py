@@ -25,7 +25,11 @@ from .errors import InputError, core_errors
 from .triangulation import Triangulation
 from .validation import index_array, levels_array, values_array, xy_array
 
-__all__ = ["Tin"]
+__all__ = ["MAX_WINDOW_PIXELS", "Tin"]
+
+#: the most pixels :meth:`Tin.rasterize` computes in one call: its answer is
+#: one float32 array (2**32 pixels are 16 GiB); larger rasters go window by window
+MAX_WINDOW_PIXELS = 2**32
 
 Contour = tuple[npt.NDArray[np.float64], bool]
 #: A band's polygons, each a list of closed (k, 2) rings (see :meth:`Tin.contour_bands`).
@@ -162,6 +166,11 @@ class Tin:
             raise InputError(f"transform must be north-up (b == d == 0, a > 0, e < 0), got {(a, b, c, d, e, f)}")
         height, width = (int(v) for v in shape)
         row_begin, row_end = (0, height) if rows is None else (int(rows[0]), int(rows[1]))
+        if (row_end - row_begin) * width > MAX_WINDOW_PIXELS:  # one array, allocated before any pixel
+            raise InputError(
+                f"a window of {row_end - row_begin} x {width} pixels is more than {MAX_WINDOW_PIXELS} "
+                "to hold at once; rasterize it in windows (rows=)"
+            )
         with core_errors():
             return self.index.rasterize(self.z, c, f, a, -e, width, height, row_begin, row_end, threads)
 

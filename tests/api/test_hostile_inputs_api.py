@@ -9,8 +9,16 @@ names the parameter or the feature; ``/healthz`` must answer after each.
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import httpx
@@ -54,6 +62,16 @@ def huge(server: Any) -> str:
     """A surface spanning coordinates near 1e308."""
     with server.client() as c:
         r = c.post("/v1/surfaces?crs=EPSG:32632", json=_points_collection(HUGE))
+        assert r.status_code == 201, r.text
+        return str(r.json()["id"])
+
+
+@pytest.fixture(scope="module")
+def subnormal(server: Any) -> str:
+    """A surface of subnormal coordinates (its extent is 1e-323)."""
+    pts = [[5e-324, 0, 1], [1e-323, 0, 2], [0, 5e-324, 3], [1e-323, 1e-323, 4]]
+    with server.client() as c:
+        r = c.post("/v1/surfaces?crs=EPSG:32632", json=_points_collection(pts))
         assert r.status_code == 201, r.text
         return str(r.json()["id"])
 
@@ -132,6 +150,7 @@ CASES: dict[str, Case] = {
         ("feature 0", "position"),
     ),
     "dem-resolution-subnormal": Case(_get("/v1/surfaces/{square}/dem", resolution=5e-324), 422, ("resolution",)),
+    "dem-of-subnormal-surface": Case(_get("/v1/surfaces/{subnormal}/dem"), 422, ("query.resolution", "extent")),
     "contours-interval-subnormal": Case(_get("/v1/surfaces/{square}/contours", interval=5e-324), 422, ("interval",)),
     "contours-job-interval-subnormal": Case(
         lambda c, ids: c.post(
@@ -199,9 +218,11 @@ PENDING = {"profile-spacing-1e-12": "the profile sample limit (BREAKLINE_MAX_RES
 @pytest.mark.parametrize(
     "name", [pytest.param(n, marks=pytest.mark.xfail(reason=PENDING[n])) if n in PENDING else n for n in CASES]
 )
-def test_hostile_input_is_a_4xx_problem(client: httpx.Client, square: str, huge: str, problem: Any, name: str) -> None:
+def test_hostile_input_is_a_4xx_problem(
+    client: httpx.Client, square: str, huge: str, subnormal: str, problem: Any, name: str
+) -> None:
     case = CASES[name]
-    r = case.send(client, {"square": square, "huge": huge})
+    r = case.send(client, {"square": square, "huge": huge, "subnormal": subnormal})
     statuses = case.status if isinstance(case.status, tuple) else (case.status,)
     assert r.status_code in statuses, (r.status_code, r.text)
     problem(r, r.status_code, *case.fragments)
@@ -250,3 +271,106 @@ def test_utf8_api_key_is_accepted(start_server: Any, tmp_path: Any) -> None:
         other = c.get("/v1/surfaces", headers=[(b"X-API-Key", key.encode("latin-1"))])
         assert other.status_code == 401, other.text
         assert c.get("/healthz").status_code == 200
+
+
+# ---------------------------------------------------------------- a data dir that cannot be written
+
+# as root every directory is writable: the server then runs as nobody
+_AS_OTHER = (
+    ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
+    if os.geteuid() == 0 and shutil.which("setpriv")
+    else []
+)
+_NOBODY = 65534
+
+
+def _own_dir(path: Path) -> Path:
+    """A data dir the server's user may write (nobody's when the tests run as root)."""
+    path.mkdir(parents=True)
+    if _AS_OTHER:
+        os.chown(path, _NOBODY, _NOBODY)
+    return path
+
+
+def _serve(data_dir: Path, *args: str) -> subprocess.Popen[str]:
+    port = socket.socket()
+    port.bind(("127.0.0.1", 0))
+    number = port.getsockname()[1]
+    port.close()
+    env = {k: v for k, v in os.environ.items() if not k.startswith("BREAKLINE_")}
+    cmd = [*_AS_OTHER, sys.executable, "-m", *args, "--host", "127.0.0.1", "--port", str(number)]
+    if "uvicorn" not in args:
+        cmd += ["--data-dir", str(data_dir)]
+    env["BREAKLINE_DATA_DIR"] = str(data_dir)
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.port = number  # type: ignore[attr-defined]
+    return proc
+
+
+@pytest.fixture()
+def world_tmp() -> Iterator[Path]:
+    """A temporary dir another user can reach (pytest's tmp_path is root's alone)."""
+    path = Path(tempfile.mkdtemp(prefix="breakline-ro-"))
+    path.chmod(0o755)
+    try:
+        yield path
+    finally:
+        for p in path.rglob("*"):
+            if p.is_dir():
+                p.chmod(0o755)
+        shutil.rmtree(path)
+
+
+@pytest.mark.parametrize(
+    "command",
+    [["breakline_api.cli", "--log-level", "warning"], ["uvicorn", "breakline_api.main:create_app", "--factory"]],
+    ids=["breakline-serve", "uvicorn-factory"],
+)
+def test_read_only_data_dir_is_refused_at_startup_in_one_line(world_tmp: Path, command: list[str]) -> None:
+    if os.geteuid() == 0 and not _AS_OTHER:
+        pytest.skip("running as root without setpriv: every dir is writable")
+    data = world_tmp / "data"
+    data.mkdir()
+    data.chmod(0o555)  # and, as root's, not nobody's
+    proc = _serve(data, *command)
+    try:
+        _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise
+    assert proc.returncode != 0
+    assert "Traceback" not in err, err
+    lines = [ln for ln in err.strip().splitlines() if "not writable" in ln]
+    assert len(lines) == 1 and str(data) in lines[0], err
+
+
+def test_data_dir_turned_read_only_gives_503_on_writes_and_reads_still_work(world_tmp: Path, problem: Any) -> None:
+    if os.geteuid() == 0 and not _AS_OTHER:
+        pytest.skip("running as root without setpriv: every dir is writable")
+    data = _own_dir(world_tmp / "data")
+    proc = _serve(data, "uvicorn", "breakline_api.main:create_app", "--factory", "--log-level", "warning")
+    url = f"http://127.0.0.1:{proc.port}"  # type: ignore[attr-defined]
+    try:
+        with httpx.Client(base_url=url, timeout=60) as c:
+            for _ in range(600):
+                try:
+                    if c.get("/healthz").status_code == 200:
+                        break
+                except httpx.TransportError:
+                    time.sleep(0.1)
+            r = c.post("/v1/surfaces?crs=EPSG:2056", json=_points_collection(SQUARE))
+            assert r.status_code == 201, r.text
+            sid = r.json()["id"]
+            (data / "surfaces").chmod(0o555)  # as if remounted read-only
+            w = c.post("/v1/surfaces?crs=EPSG:2056", json=_points_collection(SQUARE))
+            body = problem(w, 503, "data dir")
+            assert body["type"].endswith("storage-unavailable")
+            assert "/" not in body["detail"]  # no server paths
+            assert c.get("/v1/surfaces").status_code == 200
+            assert c.get(f"/v1/surfaces/{sid}").status_code == 200
+            e = c.post(f"/v1/surfaces/{sid}/elevations", json={"points": [[5, 5]]})
+            assert e.status_code == 200 and e.json()["z"] == [2.5], e.text
+            assert c.get("/healthz").status_code == 200
+    finally:
+        proc.terminate()
+        proc.communicate(timeout=30)

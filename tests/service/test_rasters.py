@@ -229,3 +229,14 @@ def test_geotiff_write_error_leaves_nothing(valley, tmp_path) -> None:
     with pytest.raises(OSError):
         valley.to_geotiff(tmp_path / "missing-dir" / "dem.tif", resolution=10.0)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_window_too_large_to_hold_is_an_input_error_naming_it() -> None:
+    """Once the core's own "cannot create std::vector larger than max_size()", shown as the caller's mistake."""
+    from breakline.tin import MAX_WINDOW_PIXELS, Tin
+
+    tin = Tin(np.array([[0, 0], [1, 0], [0, 1.0]]), np.array([1, 2, 3.0]), np.array([[0, 1, 2]]), np.full((1, 3), -1))
+    side = 2**31 - 1
+    with pytest.raises(InputError, match=f"{side} x {side} pixels is more than {MAX_WINDOW_PIXELS}") as err:
+        tin.rasterize((1e-9, 0, 0, 0, -1e-9, 1), (side, side))
+    assert "std::" not in str(err.value)

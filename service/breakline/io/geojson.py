@@ -37,13 +37,18 @@ _GEOMETRY_ROLES: dict[str, tuple[str, ...]] = {
 }
 
 
-def read_geojson(obj_or_path: GeoJsonSource, crs: _crs.CrsLike | None = None) -> SurfaceInput:
+def read_geojson(
+    obj_or_path: GeoJsonSource, crs: _crs.CrsLike | None = None, *, default_crs: _crs.CrsLike | None = None
+) -> SurfaceInput:
     """Read a GeoJSON FeatureCollection (RFC 7946) or a single Feature.
 
     Args:
         obj_or_path: a parsed dict, JSON text / bytes, or a file path.
         crs: the CRS of the coordinates. Default: the file's (GeoJSON 2008)
-            ``crs`` member if present, else WGS84 lon/lat as RFC 7946 says.
+            ``crs`` member if present, else ``default_crs``.
+        default_crs: the CRS of a file without a ``crs`` member; default
+            WGS84 lon/lat as RFC 7946 says (another one states that the
+            file is not RFC 7946 lon/lat).
 
     Raises:
         InputError: invalid structure, unknown role, missing lake elevation,
@@ -52,7 +57,8 @@ def read_geojson(obj_or_path: GeoJsonSource, crs: _crs.CrsLike | None = None) ->
     obj, name = _load_json(obj_or_path)
     top = name or "GeoJSON"
     root, feats = _features(obj, top)
-    in_crs = _crs.as_crs(crs) if crs is not None else _geojson_crs(root, name) or _crs.as_crs(_crs.WGS84)
+    fallback = default_crs if default_crs is not None else _crs.WGS84
+    in_crs = _crs.as_crs(crs) if crs is not None else _geojson_crs(root, name) or _crs.as_crs(fallback)
     out = SurfaceInput(crs=in_crs)
     survey: list[tuple[int, FloatArray]] = []
     for i, feat in enumerate(feats):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import struct
 from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -17,20 +18,22 @@ if TYPE_CHECKING:
     import laspy
     import pyproj
 
-__all__ = ["read_las"]
+__all__ = ["check_header", "read_las"]
 
 
 def read_las(
     path: str | os.PathLike[str],
     crs: _crs.CrsLike | None = None,
     classes: Iterable[int] | None = None,
+    *,
+    default_crs: _crs.CrsLike | None = None,
 ) -> SurfaceInput:
     """Read survey points from a LAS / LAZ file (needs the ``las`` extra: laspy).
 
     Args:
         path: the file.
         crs: the CRS of the coordinates; default the CRS in the file header
-            (if any), else None (planar, unknown).
+            (if any), else ``default_crs`` (None: planar, unknown).
         classes: keep only these ASPRS classification codes (e.g. ``[2]`` for
             ground); None keeps every point.
 
@@ -49,15 +52,65 @@ def read_las(
     if bad.size:
         raise InputError(f"{p.name}: point {int(index[bad[0]])}: coordinate is NaN or infinite")
     pts = PointSet.from_source(xyz, index, p.name, "las")
-    return SurfaceInput(points=pts, crs=_crs.as_crs(crs) if crs is not None else _file_crs(las))
+    own = _crs.as_crs(crs) if crs is not None else _file_crs(las)
+    return SurfaceInput(points=pts, crs=own if own is not None or default_crs is None else _crs.as_crs(default_crs))
+
+
+# The public header block (ASPRS LAS 1.0-1.4): the fields that size the
+# file, at their fixed offsets. laspy trusts them: a header claiming 2**40
+# points, or random bytes after "LASF", made it allocate and read for
+# minutes. They are checked against the file's size first.
+_HEADER_MIN = 227  # LAS 1.0-1.2; 1.3 is 235, 1.4 is 375 bytes
+_VLR_HEADER = 54  # bytes of a variable-length record's header
+# the smallest record of each point format (0..10); compressed (LAZ) files set bit 7 (and 6) of the id
+_RECORD_MIN = (20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67)
+# LAZ cannot be checked exactly: no real compressor stores 64 points in a byte
+_LAZ_POINTS_PER_BYTE = 64
+
+
+def check_header(p: Path) -> None:
+    """Refuse a LAS/LAZ file whose header does not fit the file, before laspy reads any of it.
+
+    Raises:
+        InputError: not a LAS file, an unknown version or point format, or
+            a header whose VLRs or points would need more bytes than the
+            file has (names the field and the sizes).
+    """
+    try:
+        size = p.stat().st_size
+        with open(p, "rb") as f:
+            head = f.read(375)
+    except OSError as exc:
+        raise InputError(f"cannot read LAS file {str(p)!r}: {exc.strerror}") from None
+    bad = f"{p.name}: not a valid LAS file"
+    if len(head) < _HEADER_MIN or head[:4] != b"LASF":
+        raise InputError(f"{bad}: {len(head)} bytes, no LAS header")
+    major, minor = head[24], head[25]
+    header_size, offset, n_vlrs, fmt, record = struct.unpack_from("<HIIBH", head, 94)
+    count = struct.unpack_from("<I", head, 107)[0]
+    if major != 1 or minor > 4:
+        raise InputError(f"{bad}: version {major}.{minor} (expected 1.0 to 1.4)")
+    if minor >= 4 and len(head) >= 255:
+        count = struct.unpack_from("<Q", head, 247)[0] or count
+    compressed, fmt = bool(fmt & 0xC0), fmt & 0x3F
+    if fmt >= len(_RECORD_MIN) or record < _RECORD_MIN[fmt]:
+        raise InputError(f"{bad}: point format {fmt} with {record}-byte records")
+    if not _HEADER_MIN <= header_size <= offset <= size:
+        raise InputError(f"{bad}: header size {header_size} and point offset {offset} do not fit {size} bytes")
+    if header_size + n_vlrs * _VLR_HEADER > offset:
+        raise InputError(f"{bad}: {n_vlrs} VLRs do not fit between the header and the points (byte {offset})")
+    room = size - offset
+    if (count * record > room) if not compressed else (count > room * _LAZ_POINTS_PER_BYTE):
+        raise InputError(f"{bad}: the header claims {count} points, more than the file's {room} bytes of points hold")
 
 
 def _read(p: Path) -> laspy.LasData:
-    """The whole file, read by laspy."""
+    """The whole file, read by laspy once its header is known to fit it."""
     try:
         import laspy
     except ImportError:
         raise ImportError("reading LAS/LAZ files needs laspy: pip install 'breakline[las]'") from None
+    check_header(p)
     try:
         return laspy.read(p)
     except (OSError, laspy.errors.LaspyException) as exc:
