@@ -444,7 +444,8 @@ def test_demo_valley():
 def test_demo_jacksboro_csv(tmp_path):
     s = Surface.from_files([DEMO / "jacksboro.csv"], crs=32616)
     assert s.crs.to_epsg() == 32616 and s.vertices.shape[0] == 4000 and s.warnings == []
-    # merged with a GeoJSON breakline in lon/lat: projected to the CSV's CRS
+    # merged with a GeoJSON breakline in lon/lat: projected to the CSV's CRS (the file names its CRS:
+    # crs= is the CRS of files that name none, GeoJSON included)
     x0, y0 = np.median(s.vertices[:, :2], axis=0)
     line = bcrs.transform_xy(np.array([[x0 - 500, y0, 500.0], [x0 + 500, y0, 520.0]]), 32616, 4326)
     p = tmp_path / "line.geojson"
@@ -452,6 +453,7 @@ def test_demo_jacksboro_csv(tmp_path):
         orjson.dumps(
             {
                 "type": "FeatureCollection",
+                "crs": {"type": "name", "properties": {"name": "EPSG:4326"}},
                 "features": [
                     {
                         "type": "Feature",
