@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictFloat
 
@@ -130,7 +130,9 @@ class LineString(BaseModel):
     model_config = ConfigDict(extra="allow", allow_inf_nan=False)
 
     type: Literal["LineString"]
-    coordinates: list[list[StrictFloat]] = Field(min_length=2, description="[x, y] (or [x, y, z]) positions")
+    coordinates: list[Annotated[list[StrictFloat], Field(min_length=2)]] = Field(
+        min_length=2, description="[x, y] (or [x, y, z]) positions"
+    )
 
 
 class ProfileRequest(BaseModel):

@@ -199,6 +199,11 @@ CASES: dict[str, Case] = {
         422,
         ("body.line.coordinates[0]",),
     ),
+    "profile-position-of-one-number": Case(
+        _post_json("/v1/surfaces/{square}/profile", {"line": {"type": "LineString", "coordinates": [[1], [5, 5]]}}),
+        422,
+        ("body.line.coordinates[0]",),
+    ),
     "boolean-coordinate-survey": Case(
         _post_json("/v1/surfaces?crs=EPSG:2056", _points_collection([*SQUARE, [True, 2.0, 3.0]])),
         422,
