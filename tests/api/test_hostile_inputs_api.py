@@ -4,6 +4,10 @@ Each case was a 500 (or worse) once: found by hand and by schemathesis
 against ``breakline serve`` (issue 18). A case sends its request(s) to the
 shared server and checks the problem's status and that its ``detail``
 names the parameter or the feature; ``/healthz`` must answer after each.
+Then the server's own fault, a data dir it cannot write: refused at
+start-up in one line; turned read-only while serving, a 503 for writes
+while reads still work (the server runs as another user when the tests
+run as root, to whom every directory is writable).
 """
 
 from __future__ import annotations
