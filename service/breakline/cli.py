@@ -119,7 +119,51 @@ def _progress(args: argparse.Namespace) -> Any:
 # --------------------------------------------------------------------------- commands
 
 
+def _cmd_tiled_dem(args: argparse.Namespace) -> int:
+    """``dem --tile-size``: the DEM tile by tile on Dask (:func:`breakline.tiled.dem`)."""
+    from .errors import InputError
+    from .tiled import dem
+
+    if args.resolution is None:
+        raise InputError("--tile-size needs --resolution")
+    for flag, given in (("--shape", args.shape), ("--bounds", args.bounds), ("--out-crs", args.out_crs),
+                        ("--no-cog", args.no_cog), ("--max-edge-length", args.max_edge_length)):  # fmt: skip
+        if given:
+            raise InputError(f"{flag} is not supported with --tile-size yet")
+    _check_output(args.output)
+    options: dict[str, Any] = {} if args.engine == "auto" else {"engine": args.engine}
+
+    def announce(link: str) -> None:
+        if not args.quiet:
+            print(f"breakline: Dask dashboard {link}", file=sys.stderr)
+
+    summary = dem(
+        args.inputs,
+        args.output,
+        args.resolution,
+        tile_size=args.tile_size,
+        client=args.scheduler,
+        workers=args.workers,
+        memory_limit=args.memory_limit,
+        crs=args.crs,
+        progress=_progress(args),
+        announce=announce,
+        **options,
+    )
+    if not args.quiet:
+        h, w = summary.grid.shape
+        grown = sum(1 for g in summary.growths.values() if g)
+        print(
+            f"breakline: wrote {args.output} ({w} x {h} px, {summary.tiles} tiles, {summary.points} points, "
+            f"{grown} tiles grew their halo)",
+            file=sys.stderr,
+        )
+    return 0
+
+
 def _cmd_dem(args: argparse.Namespace) -> int:
+    if args.tile_size is not None:
+        return _cmd_tiled_dem(args)
     if args.bounds:
         from .rasters import grid_spec
 
@@ -335,6 +379,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     dem.add_argument("--out-crs", metavar="CRS", help="CRS of the raster; default the surface's working CRS")
     dem.add_argument("--no-cog", action="store_true", help="plain tiled GeoTIFF without overviews")
+    dem.add_argument(
+        "--tile-size",
+        type=_positive_int,
+        metavar="PX",
+        help="work tile by tile on Dask, tiles of PX x PX pixels (a multiple of the COG's 512-pixel blocks); "
+        "the pixels equal the single-process DEM's",
+    )
+    dem.add_argument(
+        "--scheduler",
+        default="local",
+        metavar="local|tcp://HOST:PORT",
+        help="with --tile-size: a new local cluster (default) or an existing Dask scheduler",
+    )
+    dem.add_argument("--workers", type=_positive_int, metavar="N", help="with --tile-size: local workers (default 2)")
+    dem.add_argument("--memory-limit", metavar="SIZE", help="with --tile-size: memory limit per local worker, e.g. 2GB")
     dem.set_defaults(func=_cmd_dem)
 
     con = sub.add_parser(

@@ -35,7 +35,7 @@ from ..progress import ProgressHook, report
 from .assemble import assemble_cog
 from .spill import SpillStore, read_survey
 from .task import TileJob, TileResult, run_tile
-from .tiling import TileGrid, tile_grid
+from .tiling import TileGrid, check_sizes, tile_grid
 
 __all__ = ["TileGrid", "TiledSummary", "dem"]
 
@@ -104,6 +104,7 @@ def dem(
     crs: _crs.CrsLike | None = None,
     scratch: str | os.PathLike[str] | None = None,
     progress: ProgressHook | None = None,
+    announce: Callable[[str], None] | None = None,
     **surface_options: Any,
 ) -> TiledSummary:
     """Write the DEM of ``inputs`` at ``resolution`` to ``output`` (a float32 COG), tile by tile on Dask.
@@ -125,6 +126,7 @@ def dem(
         crs: CRS of inputs that carry none (as :meth:`breakline.Surface.from_files`).
         scratch: the directory for the spill store and tile files (default a new temporary one).
         progress: called ``("tiles", done, total)``.
+        announce: called with the Dask dashboard's link once the cluster is up.
         **surface_options: :class:`breakline.SurfaceOptions` fields (``max_edge_length`` is not supported).
 
     Raises:
@@ -135,6 +137,7 @@ def dem(
     for name in _REFUSED_OPTIONS:
         if surface_options.get(name) is not None:
             raise InputError(f"{name} is not supported by tiled DEMs yet")
+    check_sizes(tile_size, block_size)
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     survey = read_survey(inputs, crs=crs)
@@ -155,6 +158,8 @@ def dem(
         dask, release = _client(client, workers, memory_limit)
         try:
             dashboard = getattr(dask, "dashboard_link", None)
+            if announce is not None and dashboard:
+                announce(str(dashboard))
             t0 = time.perf_counter()
             results: list[TileResult] = []
             report(progress, "tiles", 0, len(jobs))

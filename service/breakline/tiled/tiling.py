@@ -20,7 +20,7 @@ from affine import Affine
 from ..errors import InputError
 from ..rasters import Bounds, grid_spec
 
-__all__ = ["TileGrid", "tile_grid"]
+__all__ = ["TileGrid", "check_sizes", "tile_grid"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -82,16 +82,18 @@ class TileGrid:
         return i * nj + j
 
 
-def tile_grid(bounds: Bounds, resolution: float, tile_size: int, block_size: int) -> TileGrid:
-    """The tile grid over ``bounds`` (the survey's box, snapped outward to ``resolution``).
-
-    Raises:
-        InputError: ``block_size`` not a positive multiple of 16 (GeoTIFF
-            tiles), or ``tile_size`` not a positive multiple of it.
-    """
+def check_sizes(tile_size: int, block_size: int) -> None:
+    """Raise InputError unless ``block_size`` is a positive multiple of 16 (GeoTIFF tiles) and
+    ``tile_size`` a positive multiple of it."""
     if block_size < 16 or block_size % 16:
         raise InputError(f"block_size must be a positive multiple of 16 pixels, got {block_size!r}")
     if tile_size < block_size or tile_size % block_size:
         raise InputError(f"tile_size must be a positive multiple of the block size {block_size}, got {tile_size!r}")
+
+
+def tile_grid(bounds: Bounds, resolution: float, tile_size: int, block_size: int) -> TileGrid:
+    """The tile grid over ``bounds`` (the survey's box, snapped outward to ``resolution``); sizes as
+    :func:`check_sizes` requires."""
+    check_sizes(tile_size, block_size)
     spec = grid_spec(bounds, resolution, snap=True)
     return TileGrid(spec.transform, spec.shape, tile_size, block_size)
