@@ -162,7 +162,7 @@ def test_unsupported_input_is_refused(tmp_path: Path) -> None:
     }  # fmt: skip
     path = tmp_path / "lake.geojson"
     path.write_text(json.dumps(lake))
-    with pytest.raises(InputError, match="lake.geojson.*lakes are not supported"):
+    with pytest.raises(InputError, match=r"lake\.geojson.*lakes are not supported"):
         bt.dem([str(path)], tmp_path / "x.tif", 1.0, tile_size=64, block_size=16)
     with pytest.raises(InputError, match="tile_size must be a positive multiple"):
         bt.dem([str(path)], tmp_path / "x.tif", 1.0, tile_size=40, block_size=16)
