@@ -97,10 +97,14 @@ def test_tiled_dem_equals_single_process(
 ) -> None:
     ref, ref_transform = _reference(survey, tmp_path / "ref.tif", engine)
     assert np.isfinite(ref).mean() > 0.9
-    for tile in (32, 64, 128):
+    # 32-pixel tiles start from a 1 m halo (the points are ~2 m apart), so nearly every tile grows it
+    # several times and every certification rule (chords, hull, open sides) decides pixels
+    for tile, halo in ((32, 1.0), (64, None), (128, None)):
         for workers, client in clients.items():
             out = tmp_path / f"tiled-{tile}-{workers}.tif"
-            s = bt.dem(survey, out, 1.0, tile_size=tile, client=client, block_size=16, crs=CRS, engine=engine)
+            s = bt.dem(
+                survey, out, 1.0, tile_size=tile, client=client, block_size=16, crs=CRS, engine=engine, halo=halo
+            )
             got, transform = _pixels(out)
             assert transform == ref_transform
             assert _same(got, ref), (tile, workers, int((got != ref).sum()))
