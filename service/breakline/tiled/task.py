@@ -145,27 +145,30 @@ def sample_tile(job: TileJob, centres: FloatArray, halo: float) -> tuple[npt.NDA
     box = _finite(region, job.bounds)
     points = SpillStore(job.spill, job.grid).points_in(box)
     nan = np.full(centres.shape[0], np.nan, dtype=np.float32)
-    outside = certify.outside_hull(centres, job.hull)
     lines = _lines_touching(job.breaklines, box)
-    if outside.all():
-        return nan, True, int(points.shape[0])
     if points.shape[0] + sum(ln.shape[0] for _, ln in lines) < 3:
-        return nan, False, int(points.shape[0])
+        return nan, region.everything or bool(certify.outside_hull(centres, job.hull).all()), int(points.shape[0])
     surface = Surface.from_input(_local_input(points, lines, job.crs), **job.options)
     if surface.triangles.shape[0] == 0:
-        return nan, bool(outside.all() or region.everything), int(points.shape[0])
+        return nan, region.everything or bool(certify.outside_hull(centres, job.hull).all()), int(points.shape[0])
     tin = surface.tin
     tri = tin.locate(centres)
     inside = tri >= 0
-    ok = np.where(inside, False, outside | region.everything)
+    # a pixel outside the local TIN is NaN in the global one only if surely outside the survey's hull
+    ok = np.zeros(centres.shape[0], dtype=bool)
+    if not region.everything:
+        ok[~inside] = certify.outside_hull(centres[~inside], job.hull)
+    else:
+        ok[~inside] = True
     used = np.unique(tri[inside])
     lookup = np.zeros(surface.triangles.shape[0], dtype=bool)
     lookup[used] = _certified(
         surface.vertices[:, :2], surface.triangles[used], surface.constrained_edges, region, job.hull
     )
     ok[inside] = lookup[tri[inside]]
-    z = tin.interpolate_linear(centres).astype(np.float32)
-    return z, bool(ok.all()), int(points.shape[0])
+    if not ok.all():
+        return nan, False, int(points.shape[0])
+    return tin.interpolate_linear(centres).astype(np.float32), True, int(points.shape[0])
 
 
 def run_tile(job: TileJob) -> TileResult:
