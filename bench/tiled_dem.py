@@ -103,6 +103,8 @@ def main() -> None:
     )
     print("tiled phases (s):", {k: round(v, 2) for k, v in summary.timings.items()})
     print("halo growths per tile (growths: tiles):", dict(sorted(growths.items())))
+    secs = np.array(list(summary.tile_seconds.values()))
+    print(f"seconds per tile task: median {np.median(secs):.2f}, max {secs.max():.2f}, sum {secs.sum():.1f}")
     print(f"points read per tile: median {int(np.median(read))}, max {int(read.max())}")
     print("pixels bit-identical:", same)
 

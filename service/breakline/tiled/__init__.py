@@ -52,6 +52,7 @@ class TiledSummary:
         grid: the tile grid (raster transform and shape).
         growths: halo growths per tile, ``{(i, j): n}``.
         points_read: points each tile read in its last try.
+        tile_seconds: seconds each tile's task took (all its tries).
         timings: seconds per phase: ``read`` (pre-pass), ``spill``, ``tiles`` (the cluster's wall time), ``assemble``.
         dashboard: the Dask dashboard link, if any.
     """
@@ -61,8 +62,16 @@ class TiledSummary:
     grid: TileGrid
     growths: dict[tuple[int, int], int]
     points_read: dict[tuple[int, int], int]
+    tile_seconds: dict[tuple[int, int], float]
     timings: dict[str, float] = field(default_factory=dict)
     dashboard: str | None = None
+
+
+def _default_halo(bounds: tuple[float, float, float, float], n: int, resolution: float) -> float:
+    """Eight mean point spacings (of n points spread over the box), at least two pixels: enough for the
+    circumcircles of most triangles; the few that need more grow the halo (bench/tiled_dem.py)."""
+    area = max((bounds[2] - bounds[0]) * (bounds[3] - bounds[1]), 0.0)
+    return max(8.0 * (area / max(n, 1)) ** 0.5, 2.0 * resolution)
 
 
 def _client(client: Any, workers: int | None, memory_limit: str | int | None) -> tuple[Any, Callable[[], None]]:
@@ -75,12 +84,19 @@ def _client(client: Any, workers: int | None, memory_limit: str | int | None) ->
     if isinstance(client, str) and client != "local":
         c = Client(client)
         return c, c.close
-    cluster = LocalCluster(
-        n_workers=workers or 2,
-        threads_per_worker=1,
-        memory_limit=memory_limit if memory_limit is not None else "auto",
-        dashboard_address=":0",
-    )
+    import dask
+
+    # Dask starts workers with MALLOC_TRIM_THRESHOLD_=64 KiB, which also pins glibc's mmap threshold at
+    # 128 KiB: every large array of a tile is then mmapped and faulted in afresh, and a tile task ran
+    # about 1.7x slower than in the driver (bench/tiled_dem.py); tiles free their arrays when done.
+    environ = {"MALLOC_TRIM_THRESHOLD_": 1 << 28, "MALLOC_MMAP_THRESHOLD_": 1 << 25}
+    with dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in environ.items()}):
+        cluster = LocalCluster(
+            n_workers=workers or 2,
+            threads_per_worker=1,
+            memory_limit=memory_limit if memory_limit is not None else "auto",
+            dashboard_address=":0",
+        )
     c = Client(cluster)
 
     def close() -> None:
@@ -122,7 +138,7 @@ def dem(
             (default 2), one thread each, ``memory_limit`` per worker. Workers
             must see ``scratch`` (local disk: the same machine).
         block_size: the COG's internal block size (pixels, multiple of 16).
-        halo: the first halo (x, y units); default a quarter of a tile's side.
+        halo: the first halo (x, y units); default eight mean point spacings, at least two pixels.
         crs: CRS of inputs that carry none (as :meth:`breakline.Surface.from_files`).
         scratch: the directory for the spill store and tile files (default a new temporary one).
         progress: called ``("tiles", done, total)``.
@@ -143,7 +159,7 @@ def dem(
     survey = read_survey(inputs, crs=crs)
     grid = tile_grid(survey.bounds, resolution, tile_size, block_size)
     timings["read"] = time.perf_counter() - t0
-    first_halo = halo if halo is not None else tile_size * resolution / 4.0
+    first_halo = halo if halo is not None else _default_halo(survey.bounds, survey.points.shape[0], resolution)
     with tempfile.TemporaryDirectory(prefix="breakline-tiled-", dir=scratch) as work:
         spill, tiles_dir = os.path.join(work, "spill"), os.path.join(work, "tiles")
         os.makedirs(tiles_dir)
@@ -178,6 +194,7 @@ def dem(
         grid=grid,
         growths={(r.i, r.j): r.growths for r in results},
         points_read={(r.i, r.j): r.points for r in results},
+        tile_seconds={(r.i, r.j): r.seconds for r in results},
         timings=timings,
         dashboard=dashboard,
     )
