@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -218,7 +219,7 @@ def test_cli_tiled_dem_equals_plain_dem(survey: list[str], tmp_path: Path) -> No
 
 @pytest.mark.slow
 def test_dask_scheduler_and_worker_processes(survey: list[str], tmp_path: Path) -> None:
-    """A real ``dask scheduler`` and two ``dask worker`` processes on localhost."""
+    """A real ``dask scheduler`` and two ``dask worker`` processes on localhost; then one worker killed mid-job."""
     bin_dir = Path(sys.executable).parent
     sched_file = tmp_path / "scheduler.json"
     env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
@@ -247,9 +248,26 @@ def test_dask_scheduler_and_worker_processes(survey: list[str], tmp_path: Path) 
             ref, _ = _reference(survey, tmp_path / "ref.tif")
             s = bt.dem(survey, tmp_path / "tiled.tif", 1.0, tile_size=64, client=address, block_size=16, crs=CRS)
             ran_on = client.run(os.getpid)
-        assert len(ran_on) == 2
-        assert s.tiles == 25
-        assert _same(_pixels(tmp_path / "tiled.tif")[0], ref)
+            assert len(ran_on) == 2
+            assert s.tiles == 25
+            assert _same(_pixels(tmp_path / "tiled.tif")[0], ref)
+
+            # a worker killed in the middle of the job (its nanny starts a new one): retries, the same DEM
+            victim = next(iter(ran_on.values()))
+            killed: list[int] = []
+
+            def kill_one(stage: str, done: int, total: int) -> None:
+                if done == 3 and not killed:
+                    os.kill(victim, signal.SIGKILL)
+                    killed.append(victim)
+
+            s = bt.dem(
+                survey, tmp_path / "again.tif", 1.0, tile_size=32, client=client, block_size=16, crs=CRS,
+                progress=kill_one,
+            )  # fmt: skip
+            assert killed and s.tiles == len(s.growths) == 100
+            assert victim not in client.run(os.getpid).values()
+        assert _same(_pixels(tmp_path / "again.tif")[0], ref)
     finally:
         for p in reversed(procs):
             p.terminate()
