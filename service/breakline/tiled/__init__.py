@@ -1,7 +1,7 @@
 """Tiled DEMs on Dask: a survey to one seamless COG, tile by tile, with the single-process DEM's pixels.
 
-:func:`dem` reads the inputs once (:mod:`.spill`, in this slice in the
-driver), bins the survey points per tile into a spill store on local disk,
+:func:`dem` reads the inputs once, in the driver (:mod:`.spill`: so the
+survey must still fit one process), bins the survey points per tile into a spill store on local disk,
 and runs one task per tile (:mod:`.task`) on a Dask cluster: the tile's
 points plus a halo and every breakline touching that region, whole, are
 triangulated, and a pixel is written only when the triangle covering its
@@ -9,7 +9,7 @@ centre is certified to be a triangle of the whole survey's CDT
 (:mod:`.certify`); otherwise the halo doubles and the tile is done again.
 The driver then writes the COG from the tiles (:mod:`.assemble`).
 
-Supported in this slice: survey points (CSV/XYZ, LAS/LAZ, GeoJSON) and 3D
+Supported: survey points (CSV/XYZ, LAS/LAZ, GeoJSON) and 3D
 breaklines. Lakes, boundaries, draped (2D) breaklines and
 ``max_edge_length`` are refused with an InputError.
 

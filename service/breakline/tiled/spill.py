@@ -1,6 +1,6 @@
 """The pre-pass of a tiled DEM: the inputs read once, the survey points binned per tile into a spill store.
 
-In this slice the driver reads every input file itself (the readers of
+The driver reads every input file itself (the readers of
 :mod:`breakline.io`, projected and merged exactly as
 :meth:`breakline.Surface.from_files` does, so coordinates have the same
 bits); scaling past one process's memory needs per-file header boxes and
@@ -62,7 +62,7 @@ def _read(path: str | os.PathLike[str], crs: _crs.CrsLike | None) -> _in.Surface
 
 
 def _check_supported(inp: _in.SurfaceInput) -> None:
-    """Refuse what this tiled slice does not certify yet (lakes, boundaries, draped lines)."""
+    """Refuse what tiled DEMs do not certify yet (lakes, boundaries, draped lines)."""
     if inp.lakes:
         raise InputError(f"{inp.lakes[0].where.label()}: lakes are not supported by tiled DEMs yet")
     if inp.boundaries:
@@ -91,7 +91,7 @@ def read_survey(paths: Sequence[str | os.PathLike[str]], crs: _crs.CrsLike | Non
     """Read and project every input (see the module docstring).
 
     Raises:
-        InputError: no inputs, no survey points, or input this slice does not support.
+        InputError: no inputs, no survey points, or input tiled DEMs do not support yet.
     """
     if not paths:
         raise InputError("tiled dem: no files given")
