@@ -127,9 +127,15 @@ def _certified(
     good = certify.certified(a, b, c, region, own)
     (bad,) = np.nonzero(~good)
     if bad.size:
+        chords = own
         if edges.shape[0]:
-            own = own + certify.crossing_chords(a, b, c, bad, v[edges[:, 0]], v[edges[:, 1]])
-        good[bad] = certify.certified(a, b, c, region, own, hull)[bad]
+            chords = chords + certify.crossing_chords(a, b, c, bad, v[edges[:, 0]], v[edges[:, 1]])
+        # the second pass on the failures only: chords renumbered into them
+        renumber = np.full(t.shape[0], -1, dtype=np.intp)
+        renumber[bad] = np.arange(bad.size)
+        keep = renumber[chords.tri] >= 0
+        mine = certify.Chords(renumber[chords.tri[keep]], chords.u[keep], chords.v[keep], chords.w[keep])
+        good[bad] = certify.certified(a[bad], b[bad], c[bad], region, mine, hull)
     return good
 
 
