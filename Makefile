@@ -24,7 +24,7 @@ CTEST_DIR := $(BUILD)/ctest
 CTEST_CONFIGURE := -S core -B $(CTEST_DIR) -G Ninja \
 	-DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" \
-	-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON -DBLCORE_SANITIZE=ON
+	-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON -DBLCORE_SANITIZE=ON -DBLCORE_WERROR=ON
 # The divide-and-conquer engine builds on two threads: its tests also run
 # under ThreadSanitizer (a separate build; TSan and ASan do not mix).
 TSAN_DIR := $(BUILD)/tsan
@@ -33,6 +33,11 @@ TSAN_CONFIGURE := -S core -B $(TSAN_DIR) -G Ninja \
 	-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
 	-DCMAKE_CXX_FLAGS="-fsanitize=thread" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
 	-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON
+
+# What make lint checks (each its own target; see the lint section below).
+PY_SOURCES  := service api tests bench
+CPP_SOURCES := $(sort $(shell find core -name '*.cpp' -o -name '*.hpp'))
+LINTS := lint-ruff lint-format lint-types lint-imports lint-compileall lint-clang-format lint-werror
 
 .PHONY: all venv install install-bench ctest pytest test run bench lint $(LINTS) clean distclean help
 
@@ -77,7 +82,9 @@ ctest: venv
 pytest: install
 	$(VPY) -m pytest
 
-test: install lint ctest
+# The sanitizer build of ctest compiles with -Werror too, so make test skips
+# lint-werror's separate build (make lint still runs it).
+test: install $(filter-out lint-werror,$(LINTS)) ctest
 	$(VPY) -m pytest
 
 # Serve the API on $(HOST):$(PORT) with the demo valley loaded into an
@@ -94,9 +101,6 @@ bench: install-bench
 # The linters come with the test extra (make install); each check is its own
 # target, so `make -k lint` reports every one. lint-imports reads the packages
 # from the source tree (PYTHONPATH), not from the installed copy.
-PY_SOURCES  := service api tests bench
-CPP_SOURCES := $(sort $(shell find core -name '*.cpp' -o -name '*.hpp'))
-LINTS := lint-ruff lint-format lint-types lint-imports lint-compileall lint-clang-format lint-werror
 
 lint: $(LINTS)
 
