@@ -7,10 +7,13 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/optional.h>
+#include <nanobind/stl/tuple.h>
 
+#include <algorithm>
 #include <array>
 #include <optional>
 #include <span>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -87,6 +90,24 @@ blpy::Column<Index> spatial_order(PointsIn points) {
   return column<Index>(std::move(order));
 }
 
+using VerticesIn = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using Mesh = std::tuple<blpy::Table<double>, blpy::Table<Index>, blpy::Table<Index>, blpy::Table<Index>>;
+
+Mesh spatially_ordered(VerticesIn vertices, blpy::TrianglesIn triangles, blpy::TrianglesIn neighbors,
+                       EdgesIn edges) {
+  const size_t columns = vertices.shape(1);
+  const std::span<const double> v{vertices.data(), vertices.shape(0) * columns};
+  blcore::OrderedMesh m;
+  {
+    nb::gil_scoped_release unlocked;
+    m = blcore::spatially_ordered(v, columns, blpy::triples(triangles), blpy::triples(neighbors),
+                                  blpy::pairs(edges));
+  }
+  const size_t rows = m.vertices.size() / std::max<size_t>(columns, 1);
+  return {blpy::grid<double>(std::move(m.vertices), rows, columns), table<Index>(std::move(m.triangles), 3),
+          table<Index>(std::move(m.neighbors), 3), table<Index>(std::move(m.edges), 2)};
+}
+
 }  // namespace
 
 NB_MODULE(_core, m) {
@@ -112,5 +133,11 @@ NB_MODULE(_core, m) {
         "meaning. Raises ValueError on bad input. Releases the GIL.");
   m.def("spatial_order", &spatial_order, nb::arg("points"),
         "Indices of (n, 2) float64 points in Hilbert-curve order (ties by index), int32.");
+  m.def("spatially_ordered", &spatially_ordered, nb::arg("vertices"), nb::arg("triangles"),
+        nb::arg("neighbors"), nb::arg("edges"),
+        "The mesh renumbered along a Hilbert curve: vertices ((n, k) float64, x and y first) "
+        "by position, triangles ((t, 3) int32) by centroid; neighbors ((t, 3) int32, -1 stays) "
+        "and edges ((e, 2) int32 vertex pairs, lower id first) follow. Returns the four new "
+        "arrays. Raises ValueError for an id out of range. Releases the GIL.");
   bind_terrain(m);
 }

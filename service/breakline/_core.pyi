@@ -33,6 +33,11 @@ def spatial_order(points: Annotated[NDArray[numpy.float64], dict(shape=(None, 2)
     Indices of (n, 2) float64 points in Hilbert-curve order (ties by index), int32.
     """
 
+def spatially_ordered(vertices: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='C', device='cpu', writable=False)], triangles: Annotated[NDArray[numpy.int32], dict(shape=(None, 3), order='C', device='cpu', writable=False)], neighbors: Annotated[NDArray[numpy.int32], dict(shape=(None, 3), order='C', device='cpu', writable=False)], edges: Annotated[NDArray[numpy.int32], dict(shape=(None, 2), order='C', device='cpu', writable=False)]) -> tuple[Annotated[NDArray[numpy.float64], dict(shape=(None, None))], Annotated[NDArray[numpy.int32], dict(shape=(None, None))], Annotated[NDArray[numpy.int32], dict(shape=(None, None))], Annotated[NDArray[numpy.int32], dict(shape=(None, None))]]:
+    """
+    The mesh renumbered along a Hilbert curve: vertices ((n, k) float64, x and y first) by position, triangles ((t, 3) int32) by centroid; neighbors ((t, 3) int32, -1 stays) and edges ((e, 2) int32 vertex pairs, lower id first) follow. Returns the four new arrays. Raises ValueError for an id out of range. Releases the GIL.
+    """
+
 class TinIndex:
     """
     A TIN prepared for queries (copies or borrows the mesh). A point belongs to the lowest-id triangle that owns it: strictly inside, or on an inclusive edge (boundary edges; interior edges by the top-left rule). Exact.

@@ -225,22 +225,13 @@ def spatially_ordered(
     """
     if triangles.shape[0] == 0:
         return vertices, triangles, neighbors, edges
-    order = np.asarray(_core.spatial_order(np.ascontiguousarray(vertices[:, :2], dtype=np.float64)))
-    new_vertex = np.empty(order.size, dtype=np.int32)
-    new_vertex[order] = np.arange(order.size, dtype=np.int32)
-    tris = new_vertex[triangles]
-    # Triangles by centroid along the curve (three times the centroid: the
-    # curve is fitted to the bounding box, so the scale does not matter).
-    xs, ys = vertices[:, 0], vertices[:, 1]
-    centroid3 = np.column_stack([xs[triangles].sum(axis=1), ys[triangles].sum(axis=1)])
-    t_order = np.asarray(_core.spatial_order(centroid3))
-    new_tri = np.empty(t_order.size + 1, dtype=np.int32)
-    new_tri[t_order] = np.arange(t_order.size, dtype=np.int32)
-    new_tri[-1] = -1  # neighbour -1 (none) stays -1
-    e = np.sort(new_vertex[edges], axis=1) if edges.shape[0] else edges
-    return (
-        np.ascontiguousarray(vertices[order]),
-        np.ascontiguousarray(tris[t_order]),
-        np.ascontiguousarray(new_tri[neighbors[t_order]]),
-        np.ascontiguousarray(e, dtype=np.int32),
-    )
+    # One core call: both Hilbert orders (at once, on two cores when free)
+    # and the renumbering, without the GIL.
+    with core_errors():
+        v, t, n, e = _core.spatially_ordered(
+            np.ascontiguousarray(vertices, dtype=np.float64),
+            np.ascontiguousarray(triangles, dtype=np.int32),
+            np.ascontiguousarray(neighbors, dtype=np.int32),
+            np.ascontiguousarray(edges, dtype=np.int32).reshape(-1, 2),
+        )
+    return v, t, n, e

@@ -14,6 +14,7 @@ __all__ = [
     "check_lake_overlaps",
     "check_shores",
     "drop_lake_points",
+    "has_duplicate_xy",
     "median_spacing",
 ]
 
@@ -23,6 +24,8 @@ IntArray = npt.NDArray[np.int32]
 
 def drop_lake_points(log: ConflictLog, pts: PointSet, lakes: list[Polygon]) -> PointSet:
     """``pts`` without the points strictly inside a lake (not on an island), each reported."""
+    if not lakes:
+        return pts
     keep = np.ones(len(pts), dtype=bool)
     for lake in lakes:
         inside = points_in_rings(pts.xyz[:, :2], lake.rings) & keep
@@ -36,6 +39,24 @@ def drop_lake_points(log: ConflictLog, pts: PointSet, lakes: list[Polygon]) -> P
             )
         keep &= ~inside
     return pts.subset(keep)
+
+
+def has_duplicate_xy(xy: FloatArray) -> bool:
+    """True iff two rows of (n, 2) ``xy`` have the same x and y (as ``==`` says: -0 is 0).
+
+    Sorting x alone is ~20x cheaper than sorting (x, y) pairs, and
+    distinct x values (the usual survey) prove there are none; only the
+    points whose x is shared are compared pairwise.
+    """
+    x = xy[:, 0]
+    xs = np.sort(x)
+    tie = xs[1:] == xs[:-1]
+    if not tie.any():
+        return False
+    cand = xy[np.isin(x, xs[1:][tie])]
+    order = np.lexsort((cand[:, 1], cand[:, 0]))
+    c = cand[order]
+    return bool(np.any(np.all(c[1:] == c[:-1], axis=1)))
 
 
 def _overlap(lj: Polygon, li: Polygon) -> FloatArray | None:

@@ -22,6 +22,7 @@ __all__ = ["Drape"]
 
 FloatArray = npt.NDArray[np.float64]
 IndexArray = npt.NDArray[np.int64]
+IntArray = npt.NDArray[np.int32]
 
 # Crossings this close to a segment end (as a fraction of its length) are the end.
 _T_EPS = 1e-9
@@ -29,6 +30,9 @@ _T_EPS = 1e-9
 
 class Drape:
     """The TIN of the survey points, and 2D lines draped on it.
+
+    The TIN is triangulated on first use: a build without 2D lines (and
+    without lakes, whose shore check reads its spacing) never needs it.
 
     Attributes:
         survey: (m, 3) the survey points.
@@ -38,12 +42,31 @@ class Drape:
 
     def __init__(self, survey: FloatArray) -> None:
         self.survey = survey
-        tri = triangulate(survey) if survey.shape[0] >= 3 else None
-        self.triangles = tri.triangles if tri is not None else np.empty((0, 3), dtype=np.int32)
-        self.neighbors = tri.neighbors if tri is not None else np.empty((0, 3), dtype=np.int32)
-        self.vertices = tri.vertices if tri is not None else survey
+        self._mesh: tuple[FloatArray, IntArray, IntArray] | None = None
         self._tin: Tin | None = None
         self._edges: tuple[FloatArray, FloatArray] | None = None
+
+    def _triangulated(self) -> tuple[FloatArray, IntArray, IntArray]:
+        if self._mesh is None:
+            if self.survey.shape[0] >= 3:
+                tri = triangulate(self.survey)
+                self._mesh = (tri.vertices, tri.triangles, tri.neighbors)
+            else:
+                none = np.empty((0, 3), dtype=np.int32)
+                self._mesh = (self.survey, none, none)
+        return self._mesh
+
+    @property
+    def vertices(self) -> FloatArray:
+        return self._triangulated()[0]
+
+    @property
+    def triangles(self) -> IntArray:
+        return self._triangulated()[1]
+
+    @property
+    def neighbors(self) -> IntArray:
+        return self._triangulated()[2]
 
     def edges(self) -> tuple[FloatArray, FloatArray]:
         """Start and end (x, y, z) of every edge of the survey TIN."""

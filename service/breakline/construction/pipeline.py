@@ -14,7 +14,14 @@ from ..io import SurfaceInput
 from ..lakes import Lake, lakes_from_input
 from ..tin import spatially_ordered
 from ..triangulation import triangulate
-from .checks import check_lake_breaklines, check_lake_overlaps, check_shores, drop_lake_points, median_spacing
+from .checks import (
+    check_lake_breaklines,
+    check_lake_overlaps,
+    check_shores,
+    drop_lake_points,
+    has_duplicate_xy,
+    median_spacing,
+)
 from .constraints import assemble, constraint_chains
 from .drape import Drape
 from .options import SurfaceOptions
@@ -69,7 +76,8 @@ def build_surface(inputs: Sequence[SurfaceInput], opts: SurfaceOptions) -> Built
     inp, geodesic = project(inputs)
     log = ConflictLog()
     pts = drop_lake_points(log, inp.points, inp.lakes)
-    pts = resolve_duplicates(pts, opts.duplicate_z, opts.crossing_tolerance, log)
+    if has_duplicate_xy(pts.xyz[:, :2]):
+        pts = resolve_duplicates(pts, opts.duplicate_z, opts.crossing_tolerance, log)
     check_lake_overlaps(log, inp.lakes)
     check_lake_breaklines(log, inp.lakes, inp.breaklines)
     drape = Drape(pts.xyz)

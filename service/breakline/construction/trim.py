@@ -88,12 +88,14 @@ def compact(tri: Triangulation, keep: Mask, n: int) -> tuple[IntArray, IntArray,
     """The triangles, neighbours (-1 across a removed one) and constrained
     edges of the ``keep`` triangles of ``tri`` (``n`` vertices)."""
     tris, nbrs = tri.triangles, tri.neighbors
+    if tris.shape[0] and keep.all():  # nothing removed (no boundary, lake or edge limit cut any): as they are
+        return tris, np.asarray(nbrs, dtype=np.int32), np.asarray(tri.constrained_edges, dtype=np.int32)
     new_id = np.cumsum(keep) - 1
     kt = tris[keep]
     kn = nbrs[keep]
     kn = np.where((kn >= 0) & keep[np.maximum(kn, 0)], new_id[np.maximum(kn, 0)], -1).astype(np.int32)
     ce = tri.constrained_edges
-    if ce.shape[0] and kt.shape[0] and not keep.all():
+    if ce.shape[0] and kt.shape[0]:
         nn = np.int64(n)
         e = unique_edges(kt, kn)
         ce = ce[np.isin(ce[:, 0].astype(np.int64) * nn + ce[:, 1], e[:, 0] * nn + e[:, 1])]
