@@ -26,6 +26,66 @@ IntArray = npt.NDArray[np.int32]
 
 # Crossings this close to a segment end (as a fraction of its length) are the end.
 _T_EPS = 1e-9
+# Segments of a line looked up in the edge grid together: fewer numpy calls
+# against more candidate pairs per call.
+_SEGMENTS_PER_LOOKUP = 8
+
+
+def _expand(lo: IndexArray, hi: IndexArray) -> tuple[IndexArray, IndexArray]:
+    """For inclusive ranges lo[k]..hi[k]: (k, value) for every value of every range."""
+    n = hi - lo + 1
+    k = np.repeat(np.arange(lo.size), n)
+    start = np.cumsum(n) - n
+    return k, lo[k] + np.arange(int(n.sum())) - start[k]
+
+
+def _distinct(a: IndexArray) -> IndexArray:
+    """The distinct values of a small array, ascending (np.unique hashes: slower at this size)."""
+    a = np.sort(a)
+    keep = np.ones(a.size, dtype=bool)
+    keep[1:] = a[1:] != a[:-1]
+    return a[keep]
+
+
+class _EdgeGrid:
+    """The survey TIN's edges by the cells of a uniform grid that their boxes overlap.
+
+    A query returns, in ascending order, every edge whose closed box meets
+    one of the given closed boxes (and some more): boxes that meet share a
+    point, and the cell of that point, since the cell of a coordinate is
+    monotone in it. So testing only these edges finds exactly the pairs a
+    test against all edges finds, in the same order.
+    """
+
+    def __init__(self, lo: FloatArray, hi: FloatArray) -> None:
+        self.origin = lo.min(axis=0)
+        extent = np.maximum(hi.max(axis=0) - self.origin, np.finfo(np.float64).tiny)
+        side = max(1.0, min(4096.0, float(np.sqrt(lo.shape[0] / 8.0))))
+        self.size = extent / side
+        self.cells = np.minimum(np.ceil(extent / self.size), side).astype(np.int64)
+        c0, c1 = self._cell(lo), self._cell(hi)
+        ex, cx = _expand(c0[:, 0], c1[:, 0])
+        ey, cy = _expand(c0[ex, 1], c1[ex, 1])
+        edge = ex[ey]
+        cell = cy * self.cells[0] + cx[ey]
+        # The order inside a cell does not matter: a query sorts what it gathers.
+        o = np.argsort(cell)
+        self.items = edge[o]
+        self.first = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=int(self.cells.prod())))])
+
+    def _cell(self, xy: FloatArray) -> IndexArray:
+        c = np.floor((xy - self.origin) / self.size)
+        return np.clip(np.nan_to_num(c), 0, self.cells - 1).astype(np.int64)
+
+    def edges_near(self, lo: FloatArray, hi: FloatArray) -> IndexArray:
+        """Ascending ids of the edges that may meet any of the boxes lo[k]..hi[k]."""
+        c0, c1 = self._cell(lo), self._cell(hi)
+        bx, cx = _expand(c0[:, 0], c1[:, 0])
+        by, cy = _expand(c0[bx, 1], c1[bx, 1])
+        cells = _distinct(cy * self.cells[0] + cx[by])
+        start, stop = self.first[cells], self.first[cells + 1]
+        _, at = _expand(start, stop - 1)
+        return _distinct(self.items[at])
 
 
 class Drape:
@@ -45,6 +105,7 @@ class Drape:
         self._mesh: tuple[FloatArray, IntArray, IntArray] | None = None
         self._tin: Tin | None = None
         self._edges: tuple[FloatArray, FloatArray] | None = None
+        self._grid: _EdgeGrid | None = None
 
     def _triangulated(self) -> tuple[FloatArray, IntArray, IntArray]:
         if self._mesh is None:
@@ -102,7 +163,7 @@ class Drape:
         q = np.roll(xy, -1, axis=0) if closed else xy[1:]
         p = xy if closed else xy[:-1]
         ea, eb = self.edges()
-        i, j, t, s = segment_intersections(p, q, ea[:, :2], eb[:, :2])
+        i, j, t, s = self._intersections(p, q)
         ok = (t > _T_EPS) & (t < 1.0 - _T_EPS)
         i, j, t, s = i[ok], j[ok], t[ok], s[ok]
         o = np.lexsort((t, i))
@@ -114,6 +175,25 @@ class Drape:
         cxy = p[i] + t[:, None] * (q[i] - p[i])
         cz = ea[j, 2] + s * (eb[j, 2] - ea[j, 2])
         return i, t, cxy, cz
+
+    def _intersections(
+        self, p: FloatArray, q: FloatArray
+    ) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp], FloatArray, FloatArray]:
+        """segment_intersections of p-q with every TIN edge, by testing only the
+        edges near each group of segments (the same pairs in the same order)."""
+        ea, eb = self.edges()
+        if self._grid is None:
+            self._grid = _EdgeGrid(np.minimum(ea[:, :2], eb[:, :2]), np.maximum(ea[:, :2], eb[:, :2]))
+        parts = []
+        for k in range(0, p.shape[0], _SEGMENTS_PER_LOOKUP):
+            pk, qk = p[k : k + _SEGMENTS_PER_LOOKUP], q[k : k + _SEGMENTS_PER_LOOKUP]
+            near = self._grid.edges_near(np.minimum(pk, qk), np.maximum(pk, qk))
+            i, j, t, s = segment_intersections(pk, qk, ea[near, :2], eb[near, :2])
+            parts.append((i + k, near[j], t, s))
+        if not parts:
+            return segment_intersections(p, q, ea[:0, :2], eb[:0, :2])
+        i, j, t, s = (np.concatenate(c) for c in zip(*parts, strict=True))
+        return i, j, t, s
 
     def drape(
         self, log: ConflictLog, xy: FloatArray, closed: bool, where: Where, coordinate: IndexArray
