@@ -7,6 +7,7 @@
 #include <string>
 
 #include "blcore/tin.hpp"
+#include "chew_threads.hpp"
 
 namespace blcore {
 
@@ -33,8 +34,9 @@ TinIndex::TinIndex(std::span<const Vec2> vertices,
     vertices_ = own_vertices_;
   }
   if (topology_storage == Storage::kCopy) {
-    own_triangles_.assign(triangles.begin(), triangles.end());
-    own_neighbors_.assign(neighbors.begin(), neighbors.end());
+    detail::chew::run_both([&] { own_triangles_.assign(triangles.begin(), triangles.end()); },
+                           [&] { own_neighbors_.assign(neighbors.begin(), neighbors.end()); },
+                           triangles.size() >= kParallelTriangles);
     triangles_ = own_triangles_;
     neighbors_ = own_neighbors_;
   }
@@ -42,50 +44,63 @@ TinIndex::TinIndex(std::span<const Vec2> vertices,
     throw std::invalid_argument("neighbors has " + std::to_string(neighbors_.size()) +
                                 " rows, triangles has " + std::to_string(triangles_.size()));
   }
+  // Each check runs on two halves of the triangles at once when a core is
+  // spare; the first half's error is the lower triangle's, and run_both
+  // rethrows it first, so the error named is the one a single pass meets.
+  const auto halves = [&](auto&& check) {
+    const size_t mid = triangles_.size() / 2;
+    detail::chew::run_both([&] { check(size_t{0}, mid); }, [&] { check(mid, triangles_.size()); },
+                           triangles_.size() >= kParallelTriangles);
+  };
   const auto n_vertices = static_cast<Index>(vertices_.size());
   const auto n_triangles = static_cast<Index>(triangles_.size());
-  for (size_t t = 0; t < triangles_.size(); ++t) {
-    for (Index v : triangles_[t]) {
-      if (v < 0 || v >= n_vertices) {
-        throw bad_triangle(t, "vertex id " + std::to_string(v) + " outside 0.." +
-                                  std::to_string(n_vertices - 1));
-      }
-    }
-  }
-  for (size_t t = 0; t < triangles_.size(); ++t) {
-    const auto& T = triangles_[t];
-    // Coordinate by coordinate: a sum of finite coordinates near 1e308 overflows.
-    if (!std::all_of(T.begin(), T.end(), [&](Index v) {
-          return std::isfinite(vertices_[v].x) && std::isfinite(vertices_[v].y);
-        })) {
-      throw bad_triangle(t, "a vertex has a NaN or infinite coordinate");
-    }
-    if (orient2d(vertices_[T[0]], vertices_[T[1]], vertices_[T[2]]) <= 0) {
-      throw bad_triangle(t, "not strictly counter-clockwise");
-    }
-    for (int i = 0; i < 3; ++i) {
-      const Index n = neighbors_[t][i];
-      if (n == kNoNeighbor) continue;
-      if (n < 0 || n >= n_triangles) {
-        throw bad_triangle(t, "neighbor " + std::to_string(n) + " out of range");
-      }
-      const Index a = T[(i + 1) % 3], b = T[(i + 2) % 3];
-      bool points_back = false;
-      for (int j = 0; j < 3; ++j) {
-        const auto& N = triangles_[n];
-        if (neighbors_[n][j] == static_cast<Index>(t) && N[(j + 1) % 3] == b &&
-            N[(j + 2) % 3] == a) {
-          points_back = true;
+  halves([&](size_t begin, size_t end) {
+    for (size_t t = begin; t < end; ++t) {
+      for (Index v : triangles_[t]) {
+        if (v < 0 || v >= n_vertices) {
+          throw bad_triangle(t, "vertex id " + std::to_string(v) + " outside 0.." +
+                                    std::to_string(n_vertices - 1));
         }
       }
-      if (!points_back) {
-        throw bad_triangle(t, "neighbor " + std::to_string(n) + " across edge (" +
-                                  std::to_string(a) + ", " + std::to_string(b) +
-                                  ") does not share that edge back");
+    }
+  });
+  halves([&](size_t begin, size_t end) {
+    for (size_t t = begin; t < end; ++t) check_triangle(t, n_triangles);
+  });
+}
+
+void TinIndex::check_triangle(size_t t, Index n_triangles) const {
+  const auto& T = triangles_[t];
+  // Coordinate by coordinate: a sum of finite coordinates near 1e308 overflows.
+  if (!std::all_of(T.begin(), T.end(), [&](Index v) {
+        return std::isfinite(vertices_[v].x) && std::isfinite(vertices_[v].y);
+      })) {
+    throw bad_triangle(t, "a vertex has a NaN or infinite coordinate");
+  }
+  if (orient2d(vertices_[T[0]], vertices_[T[1]], vertices_[T[2]]) <= 0) {
+    throw bad_triangle(t, "not strictly counter-clockwise");
+  }
+  for (int i = 0; i < 3; ++i) {
+    const Index n = neighbors_[t][i];
+    if (n == kNoNeighbor) continue;
+    if (n < 0 || n >= n_triangles) {
+      throw bad_triangle(t, "neighbor " + std::to_string(n) + " out of range");
+    }
+    const Index a = T[(i + 1) % 3], b = T[(i + 2) % 3];
+    bool points_back = false;
+    for (int j = 0; j < 3; ++j) {
+      const auto& N = triangles_[n];
+      if (neighbors_[n][j] == static_cast<Index>(t) && N[(j + 1) % 3] == b &&
+          N[(j + 2) % 3] == a) {
+        points_back = true;
       }
     }
+    if (!points_back) {
+      throw bad_triangle(t, "neighbor " + std::to_string(n) + " across edge (" +
+                                std::to_string(a) + ", " + std::to_string(b) +
+                                ") does not share that edge back");
+    }
   }
-  build_grid();
 }
 
 namespace {
@@ -121,18 +136,31 @@ int TinIndex::cell_x(double x) const { return clamped_cell(x - grid_.x0, grid_.i
 
 int TinIndex::cell_y(double y) const { return clamped_cell(y - grid_.y0, grid_.inv_h, grid_.ny); }
 
-void TinIndex::build_grid() {
+void TinIndex::build_grid() const {
   if (triangles_.empty()) return;
-  lo_ = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-  hi_ = {-lo_.x, -lo_.y};
-  for (const auto& T : triangles_) {
-    for (Index v : T) {
-      lo_.x = std::min(lo_.x, vertices_[v].x);
-      lo_.y = std::min(lo_.y, vertices_[v].y);
-      hi_.x = std::max(hi_.x, vertices_[v].x);
-      hi_.y = std::max(hi_.y, vertices_[v].y);
+  // The two halves of the triangles on two cores when one is spare: the
+  // box is the min and max of the halves' (exact), and each cell list is
+  // the first half's ids, then the second's, both ascending, as one pass
+  // writes it.
+  const size_t mid = triangles_.size() / 2;
+  const bool parallel = triangles_.size() >= kParallelTriangles;
+  const auto box_of = [&](size_t begin, size_t end, Vec2& lo, Vec2& hi) {
+    lo = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+    hi = {-lo.x, -lo.y};
+    for (size_t t = begin; t < end; ++t) {
+      for (Index v : triangles_[t]) {
+        lo.x = std::min(lo.x, vertices_[v].x);
+        lo.y = std::min(lo.y, vertices_[v].y);
+        hi.x = std::max(hi.x, vertices_[v].x);
+        hi.y = std::max(hi.y, vertices_[v].y);
+      }
     }
-  }
+  };
+  Vec2 lo2, hi2;
+  detail::chew::run_both([&] { box_of(0, mid, lo_, hi_); },
+                         [&] { box_of(mid, triangles_.size(), lo2, hi2); }, parallel);
+  lo_ = {std::min(lo_.x, lo2.x), std::min(lo_.y, lo2.y)};
+  hi_ = {std::max(hi_.x, hi2.x), std::max(hi_.y, hi2.y)};
   // About one cell per triangle: short lists, memory O(T).
   const double w = hi_.x - lo_.x, h = hi_.y - lo_.y;  // > 0: triangles are non-degenerate
   const double cells = static_cast<double>(triangles_.size());
@@ -187,14 +215,26 @@ void TinIndex::build_grid() {
   };
 
   const size_t n_cells = static_cast<size_t>(grid_.nx) * static_cast<size_t>(grid_.ny);
+  std::vector<Index> count_a(n_cells, 0), count_b(n_cells, 0);
+  const auto count = [&](size_t begin, size_t end, std::vector<Index>& n) {
+    for (size_t t = begin; t < end; ++t) for_each_cell(triangles_[t], [&](int c) { ++n[c]; });
+  };
+  detail::chew::run_both([&] { count(0, mid, count_a); },
+                         [&] { count(mid, triangles_.size(), count_b); }, parallel);
   grid_.first.assign(n_cells + 1, 0);
-  for (const auto& T : triangles_) for_each_cell(T, [&](int c) { ++grid_.first[c + 1]; });
-  for (size_t c = 0; c < n_cells; ++c) grid_.first[c + 1] += grid_.first[c];
-  grid_.items.resize(static_cast<size_t>(grid_.first[n_cells]));
-  std::vector<Index> fill(grid_.first.begin(), grid_.first.end() - 1);
-  for (size_t t = 0; t < triangles_.size(); ++t) {
-    for_each_cell(triangles_[t], [&](int c) { grid_.items[fill[c]++] = static_cast<Index>(t); });
+  for (size_t c = 0; c < n_cells; ++c) {
+    grid_.first[c + 1] = grid_.first[c] + count_a[c] + count_b[c];
+    count_b[c] = grid_.first[c] + count_a[c];  // where the second half's ids of cell c start
+    count_a[c] = grid_.first[c];
   }
+  grid_.items.resize(static_cast<size_t>(grid_.first[n_cells]));
+  const auto fill = [&](size_t begin, size_t end, std::vector<Index>& next) {
+    for (size_t t = begin; t < end; ++t) {
+      for_each_cell(triangles_[t], [&](int c) { grid_.items[next[c]++] = static_cast<Index>(t); });
+    }
+  };
+  detail::chew::run_both([&] { fill(0, mid, count_a); },
+                         [&] { fill(mid, triangles_.size(), count_b); }, parallel);
 }
 
 bool TinIndex::owns(Index t, Vec2 q) const {
@@ -211,6 +251,7 @@ bool TinIndex::owns(Index t, Vec2 q) const {
 }
 
 Index TinIndex::locate(Vec2 q) const {
+  ensure_grid();
   // The negated comparisons also reject NaN.
   if (triangles_.empty() || !(q.x >= lo_.x && q.x <= hi_.x && q.y >= lo_.y && q.y <= hi_.y)) {
     return kNoNeighbor;
@@ -225,6 +266,7 @@ Index TinIndex::locate(Vec2 q) const {
 std::vector<size_t> TinIndex::cache_friendly_order(std::span<const Vec2> queries) const {
   // Counting sort by grid cell: consecutive queries then touch the same
   // cell lists and triangles, instead of a cache miss per query.
+  ensure_grid();
   std::vector<size_t> order(queries.size());
   if (triangles_.empty()) {
     for (size_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -263,6 +305,7 @@ void TinIndex::locate_many(std::span<const Vec2> queries, std::span<const size_t
   // group overlap instead of queueing (memory-level parallelism). The exact
   // test is locate() itself; the stages only warm the cache, so the result
   // cannot differ from a plain loop.
+  ensure_grid();
   constexpr size_t kGroup = 16;
   const bool want_z = !z_out.empty();
   for (size_t g0 = 0; g0 < order.size(); g0 += kGroup) {

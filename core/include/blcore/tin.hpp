@@ -23,6 +23,8 @@
 #pragma once
 
 #include <array>
+#include <memory>
+#include <mutex>
 #include <span>
 #include <vector>
 
@@ -73,8 +75,10 @@ class TinIndex {
   };
 
   /// Takes the vertices and the topology (triangles and neighbours) as
-  /// told (see Storage) and builds the location grid (O(N + T) time and
-  /// memory). REQUIRES: triangles form a valid planar
+  /// told (see Storage) and checks them; the location grid (O(N + T) time
+  /// and memory) is built by the first call that locates points, so the
+  /// kernels that do not (rasterize, contours, bands, regions) never wait
+  /// for it. REQUIRES: triangles form a valid planar
   /// triangulation of their union (no overlaps). Checked: indices in range,
   /// every triangle strictly CCW, neighbour table symmetric (t's neighbour
   /// across edge (a, b) has t as its neighbour across (b, a)).
@@ -140,7 +144,16 @@ class TinIndex {
                    std::span<Index> t_out) const;
   int cell_x(double x) const;
   int cell_y(double y) const;
-  void build_grid();
+  // The checks of triangle t after its vertex ids (finite, CCW, neighbours).
+  void check_triangle(size_t t, Index n_triangles) const;
+  // Builds the grid (and the box) once, whichever thread asks first; every
+  // reader of grid_, lo_ or hi_ calls it before reading them.
+  void ensure_grid() const { std::call_once(*grid_once_, [this] { build_grid(); }); }
+  void build_grid() const;
+
+  // Meshes from this size on are checked and indexed in two halves at once
+  // when a core is spare (a thread costs ~0.1 ms; 1e6 triangles ~0.2 s).
+  static constexpr size_t kParallelTriangles = 50'000;
 
   // The mesh: the caller's arrays (Storage::kBorrow) or own_*.
   std::vector<Vec2> own_vertices_;
@@ -148,8 +161,11 @@ class TinIndex {
   std::span<const Vec2> vertices_;
   std::span<const std::array<Index, 3>> triangles_;
   std::span<const std::array<Index, 3>> neighbors_;
-  Vec2 lo_{0, 0}, hi_{0, 0};  // bounding box of the triangles' vertices
-  Grid grid_;
+  // Built on first use (ensure_grid); the flag is behind a pointer so that
+  // the index stays movable.
+  std::unique_ptr<std::once_flag> grid_once_ = std::make_unique<std::once_flag>();
+  mutable Vec2 lo_{0, 0}, hi_{0, 0};  // bounding box of the triangles' vertices
+  mutable Grid grid_;
 };
 
 }  // namespace blcore
