@@ -7,9 +7,11 @@ neighbours, the same constrained edges, the same heights everywhere.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import breakline
 from breakline import _core
+from breakline.errors import InputError
 from breakline.tin import Tin, spatially_ordered
 
 
@@ -76,3 +78,55 @@ def test_surfaces_are_stored_in_spatial_order():
     # the surface still interpolates its own survey points exactly
     z = s.elevations(xyz[:, :2])
     np.testing.assert_array_equal(z, xyz[:, 2])
+
+
+def _two_orders(vertices, triangles, neighbors, edges):
+    """The renumbering spelled out in numpy: vertices by spatial_order of x, y;
+    triangles by spatial_order of their corner sums."""
+    order = np.asarray(_core.spatial_order(np.ascontiguousarray(vertices[:, :2])))
+    new_vertex = np.empty(order.size, dtype=np.int32)
+    new_vertex[order] = np.arange(order.size, dtype=np.int32)
+    xs, ys = vertices[:, 0], vertices[:, 1]
+    centroid3 = np.column_stack([xs[triangles].sum(axis=1), ys[triangles].sum(axis=1)])
+    t_order = np.asarray(_core.spatial_order(centroid3))
+    new_tri = np.full(t_order.size + 1, -1, dtype=np.int32)  # index -1 (no neighbour) stays -1
+    new_tri[t_order] = np.arange(t_order.size, dtype=np.int32)
+    return (
+        vertices[order],
+        new_vertex[triangles][t_order],
+        new_tri[neighbors[t_order]],
+        np.sort(new_vertex[edges], axis=1),
+    )
+
+
+def test_one_call_renumbering_is_the_two_orders():
+    # 3 columns and a mesh with holes (-1 neighbours inside), and a big one:
+    # the core orders vertices and triangles on two threads from 50,000 on.
+    for seed, n in ((3, 4000), (4, 60_000)):
+        tri = _mesh(seed, n)
+        keep = np.ones(tri.triangles.shape[0], dtype=bool)
+        keep[::7] = False
+        new_id = np.cumsum(keep) - 1
+        t = tri.triangles[keep]
+        nb = tri.neighbors[keep]
+        nb = np.where((nb >= 0) & keep[np.maximum(nb, 0)], new_id[np.maximum(nb, 0)], -1).astype(np.int32)
+        got = spatially_ordered(tri.vertices, t, nb, tri.constrained_edges)
+        want = _two_orders(tri.vertices, t, nb, tri.constrained_edges)
+        for g, w in zip(got, want, strict=True):
+            assert g.dtype == w.dtype and g.flags.c_contiguous
+            np.testing.assert_array_equal(g, w)
+
+
+def test_renumbering_rejects_ids_out_of_range():
+    tri = _mesh(5, 200)
+    bad = tri.triangles.copy()
+    bad[3, 1] = tri.vertices.shape[0]
+    with pytest.raises(InputError, match="triangles row 3"):
+        spatially_ordered(tri.vertices, bad, tri.neighbors, tri.constrained_edges)
+    nb = tri.neighbors.copy()
+    nb[5, 0] = tri.triangles.shape[0]
+    with pytest.raises(InputError, match="neighbors row 5"):
+        spatially_ordered(tri.vertices, tri.triangles, nb, tri.constrained_edges)
+    edges = np.array([[0, tri.vertices.shape[0]]], dtype=np.int32)
+    with pytest.raises(InputError, match="edges row 0"):
+        spatially_ordered(tri.vertices, tri.triangles, tri.neighbors, edges)

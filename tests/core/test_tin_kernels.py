@@ -399,3 +399,46 @@ def test_index_copies_arrays_the_caller_can_change():
     xy[:] = 0.5
     np.testing.assert_array_equal(tin.locate(q), want_t)
     np.testing.assert_array_equal(tin.interpolate_linear(q), want_z)
+
+
+def test_location_grid_built_on_first_use_by_any_thread():
+    # The grid is built by whichever call first locates points; threads that
+    # ask at once (the GIL is released) all wait for the one build.
+    import threading
+
+    rng = np.random.default_rng(8)
+    pts = rng.random((60_000, 2)) * 100
+    tri = breakline.triangulate(np.column_stack([pts, rng.random(60_000)]))
+    q = rng.random((50_000, 2)) * 110 - 5
+    want = Tin.from_triangulation(tri).locate(q)
+    for _ in range(3):
+        tin = Tin.from_triangulation(tri)
+        out: list[np.ndarray] = [np.empty(0)] * 4
+        go = threading.Barrier(4)
+
+        def run(k: int, tin: Tin = tin, out: list[np.ndarray] = out, go: threading.Barrier = go) -> None:
+            go.wait()
+            out[k] = tin.locate(q)
+
+        threads = [threading.Thread(target=run, args=(k,)) for k in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        for got in out:
+            np.testing.assert_array_equal(got, want)
+
+
+def test_a_raster_before_any_location_is_the_same():
+    # rasterize does not build the location grid; pixels still equal
+    # interpolate_linear at their centres, whichever comes first.
+    rng = np.random.default_rng(9)
+    pts = rng.random((5000, 2)) * 100
+    tri = breakline.triangulate(np.column_stack([pts, rng.random(5000) * 10]))
+    first = Tin.from_triangulation(tri).rasterize((0.5, 0, 0, 0, -0.5, 100), (200, 200))
+    tin = Tin.from_triangulation(tri)
+    xs = (np.arange(200) + 0.5) * 0.5
+    gx, gy = np.meshgrid(xs, 100 - xs)
+    z = tin.interpolate_linear(np.column_stack([gx.ravel(), gy.ravel()])).reshape(200, 200)
+    np.testing.assert_array_equal(first, z.astype(np.float32))
+    np.testing.assert_array_equal(first, tin.rasterize((0.5, 0, 0, 0, -0.5, 100), (200, 200)))

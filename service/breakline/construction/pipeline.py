@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -82,10 +83,18 @@ def build_surface(inputs: Sequence[SurfaceInput], opts: SurfaceOptions) -> Built
     check_lake_breaklines(log, inp.lakes, inp.breaklines)
     drape = Drape(pts.xyz)
     chains = constraint_chains(log, inp, drape)
-    if inp.lakes:
-        check_shores(log, pts, inp.lakes, _shore_distance(opts, drape))
     core = assemble(pts.xyz, chains)
-    tri = triangulate(core.points, core.segments, engine=opts.engine)
+    if inp.lakes:
+        # The shore check needs the survey TIN's spacing; when no draping
+        # built that TIN, it is triangulated beside the surface's own (both
+        # release the GIL), and nothing is logged in between, so the
+        # conflicts keep their order.
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            distance = pool.submit(_shore_distance, opts, drape)
+            tri = triangulate(core.points, core.segments, engine=opts.engine)
+            check_shores(log, pts, inp.lakes, distance.result())
+    else:
+        tri = triangulate(core.points, core.segments, engine=opts.engine)
     z, lake_of = settle_z(log, tri, core, chains, pts, opts)
     vertices = flatten_lakes(np.column_stack([tri.vertices[:, :2], z]), inp.lakes, lake_of)
     keep = kept_triangles(vertices, tri, inp.boundaries, opts.max_edge_length)
