@@ -1,6 +1,6 @@
 """The whole path: ``Surface.from_points`` against ``breakline.triangulate`` on the same points, first products.
 
-    python -m bench.whole_path [--reps 5] [--sizes 1e6] [--tasks ...] [--json OUT] [--before OLD.json] [--out MD]
+    python -m bench.whole_path [--reps 5] [--sizes 1e6] [--tasks ...] [--json OUT] [--before PKG_DIR] [--out MD]
     python -m bench.whole_path --one TASK SIZE      # one measurement (internal)
     python -m bench.whole_path --profile TASK SIZE  # cProfile of one timed call, top of the cumulative list
     python -m bench.whole_path --digest             # sha256 of built surfaces' arrays (same before and after a change)
@@ -35,6 +35,7 @@ import argparse
 import cProfile
 import gc
 import json
+import os
 import pstats
 import statistics
 import subprocess
@@ -267,10 +268,15 @@ def digest() -> dict[str, str]:
 # ---------------------------------------------------------------------------
 
 
-def run_process(task: str, size: str, timeout: float) -> dict[str, Any]:
+def run_process(task: str, size: str, timeout: float, package: Path | None = None) -> dict[str, Any]:
+    """One measurement in a fresh process; ``package``: a directory holding another build's
+    ``breakline`` package, imported instead of the installed one."""
     cmd = [sys.executable, "-m", "bench.whole_path", "--one", task, size]
+    env = dict(os.environ)
+    if package is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(package), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     try:
-        proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=timeout, check=False)
+        proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=timeout, check=False, env=env)
     except subprocess.TimeoutExpired:
         return {"error": f"timeout after {timeout:.0f} s"}
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
@@ -289,25 +295,33 @@ def summarize(times: list[float], peaks: list[int]) -> dict[str, Any]:
     }
 
 
-def collect(tasks: list[str], sizes: list[str], reps: int, timeout: float) -> dict[str, dict[str, Any]]:
-    """{size: {row: summary}}; the runs of a task alternate with the other tasks' (drift hits all alike)."""
-    runs: dict[tuple[str, str], list[dict[str, Any]]] = {}
+def collect(
+    tasks: list[str], sizes: list[str], reps: int, timeout: float, packages: dict[str, Path | None]
+) -> dict[str, dict[str, dict[str, Any]]]:
+    """{build: {size: {row: summary}}}. The runs alternate between builds and
+    tasks, so drift in the machine's load hits all of them alike."""
+    runs: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
     for size in sizes:
         for _ in range(reps):
             for task in tasks:
-                r = run_process(task, size, timeout)
-                print(f"{size} {task}: {r.get('seconds', r.get('error'))}", file=sys.stderr)
-                runs.setdefault((size, task), []).append(r)
-    out: dict[str, dict[str, Any]] = {}
-    for (size, task), rs in runs.items():
+                for build, package in packages.items():
+                    done = runs.get((build, size, task), [])
+                    if done and "timeout" in str(done[0].get("error", "")):
+                        continue  # once is enough to say a build takes too long
+                    r = run_process(task, size, timeout, package)
+                    print(f"{build} {size} {task}: {r.get('seconds', r.get('error'))}", file=sys.stderr)
+                    runs.setdefault((build, size, task), []).append(r)
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for (build, size, task), rs in runs.items():
+        rows = out.setdefault(build, {}).setdefault(size, {})
         ok = [r for r in rs if "seconds" in r]
         if not ok:
-            out.setdefault(size, {})[task] = {"error": rs[0].get("error")}
+            rows[task] = {"error": rs[0].get("error")}
             continue
         peaks = [r["peak_rss_kib"] for r in ok if r.get("peak_rss_kib")]
-        out.setdefault(size, {})[task] = summarize([r["seconds"] for r in ok], peaks)
+        rows[task] = summarize([r["seconds"] for r in ok], peaks)
         if "second" in ok[0]:
-            out[size][f"{task}-second"] = summarize([r["second"] for r in ok], [])
+            rows[f"{task}-second"] = summarize([r["second"] for r in ok], [])
     return out
 
 
@@ -379,7 +393,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--timeout", type=float, default=900.0)
     ap.add_argument("--json", type=Path, help="write the summaries here")
-    ap.add_argument("--before", type=Path, help="summaries (--json) of an earlier build, shown beside these")
+    ap.add_argument(
+        "--before", type=Path, help="a directory with an earlier build's breakline package, measured beside this one"
+    )
     ap.add_argument("--out", type=Path, help="write the table into this markdown file (its whole-path section)")
     ap.add_argument("--digest", action="store_true")
     args = ap.parse_args(argv)
@@ -392,11 +408,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.profile:
         profile(*args.profile)
         return 0
-    results = collect(args.tasks, args.sizes, args.reps, args.timeout)
+    packages: dict[str, Path | None] = {"now": None}
+    if args.before:
+        packages["before"] = args.before.resolve()
+    results = collect(args.tasks, args.sizes, args.reps, args.timeout, packages)
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
-    before = json.loads(args.before.read_text()) if args.before else None
-    md = render(results, before, args.reps)
+    md = render(results["now"], results.get("before"), args.reps)
     print(md)
     if args.out:
         write_section(args.out, md)

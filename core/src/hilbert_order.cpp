@@ -100,13 +100,18 @@ std::vector<Index> hilbert_order(std::span<const Vec2> points) {
     const double qy = std::clamp((p.y * 0.5 - ymin * 0.5) * scale, 0.0, cells);
     return hilbert_key(static_cast<std::uint64_t>(qx), static_cast<std::uint64_t>(qy), bits);
   };
-  if (2 * bits <= 32) {
-    // Up to 2^20 points: key and index in one word, half the bytes to move
-    // (10^6 uniform points: 63 against 88 ms, median of 9 warm runs).
+  // Key and index in one word when both fit (up to 2^21 points, and 2^25
+  // at 2 * 19 key bits: every size the location walk and the renumbering
+  // of a 1e7-point surface's ~2e7 triangles meet): half the bytes to move
+  // of (key, index) pairs (10^6 uniform points: 63 against 88 ms, median of
+  // 9 warm runs). The index below the key keeps equal keys in index order.
+  const int index_bits = std::max(1, static_cast<int>(std::bit_width(points.size() - 1)));
+  if (2 * bits + index_bits <= 64) {
+    const std::uint64_t index_mask = (std::uint64_t{1} << index_bits) - 1;
     std::vector<std::uint64_t> words(points.size());
-    for (size_t i = 0; i < points.size(); ++i) words[i] = (key(points[i]) << 32) | static_cast<std::uint32_t>(i);
-    radix_sort(words, 2 * bits, high_word);
-    for (size_t i = 0; i < words.size(); ++i) order[i] = static_cast<Index>(words[i] & 0xffffffffu);
+    for (size_t i = 0; i < points.size(); ++i) words[i] = (key(points[i]) << index_bits) | i;
+    radix_sort(words, 2 * bits, [index_bits](std::uint64_t w) { return w >> index_bits; });
+    for (size_t i = 0; i < words.size(); ++i) order[i] = static_cast<Index>(words[i] & index_mask);
     return order;
   }
   std::vector<KeyedIndex> keyed(points.size());

@@ -45,17 +45,19 @@ def has_duplicate_xy(xy: FloatArray) -> bool:
     """True iff two rows of (n, 2) ``xy`` have the same x and y (as ``==`` says: -0 is 0).
 
     Sorting x alone is ~20x cheaper than sorting (x, y) pairs, and
-    distinct x values (the usual survey) prove there are none; only the
-    points whose x is shared are compared pairwise.
+    distinct x values (the usual survey) prove there are none; otherwise
+    only the points whose x is shared (e.g. breakline vertices on a
+    common grid) are compared on y.
     """
     x = xy[:, 0]
     xs = np.sort(x)
     tie = xs[1:] == xs[:-1]
     if not tie.any():
         return False
-    cand = xy[np.isin(x, xs[1:][tie])]
-    order = np.lexsort((cand[:, 1], cand[:, 0]))
-    c = cand[order]
+    shared_x = xs[1:][tie]  # ascending, with repeats
+    at = np.minimum(np.searchsorted(shared_x, x), shared_x.size - 1)
+    c = xy[shared_x[at] == x]
+    c = c[np.lexsort((c[:, 1], c[:, 0]))]
     return bool(np.any(np.all(c[1:] == c[:-1], axis=1)))
 
 
