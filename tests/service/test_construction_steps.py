@@ -5,6 +5,7 @@ that draping looks crossings up in."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from breakline import Surface
 from breakline._geometry import segment_intersections
@@ -84,3 +85,17 @@ def test_crossings_through_the_edge_grid_are_all_of_them_in_order():
             assert want[0].size > 0
             for a, b in zip(got, want, strict=True):
                 np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_edge_grid_of_extreme_extents_is_one_cell():
+    # Extents that overflow (1e308 apart) or are subnormal: one cell on that
+    # axis, so still every pair (a grid fitted to them was NaN-sized).
+    huge = np.array([[-1.5e308, 0, 1], [1.5e308, 0, 2], [1.5e308, 1e308, 3], [-1.5e308, 1e308, 4], [0, 5e307, 5]])
+    tiny = np.array([[5e-324, 0, 1], [1e-323, 0, 2], [0, 5e-324, 3], [1e-323, 1e-323, 4], [5e-324, 5e-324, 0]])
+    for survey, line in ((huge, [[-1e308, 1e307], [1e308, 9e307]]), (tiny, [[0, 0], [1e-323, 1e-323]])):
+        d = Drape(survey)
+        xy = np.array(line, dtype=float)
+        got = d._intersections(xy[:-1], xy[1:])
+        for a, b in zip(got, _brute_force(d, xy[:-1], xy[1:]), strict=True):
+            np.testing.assert_array_equal(a, b)

@@ -59,10 +59,14 @@ class _EdgeGrid:
 
     def __init__(self, lo: FloatArray, hi: FloatArray) -> None:
         self.origin = lo.min(axis=0)
-        extent = np.maximum(hi.max(axis=0) - self.origin, np.finfo(np.float64).tiny)
         side = max(1.0, min(4096.0, float(np.sqrt(lo.shape[0] / 8.0))))
-        self.size = extent / side
-        self.cells = np.minimum(np.ceil(extent / self.size), side).astype(np.int64)
+        with np.errstate(over="ignore", invalid="ignore"):
+            size = (hi.max(axis=0) - self.origin) / side
+        # An axis whose extent is 0, subnormal-small or overflows is one cell
+        # (of infinite size: every coordinate maps to cell 0 there).
+        usable = np.isfinite(size) & (size >= np.finfo(np.float64).tiny)
+        self.size = np.where(usable, size, np.inf)
+        self.cells = np.where(usable, int(side), 1).astype(np.int64)
         c0, c1 = self._cell(lo), self._cell(hi)
         ex, cx = _expand(c0[:, 0], c1[:, 0])
         ey, cy = _expand(c0[ex, 1], c1[ex, 1])
@@ -74,7 +78,8 @@ class _EdgeGrid:
         self.first = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=int(self.cells.prod())))])
 
     def _cell(self, xy: FloatArray) -> IndexArray:
-        c = np.floor((xy - self.origin) / self.size)
+        with np.errstate(over="ignore", invalid="ignore"):
+            c = np.floor((xy - self.origin) / self.size)
         return np.clip(np.nan_to_num(c), 0, self.cells - 1).astype(np.int64)
 
     def edges_near(self, lo: FloatArray, hi: FloatArray) -> IndexArray:
