@@ -54,9 +54,12 @@ def has_duplicate_xy(xy: FloatArray) -> bool:
     tie = xs[1:] == xs[:-1]
     if not tie.any():
         return False
-    shared_x = xs[1:][tie]  # ascending, with repeats
-    at = np.minimum(np.searchsorted(shared_x, x), shared_x.size - 1)
-    c = xy[shared_x[at] == x]
+    order = np.argsort(x)
+    tie = x[order[1:]] == x[order[:-1]]
+    shared = np.zeros(x.size, dtype=bool)
+    shared[1:] = tie
+    shared[:-1] |= tie
+    c = xy[order[shared]]
     c = c[np.lexsort((c[:, 1], c[:, 0]))]
     return bool(np.any(np.all(c[1:] == c[:-1], axis=1)))
 
