@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from .._geometry import point_segment_distance, points_in_rings, ring_edges, segment_intersections, unique_edges
+from .._geometry import point_segment_distance, points_in_rings, ring_edges, segment_intersections
 from ..conflicts import ConflictLog
 from ..io import Line, PointSet, Polygon
 
@@ -134,15 +134,19 @@ def check_lake_breaklines(log: ConflictLog, lakes: list[Polygon], lines: list[Li
             )
 
 
-def median_spacing(xy: FloatArray, triangles: IntArray, neighbors: IntArray) -> float | None:
+def median_spacing(xy: FloatArray, triangles: IntArray) -> float | None:
     """Median distance from a point to its nearest TIN neighbour; None without triangles."""
     if triangles.shape[0] == 0:
         return None
-    e = unique_edges(triangles, neighbors)
-    length = np.hypot(*(xy[e[:, 1]] - xy[e[:, 0]]).T)
+    # Each triangle's sides, not the distinct edges: an interior edge then
+    # counts twice (with its ends swapped, the same length: hypot ignores
+    # signs), which leaves every minimum as it is and saves finding them.
     near = np.full(xy.shape[0], np.inf)
-    np.minimum.at(near, e[:, 0], length)
-    np.minimum.at(near, e[:, 1], length)
+    for i in range(3):
+        a, b = triangles[:, (i + 1) % 3], triangles[:, (i + 2) % 3]
+        length = np.hypot(*(xy[b] - xy[a]).T)
+        np.minimum.at(near, a, length)
+        np.minimum.at(near, b, length)
     near = near[np.isfinite(near)]
     return float(np.median(near)) if near.size else None
 

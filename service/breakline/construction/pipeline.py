@@ -68,7 +68,7 @@ def _shore_distance(opts: SurfaceOptions, drape: Drape) -> float:
     """The option, or twice the survey points' median nearest-neighbour spacing (0 without triangles)."""
     if opts.shore_distance is not None:
         return opts.shore_distance
-    med = median_spacing(drape.survey[:, :2], drape.triangles, drape.neighbors)
+    med = median_spacing(drape.survey[:, :2], drape.triangles)
     return 2.0 * med if med is not None else 0.0
 
 
