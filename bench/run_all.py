@@ -339,10 +339,11 @@ def _adversarial_series(results: dict, tools: list[str]) -> list[str]:
 
 
 def _write_keeping_terrain(out_path: Path, md: str) -> None:
-    """Write md to out_path, keeping the sections bench/terrain_eval.py and bench/load_test.py wrote there."""
+    """Write md to out_path, keeping the sections the other bench scripts wrote there (terrain_eval,
+    load_test, products_http, whole_path)."""
     if out_path.exists():
         old = out_path.read_text()
-        for tag in ("terrain-eval", "load-test"):
+        for tag in ("terrain-eval", "load-test", "products-http", "whole-path"):
             begin, end = f"<!-- {tag}:begin -->", f"<!-- {tag}:end -->"
             if begin in old and end in old:
                 md += "\n" + begin + old.split(begin, 1)[1].split(end, 1)[0] + end + "\n"

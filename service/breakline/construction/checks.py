@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from .._geometry import point_segment_distance, points_in_rings, ring_edges, segment_intersections, unique_edges
+from .._geometry import point_segment_distance, points_in_rings, ring_edges, segment_intersections
 from ..conflicts import ConflictLog
 from ..io import Line, PointSet, Polygon
 
@@ -14,6 +14,7 @@ __all__ = [
     "check_lake_overlaps",
     "check_shores",
     "drop_lake_points",
+    "has_duplicate_xy",
     "median_spacing",
 ]
 
@@ -23,6 +24,8 @@ IntArray = npt.NDArray[np.int32]
 
 def drop_lake_points(log: ConflictLog, pts: PointSet, lakes: list[Polygon]) -> PointSet:
     """``pts`` without the points strictly inside a lake (not on an island), each reported."""
+    if not lakes:
+        return pts
     keep = np.ones(len(pts), dtype=bool)
     for lake in lakes:
         inside = points_in_rings(pts.xyz[:, :2], lake.rings) & keep
@@ -36,6 +39,29 @@ def drop_lake_points(log: ConflictLog, pts: PointSet, lakes: list[Polygon]) -> P
             )
         keep &= ~inside
     return pts.subset(keep)
+
+
+def has_duplicate_xy(xy: FloatArray) -> bool:
+    """True iff two rows of (n, 2) ``xy`` have the same x and y (as ``==`` says: -0 is 0).
+
+    Sorting x alone is ~20x cheaper than sorting (x, y) pairs, and
+    distinct x values (the usual survey) prove there are none; otherwise
+    only the points whose x is shared (e.g. breakline vertices on a
+    common grid) are compared on y.
+    """
+    x = xy[:, 0]
+    xs = np.sort(x)
+    tie = xs[1:] == xs[:-1]
+    if not tie.any():
+        return False
+    order = np.argsort(x)
+    tie = x[order[1:]] == x[order[:-1]]
+    shared = np.zeros(x.size, dtype=bool)
+    shared[1:] = tie
+    shared[:-1] |= tie
+    c = xy[order[shared]]
+    c = c[np.lexsort((c[:, 1], c[:, 0]))]
+    return bool(np.any(np.all(c[1:] == c[:-1], axis=1)))
 
 
 def _overlap(lj: Polygon, li: Polygon) -> FloatArray | None:
@@ -108,15 +134,19 @@ def check_lake_breaklines(log: ConflictLog, lakes: list[Polygon], lines: list[Li
             )
 
 
-def median_spacing(xy: FloatArray, triangles: IntArray, neighbors: IntArray) -> float | None:
+def median_spacing(xy: FloatArray, triangles: IntArray) -> float | None:
     """Median distance from a point to its nearest TIN neighbour; None without triangles."""
     if triangles.shape[0] == 0:
         return None
-    e = unique_edges(triangles, neighbors)
-    length = np.hypot(*(xy[e[:, 1]] - xy[e[:, 0]]).T)
+    # Each triangle's sides, not the distinct edges: an interior edge then
+    # counts twice (with its ends swapped, the same length: hypot ignores
+    # signs), which leaves every minimum as it is and saves finding them.
     near = np.full(xy.shape[0], np.inf)
-    np.minimum.at(near, e[:, 0], length)
-    np.minimum.at(near, e[:, 1], length)
+    for i in range(3):
+        a, b = triangles[:, (i + 1) % 3], triangles[:, (i + 2) % 3]
+        length = np.hypot(*(xy[b] - xy[a]).T)
+        np.minimum.at(near, a, length)
+        np.minimum.at(near, b, length)
     near = near[np.isfinite(near)]
     return float(np.median(near)) if near.size else None
 

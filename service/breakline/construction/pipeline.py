@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -14,7 +15,14 @@ from ..io import SurfaceInput
 from ..lakes import Lake, lakes_from_input
 from ..tin import spatially_ordered
 from ..triangulation import triangulate
-from .checks import check_lake_breaklines, check_lake_overlaps, check_shores, drop_lake_points, median_spacing
+from .checks import (
+    check_lake_breaklines,
+    check_lake_overlaps,
+    check_shores,
+    drop_lake_points,
+    has_duplicate_xy,
+    median_spacing,
+)
 from .constraints import assemble, constraint_chains
 from .drape import Drape
 from .options import SurfaceOptions
@@ -60,7 +68,7 @@ def _shore_distance(opts: SurfaceOptions, drape: Drape) -> float:
     """The option, or twice the survey points' median nearest-neighbour spacing (0 without triangles)."""
     if opts.shore_distance is not None:
         return opts.shore_distance
-    med = median_spacing(drape.survey[:, :2], drape.triangles, drape.neighbors)
+    med = median_spacing(drape.survey[:, :2], drape.triangles)
     return 2.0 * med if med is not None else 0.0
 
 
@@ -69,15 +77,24 @@ def build_surface(inputs: Sequence[SurfaceInput], opts: SurfaceOptions) -> Built
     inp, geodesic = project(inputs)
     log = ConflictLog()
     pts = drop_lake_points(log, inp.points, inp.lakes)
-    pts = resolve_duplicates(pts, opts.duplicate_z, opts.crossing_tolerance, log)
+    if has_duplicate_xy(pts.xyz[:, :2]):
+        pts = resolve_duplicates(pts, opts.duplicate_z, opts.crossing_tolerance, log)
     check_lake_overlaps(log, inp.lakes)
     check_lake_breaklines(log, inp.lakes, inp.breaklines)
     drape = Drape(pts.xyz)
     chains = constraint_chains(log, inp, drape)
-    if inp.lakes:
-        check_shores(log, pts, inp.lakes, _shore_distance(opts, drape))
     core = assemble(pts.xyz, chains)
-    tri = triangulate(core.points, core.segments, engine=opts.engine)
+    if inp.lakes:
+        # The shore check needs the survey TIN's spacing; when no draping
+        # built that TIN, it is triangulated beside the surface's own (both
+        # release the GIL), and nothing is logged in between, so the
+        # conflicts keep their order.
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            distance = pool.submit(_shore_distance, opts, drape)
+            tri = triangulate(core.points, core.segments, engine=opts.engine)
+            check_shores(log, pts, inp.lakes, distance.result())
+    else:
+        tri = triangulate(core.points, core.segments, engine=opts.engine)
     z, lake_of = settle_z(log, tri, core, chains, pts, opts)
     vertices = flatten_lakes(np.column_stack([tri.vertices[:, :2], z]), inp.lakes, lake_of)
     keep = kept_triangles(vertices, tri, inp.boundaries, opts.max_edge_length)
