@@ -91,10 +91,11 @@ blpy::Column<Index> spatial_order(PointsIn points) {
 }
 
 using VerticesIn = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using Mesh = std::tuple<blpy::Table<double>, blpy::Table<Index>, blpy::Table<Index>, blpy::Table<Index>>;
+using Mesh =
+    std::tuple<blpy::Table<double>, blpy::Table<Index>, blpy::Table<Index>, blpy::Table<Index>>;
 
-Mesh spatially_ordered(VerticesIn vertices, blpy::TrianglesIn triangles, blpy::TrianglesIn neighbors,
-                       EdgesIn edges) {
+Mesh spatially_ordered(VerticesIn vertices, blpy::TrianglesIn triangles,
+                       blpy::TrianglesIn neighbors, EdgesIn edges) {
   const size_t columns = vertices.shape(1);
   const std::span<const double> v{vertices.data(), vertices.shape(0) * columns};
   blcore::OrderedMesh m;
@@ -104,8 +105,9 @@ Mesh spatially_ordered(VerticesIn vertices, blpy::TrianglesIn triangles, blpy::T
                                   blpy::pairs(edges));
   }
   const size_t rows = m.vertices.size() / std::max<size_t>(columns, 1);
-  return {blpy::grid<double>(std::move(m.vertices), rows, columns), table<Index>(std::move(m.triangles), 3),
-          table<Index>(std::move(m.neighbors), 3), table<Index>(std::move(m.edges), 2)};
+  return {blpy::grid<double>(std::move(m.vertices), rows, columns),
+          table<Index>(std::move(m.triangles), 3), table<Index>(std::move(m.neighbors), 3),
+          table<Index>(std::move(m.edges), 2)};
 }
 
 }  // namespace
@@ -123,8 +125,8 @@ NB_MODULE(_core, m) {
       .value("incremental", blcore::Engine::kIncremental,
              "Delaunay insertion, then each segment by flips")
       .value("chew", blcore::Engine::kChew, "Chew's divide and conquer (1989)");
-  m.def("triangulate", &triangulate, nb::arg("points"), nb::arg("z").none(),
-        nb::arg("segments"), nb::arg("engine") = blcore::Engine::kAuto,
+  m.def("triangulate", &triangulate, nb::arg("points"), nb::arg("z").none(), nb::arg("segments"),
+        nb::arg("engine") = blcore::Engine::kAuto,
         "Constrained Delaunay triangulation. points: (n, 2) float64 C-contiguous; "
         "z: (n,) float64 or None; segments: (m, 2) int32. Returns a dict of arrays "
         "(vertices, z, triangles, neighbors, constrained_edges, constrained_edge_segment, "

@@ -22,7 +22,8 @@ namespace nb = nanobind;
 
 using PointsIn = nb::ndarray<const double, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
 using ValuesIn = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using TrianglesIn = nb::ndarray<const blcore::Index, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using TrianglesIn =
+    nb::ndarray<const blcore::Index, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
 using EdgesIn = nb::ndarray<const blcore::Index, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
 
 template <class Scalar>

@@ -43,9 +43,9 @@ void init(TinIndex* self, PointsIn vertices, TrianglesIn triangles, TrianglesIn 
           bool borrow_vertices, bool borrow_topology) {
   using S = TinIndex::Storage;
   nb::gil_scoped_release unlocked;
-  new (self) TinIndex(points(vertices), triples(triangles), triples(neighbors),
-                      borrow_vertices ? S::kBorrow : S::kCopy,
-                      borrow_topology ? S::kBorrow : S::kCopy);
+  new (self)
+      TinIndex(points(vertices), triples(triangles), triples(neighbors),
+               borrow_vertices ? S::kBorrow : S::kCopy, borrow_topology ? S::kBorrow : S::kCopy);
 }
 
 blpy::Column<Index> locate(const TinIndex& tin, PointsIn queries) {
@@ -84,9 +84,9 @@ nb::object interpolate_natural_neighbor(const TinIndex& tin, ValuesIn z, PointsI
   return nb::make_tuple(values_out, counts);
 }
 
-blpy::Table<float> rasterize(const TinIndex& tin, ValuesIn z, double x0, double y_top,
-                             double dx, double dy, int width, int height, int row_begin,
-                             int row_end, int threads) {
+blpy::Table<float> rasterize(const TinIndex& tin, ValuesIn z, double x0, double y_top, double dx,
+                             double dy, int width, int height, int row_begin, int row_end,
+                             int threads) {
   const blcore::RasterGrid grid{x0, y_top, dx, dy, width, height};
   std::vector<float> out;
   {
@@ -131,7 +131,8 @@ nb::object contour_bands(const TinIndex& tin, ValuesIn z, ValuesIn levels, bool 
     nb::list polygons;
     for (blcore::BandPolygon& polygon : band) {
       nb::list rings;
-      for (std::vector<Vec2>& ring : polygon.rings) rings.append(blpy::table<double>(std::move(ring), 2));
+      for (std::vector<Vec2>& ring : polygon.rings)
+        rings.append(blpy::table<double>(std::move(ring), 2));
       polygons.append(rings);
     }
     out.append(polygons);
@@ -158,10 +159,11 @@ blpy::Column<Index> label_regions(const TinIndex& tin, EdgesIn constrained_edges
 }  // namespace
 
 void bind_terrain(nb::module_& m) {
-  nb::class_<TinIndex>(m, "TinIndex",
-                       "A TIN prepared for queries (copies or borrows the mesh). A point belongs to the "
-                       "lowest-id triangle that owns it: strictly inside, or on an inclusive "
-                       "edge (boundary edges; interior edges by the top-left rule). Exact.")
+  nb::class_<TinIndex>(
+      m, "TinIndex",
+      "A TIN prepared for queries (copies or borrows the mesh). A point belongs to the "
+      "lowest-id triangle that owns it: strictly inside, or on an inclusive "
+      "edge (boundary edges; interior edges by the top-left rule). Exact.")
       // No implicit conversion: a borrowed array must be the caller's own,
       // not a temporary; the index keeps the arrays alive.
       .def("__init__", &init, nb::arg("vertices").noconvert(), nb::arg("triangles").noconvert(),
@@ -189,9 +191,9 @@ void bind_terrain(nb::module_& m) {
            "never across a constrained edge; linear where Sibson is undefined (on a "
            "constraint, next to the TIN boundary); NaN outside. with_stats=True also "
            "returns a dict of how many queries took each path.")
-      .def("rasterize", &rasterize, nb::arg("z"), nb::arg("x0"), nb::arg("y_top"),
-           nb::arg("dx"), nb::arg("dy"), nb::arg("width"), nb::arg("height"),
-           nb::arg("row_begin"), nb::arg("row_end"), nb::arg("threads") = 0,
+      .def("rasterize", &rasterize, nb::arg("z"), nb::arg("x0"), nb::arg("y_top"), nb::arg("dx"),
+           nb::arg("dy"), nb::arg("width"), nb::arg("height"), nb::arg("row_begin"),
+           nb::arg("row_end"), nb::arg("threads") = 0,
            "Rows [row_begin, row_end) of a north-up float32 raster: pixel (r, c) is the "
            "linear surface at (x0 + (c + 0.5) dx, y_top - (r + 0.5) dy), NaN where no "
            "triangle covers it. threads=0: all cores. Returns (row_end - row_begin, width).")

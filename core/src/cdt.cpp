@@ -31,8 +31,8 @@ void validate(std::span<const Vec2> points, std::span<const double> z,
   }
   for (size_t i = 0; i < points.size(); ++i) {
     if (!std::isfinite(points[i].x) || !std::isfinite(points[i].y)) {
-      throw std::invalid_argument("point " + std::to_string(i) +
-                                  " has a non-finite coordinate " + coords(points[i]));
+      throw std::invalid_argument("point " + std::to_string(i) + " has a non-finite coordinate " +
+                                  coords(points[i]));
     }
   }
   const auto n = static_cast<long long>(points.size());
@@ -77,7 +77,8 @@ void degenerate_result(CdtResult& out, std::span<const std::array<Index, 2>> seg
     Index r1 = rank_of[static_cast<size_t>(segments[s][1])];
     if (r0 > r1) std::swap(r0, r1);
     for (Index r = r0; r < r1; ++r) {
-      if (covered[static_cast<size_t>(r)] < 0) covered[static_cast<size_t>(r)] = static_cast<Index>(s);
+      if (covered[static_cast<size_t>(r)] < 0)
+        covered[static_cast<size_t>(r)] = static_cast<Index>(s);
     }
   }
   for (size_t r = 0; r + 1 < canonical.size(); ++r) {
@@ -110,8 +111,8 @@ void export_triangles(const detail::Mesh& mesh, const detail::ConstraintInserter
       const Index n = T.nbr[static_cast<size_t>(i)];
       nb[static_cast<size_t>(i)] = new_id[static_cast<size_t>(n)];
       // Each constrained edge once: from its lower-numbered real triangle.
-      if (T.constrained(i) && (nb[static_cast<size_t>(i)] == kNoNeighbor ||
-                               new_id[t] < nb[static_cast<size_t>(i)])) {
+      if (T.constrained(i) &&
+          (nb[static_cast<size_t>(i)] == kNoNeighbor || new_id[t] < nb[static_cast<size_t>(i)])) {
         const Index a = T.v[static_cast<size_t>(detail::ccw(i))];
         const Index b = T.v[static_cast<size_t>(detail::cw(i))];
         out.constrained_edges.push_back({std::min(ext(a), ext(b)), std::max(ext(a), ext(b))});
@@ -252,8 +253,7 @@ CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
 }
 
 CdtResult triangulate(std::span<const Vec2> points, std::span<const double> z,
-                      std::span<const std::array<Index, 2>> segments, Engine engine,
-                      Engine* used) {
+                      std::span<const std::array<Index, 2>> segments, Engine engine, Engine* used) {
   if (used != nullptr) *used = engine;
   if (engine == Engine::kIncremental) return triangulate(points, z, segments);
   if (engine == Engine::kAuto) {

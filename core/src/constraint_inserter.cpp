@@ -24,8 +24,8 @@ int sign(double v) { return (v > 0) - (v < 0); }
 
 ConstraintInserter::ConstraintInserter(Mesh& mesh, std::vector<double>& z,
                                        std::span<const std::array<Index, 2>> segments,
-                                       std::span<const Index> vertex_map,
-                                       size_t crossing_limit, bool count_only)
+                                       std::span<const Index> vertex_map, size_t crossing_limit,
+                                       bool count_only)
     : mesh_(mesh),
       z_(z),
       segments_(segments),
@@ -83,8 +83,8 @@ void ConstraintInserter::mark(Index t, int i, Index segment) {
   const Triangle& T = mesh_.tris[static_cast<size_t>(t)];
   if (T.constrained(i)) return;  // overlapping constraints merge
   mesh_.set_constrained_edge(t, i, true);
-  segment_of_edge_[key(T.v[static_cast<size_t>(ccw(i))],
-                       T.v[static_cast<size_t>(cw(i))])] = segment;
+  segment_of_edge_[key(T.v[static_cast<size_t>(ccw(i))], T.v[static_cast<size_t>(cw(i))])] =
+      segment;
 }
 
 void ConstraintInserter::unmark(Index a, Index b) {
@@ -111,10 +111,9 @@ void ConstraintInserter::insert(Index s) {
     work_.pop_back();
     if (budget_-- == 0) {
       const Vec2& p = mesh_.point(piece.a);
-      throw std::runtime_error(
-          "could not resolve constraint crossings near (" + std::to_string(p.x) +
-          ", " + std::to_string(p.y) + ") while inserting segment " +
-          std::to_string(piece.segment));
+      throw std::runtime_error("could not resolve constraint crossings near (" +
+                               std::to_string(p.x) + ", " + std::to_string(p.y) +
+                               ") while inserting segment " + std::to_string(piece.segment));
     }
     insert_piece(piece);
   }
@@ -194,8 +193,7 @@ void ConstraintInserter::insert_piece(const Piece& piece) {
     const int j = N.index_of_neighbor(cur);
     const Index x = N.v[static_cast<size_t>(j)];
     if (x == kInfinite) {  // impossible: the segment lies inside the hull
-      throw std::logic_error("constraint walk left the convex hull at vertex " +
-                             std::to_string(a));
+      throw std::logic_error("constraint walk left the convex hull at vertex " + std::to_string(a));
     }
     if (x == b) {
       target = b;
@@ -378,7 +376,8 @@ void ConstraintInserter::split_at_crossing(const Piece& piece, Index u, Index w,
   // would then lie at or beyond an end of the piece it splits, and the
   // chain would step back. Route through that end instead (it is as close
   // to the crossing as the rounding).
-  if (const int at = place_between(other, x.point, u, w); at != 0 && can_route_through(at < 0 ? u : w)) {
+  if (const int at = place_between(other, x.point, u, w);
+      at != 0 && can_route_through(at < 0 ? u : w)) {
     route_through(at < 0 ? u : w);
     return;
   }

@@ -65,8 +65,7 @@ class ConstraintInserter {
   int place_between(Index segment, const Vec2& p, Index u, Index w) const;
   void mark(Index t, int i, Index segment);
   void unmark(Index a, Index b);
-  Index remove_crossed_edges(Index a, Index target,
-                             std::vector<std::array<Index, 2>>& crossed);
+  Index remove_crossed_edges(Index a, Index target, std::vector<std::array<Index, 2>>& crossed);
   void split_at_crossing(const Piece& piece, Index u, Index w, Index hint);
   double z_along(Index segment, double t) const;
   Index endpoint(Index segment, int k) const;

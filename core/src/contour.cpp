@@ -15,8 +15,7 @@ namespace {
 // One level's view of the mesh: sides of vertices and crossing points.
 class LevelTracer {
  public:
-  LevelTracer(const TinIndex& tin, std::span<const double> z, double h)
-      : tin_(tin), z_(z), h_(h) {}
+  LevelTracer(const TinIndex& tin, std::span<const double> z, double h) : tin_(tin), z_(z), h_(h) {}
 
   bool above(Index v) const { return z_[v] >= h_; }
 
@@ -142,8 +141,8 @@ std::vector<std::vector<Polyline>> contours(const TinIndex& tin, std::span<const
   for (size_t k = 0; k < n_levels; ++k) {
     const LevelTracer level(tin, z, sorted[k]);
     by_sorted[k] = trace_level(
-        level, std::span<const Index>(crossed.data() + first[k], first[k + 1] - first[k]),
-        visited, static_cast<int>(k));
+        level, std::span<const Index>(crossed.data() + first[k], first[k + 1] - first[k]), visited,
+        static_cast<int>(k));
   }
   std::vector<std::vector<Polyline>> out(levels.size());
   for (size_t k = 0; k < levels.size(); ++k) {

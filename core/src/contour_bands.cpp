@@ -82,7 +82,8 @@ Vec2 crossing(std::span<const Vec2> P, std::span<const double> z, Index u, Index
   const Vec2& pb = P[static_cast<size_t>(b)];
   if (z[static_cast<size_t>(a)] == h) return pa;
   if (z[static_cast<size_t>(b)] == h) return pb;
-  const double s = (h - z[static_cast<size_t>(a)]) / (z[static_cast<size_t>(b)] - z[static_cast<size_t>(a)]);
+  const double s = (h - z[static_cast<size_t>(a)]) /
+                   (z[static_cast<size_t>(b)] - z[static_cast<size_t>(a)]);
   return {pa.x + s * (pb.x - pa.x), pa.y + s * (pb.y - pa.y)};
 }
 
@@ -160,7 +161,8 @@ std::vector<BandPolygon> dissolve(std::vector<BoundaryEdge>& edges, DisjointSets
       size_t j = i;
       while (j < order.size() && key(order[j]) == key(order[i])) ++j;
       std::vector<size_t> fwd, bwd;
-      for (size_t k = i; k < j; ++k) (tail[order[k]] < head[order[k]] ? fwd : bwd).push_back(order[k]);
+      for (size_t k = i; k < j; ++k)
+        (tail[order[k]] < head[order[k]] ? fwd : bwd).push_back(order[k]);
       for (size_t k = 0; k < std::min(fwd.size(), bwd.size()); ++k) {
         live[fwd[k]] = live[bwd[k]] = 0;
         pieces.unite(edges[fwd[k]].piece, edges[bwd[k]].piece);
@@ -409,7 +411,8 @@ std::vector<std::vector<BandPolygon>> contour_bands(const TinIndex& tin, std::sp
       }
       assert(enter >= 0 && leave >= 0);
       auto edge_crossing = [&](int i) {
-        return crossing(P, z, V[static_cast<size_t>((i + 1) % 3)], V[static_cast<size_t>((i + 2) % 3)], h);
+        return crossing(P, z, V[static_cast<size_t>((i + 1) % 3)],
+                        V[static_cast<size_t>((i + 2) % 3)], h);
       };
       const Vec2 p = edge_crossing(enter), q = edge_crossing(leave);
       if (same(p, q)) continue;  // a lone vertex at h: no area on one side

@@ -52,7 +52,9 @@ void radix_sort(std::vector<T>& items, int bits, Key key) {
   constexpr int kDigit = 11;
   constexpr size_t kBuckets = size_t{1} << kDigit;
   const int passes = (bits + kDigit - 1) / kDigit;
-  const auto digit = [&](const T& item, int p) { return (key(item) >> (p * kDigit)) & (kBuckets - 1); };
+  const auto digit = [&](const T& item, int p) {
+    return (key(item) >> (p * kDigit)) & (kBuckets - 1);
+  };
   std::vector<size_t> count(static_cast<size_t>(passes) * kBuckets, 0);
   for (const T& item : items) {
     for (int p = 0; p < passes; ++p) ++count[static_cast<size_t>(p) * kBuckets + digit(item, p)];
@@ -161,8 +163,7 @@ std::vector<Index> lexicographic_order(std::span<const Vec2> points) {
   };
   std::vector<Sortable> run;
   for (size_t lo = 0, hi; lo < n; lo = hi) {
-    for (hi = lo + 1; hi < n && (keyed[hi] >> 32) == (keyed[lo] >> 32); ++hi) {
-    }
+    for (hi = lo + 1; hi < n && (keyed[hi] >> 32) == (keyed[lo] >> 32); ++hi) {}
     if (hi - lo < 2) continue;
     run.clear();
     for (size_t k = lo; k < hi; ++k) {

@@ -6,7 +6,6 @@
 
 namespace blcore::detail {
 
-
 Index Mesh::new_triangle(Index a, Index b, Index c) {
   tris.push_back(Triangle{{a, b, c}, {kNone, kNone, kNone}, 0});
   return static_cast<Index>(tris.size() - 1);
@@ -40,9 +39,7 @@ void Mesh::init(Index a, Index b, Index c) {
 
 bool Mesh::in_generalized_circle(const Triangle& t, const Vec2& p) const {
   const int k = t.index_of(kInfinite);
-  if (k < 0) {
-    return incircle(point(t.v[0]), point(t.v[1]), point(t.v[2]), p) > 0;
-  }
+  if (k < 0) { return incircle(point(t.v[0]), point(t.v[1]), point(t.v[2]), p) > 0; }
   // Ghost (a, b, inf): the limit of circles through a and b is the open
   // half-plane left of a->b plus the open segment ab; a point on the segment
   // cannot reach here (it would have been located on that edge), and a
@@ -99,8 +96,7 @@ void Mesh::flip(Index t, int i) {
   touch(n);
 }
 
-void Mesh::legalize(std::vector<std::pair<Index, int>>& stack,
-                    bool around_new_vertex) {
+void Mesh::legalize(std::vector<std::pair<Index, int>>& stack, bool around_new_vertex) {
   // Lawson's algorithm: a flip replaces one edge and can only spoil the
   // four edges of its quadrilateral, so those are re-examined. When every
   // candidate started opposite a new vertex p (index 0), only the two edges
@@ -143,9 +139,7 @@ Location Mesh::locate(const Vec2& p, Index hint) const {
       const Vec2& b = point(T.v[static_cast<size_t>(cw(i))]);
       if (orient2d(a, b, p) < 0) {
         const Triangle& NT = tris[static_cast<size_t>(n)];
-        if (NT.is_ghost()) {
-          return {LocateKind::kOutside, n, NT.index_of(kInfinite)};
-        }
+        if (NT.is_ghost()) { return {LocateKind::kOutside, n, NT.index_of(kInfinite)}; }
         came_from = t;
         t = n;
         moved = true;
@@ -185,8 +179,7 @@ Location Mesh::locate(const Vec2& p, Index hint) const {
       // Only reachable after the scan found nothing (p outside the hull and
       // the walk gave up): treat as outside through this edge.
       const Index n = T.nbr[static_cast<size_t>(i)];
-      return {LocateKind::kOutside, n,
-              tris[static_cast<size_t>(n)].index_of(kInfinite)};
+      return {LocateKind::kOutside, n, tris[static_cast<size_t>(n)].index_of(kInfinite)};
     }
     if (o == 0) zero_edge = i;
   }

@@ -37,9 +37,7 @@ struct Triangle {
   std::array<Index, 3> nbr;
   std::uint8_t cons = 0;  // bit i: edge opposite v[i] is constrained
 
-  bool is_ghost() const {
-    return v[0] == kInfinite || v[1] == kInfinite || v[2] == kInfinite;
-  }
+  bool is_ghost() const { return v[0] == kInfinite || v[1] == kInfinite || v[2] == kInfinite; }
   int index_of(Index vertex) const {
     return v[0] == vertex ? 0 : v[1] == vertex ? 1 : v[2] == vertex ? 2 : -1;
   }
@@ -47,8 +45,7 @@ struct Triangle {
   int index_of_neighbor(Index t) const { return nbr[0] == t ? 0 : nbr[1] == t ? 1 : 2; }
   bool constrained(int i) const { return (cons >> i) & 1u; }
   void set_constrained(int i, bool on) {
-    cons = static_cast<std::uint8_t>(on ? (cons | (1u << i))
-                                        : (cons & ~(1u << i)));
+    cons = static_cast<std::uint8_t>(on ? (cons | (1u << i)) : (cons & ~(1u << i)));
   }
 };
 
@@ -94,8 +91,7 @@ class Mesh {
   /// around_new_vertex, every candidate has the new vertex at index 0 and
   /// only edges opposite it are re-examined after a flip; otherwise all four
   /// edges of the flipped quadrilateral are.
-  void legalize(std::vector<std::pair<Index, int>>& stack,
-                bool around_new_vertex);
+  void legalize(std::vector<std::pair<Index, int>>& stack, bool around_new_vertex);
 
   /// True if the edge opposite v[i] of t is unconstrained and not locally
   /// Delaunay, i.e. the opposite vertex of the neighbour is inside the

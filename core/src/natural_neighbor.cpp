@@ -208,8 +208,8 @@ std::vector<double> interpolate_natural_neighbor(
   for (size_t e = 0; e < constrained_edges.size(); ++e) {
     for (Index v : constrained_edges[e]) {
       if (v < 0 || static_cast<size_t>(v) >= tin.vertices().size()) {
-        throw std::invalid_argument("constrained edge " + std::to_string(e) +
-                                    " refers to vertex " + std::to_string(v) + ", out of range");
+        throw std::invalid_argument("constrained edge " + std::to_string(e) + " refers to vertex " +
+                                    std::to_string(v) + ", out of range");
       }
     }
   }

@@ -122,8 +122,8 @@ int lift(double dx, double dy, double* h) {
 
 // h = e * f exactly.  h needs 2*elen*flen entries; tmp and sc are scratch of
 // 2*elen*flen and 2*elen entries.  REQUIRES elen, flen >= 1.
-int multiply(int elen, const double* e, int flen, const double* f, double* h,
-             double* tmp, double* sc) {
+int multiply(int elen, const double* e, int flen, const double* f, double* h, double* tmp,
+             double* sc) {
   double* acc = h;
   double* other = tmp;
   int n = X::scale(elen, e, f[0], acc);
@@ -141,8 +141,7 @@ int multiply(int elen, const double* e, int flen, const double* f, double* h,
 
 // Exact orientation determinant of (a, b, c) as an expansion (<= 12 terms).
 // Coordinates already normalized.
-int orient_expansion(double ax, double ay, double bx, double by, double cx,
-                     double cy, double* h) {
+int orient_expansion(double ax, double ay, double bx, double by, double cx, double cy, double* h) {
   double acx, acxt, bcx, bcxt, acy, acyt, bcy, bcyt;
   X::two_diff(ax, cx, acx, acxt);
   X::two_diff(bx, cx, bcx, bcxt);
@@ -162,8 +161,7 @@ int orient_expansion(double ax, double ay, double bx, double by, double cx,
 }
 
 // h = e + s*f for s = +-1, into h (room for elen+flen).
-int add_signed(int elen, const double* e, int flen, double* f, bool negate_f,
-               double* h) {
+int add_signed(int elen, const double* e, int flen, double* f, bool negate_f, double* h) {
   if (negate_f) X::negate(flen, f);
   return X::sum(elen, e, flen, f, h);
 }
@@ -454,15 +452,13 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
     return X::sum(n12, s12, n3, t3, det);
   };
   constexpr double kGuard = 0x1p-1000;
-  const double permanent =
-      (std::fabs(bdx * cdy) + std::fabs(cdx * bdy)) * (adx * adx + ady * ady) +
-      (std::fabs(cdx * ady) + std::fabs(adx * cdy)) * (bdx * bdx + bdy * bdy) +
-      (std::fabs(adx * bdy) + std::fabs(bdx * ady)) * (cdx * cdx + cdy * cdy);
+  const double permanent = (std::fabs(bdx * cdy) + std::fabs(cdx * bdy)) * (adx * adx + ady * ady) +
+                           (std::fabs(cdx * ady) + std::fabs(adx * cdy)) * (bdx * bdx + bdy * bdy) +
+                           (std::fabs(adx * bdy) + std::fabs(bdx * ady)) * (cdx * cdx + cdy * cdy);
   // The rounded-difference determinant, to within dd_err (see above).
   const double approx_b = incircle_double_double(adx, ady, bdx, bdy, cdx, cdy);
   const double dd_err = kDoubleDoubleErr * permanent + kGuard;
-  if (adxt == 0.0 && bdxt == 0.0 && cdxt == 0.0 && adyt == 0.0 && bdyt == 0.0 &&
-      cdyt == 0.0) {
+  if (adxt == 0.0 && bdxt == 0.0 && cdxt == 0.0 && adyt == 0.0 && bdyt == 0.0 && cdyt == 0.0) {
     // Differences exact: the rounded-difference determinant is the answer;
     // its sign is that of approx_b unless approx_b is within dd_err of 0.
     if (std::fabs(approx_b) > dd_err) return approx_b;
@@ -513,8 +509,8 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
   const int ncd = two_two_diff_products(cx, dy, cy, dx, cd);
 
   // O(x,y,z) = first + second - third (third negated in place on a copy).
-  auto orient3 = [](int n1, const double* e1, int n2, const double* e2, int n3,
-                    const double* e3, double* out) {
+  auto orient3 = [](int n1, const double* e1, int n2, const double* e2, int n3, const double* e3,
+                    double* out) {
     double s[8], neg[4] = {};
     const int ns = X::sum(n1, e1, n2, e2, s);
     for (int i = 0; i < n3; ++i) neg[i] = -e3[i];
@@ -546,8 +542,8 @@ double incircle_exact(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d
 
 }  // namespace detail
 
-SegmentIntersection segment_intersection(const Vec2& p0, const Vec2& p1,
-                                         const Vec2& q0, const Vec2& q1) {
+SegmentIntersection segment_intersection(const Vec2& p0, const Vec2& p1, const Vec2& q0,
+                                         const Vec2& q1) {
   double v[8] = {p0.x, p0.y, p1.x, p1.y, q0.x, q0.y, q1.x, q1.y};
   int e;
   if (!max_exponent(v, 8, e)) return {{0.0, 0.0}, 0.0, 0.0};  // precondition violated

@@ -141,8 +141,8 @@ class TriangleScanner {
 
 }  // namespace
 
-std::vector<float> rasterize(const TinIndex& tin, std::span<const double> z,
-                             const RasterGrid& grid, int row_begin, int row_end, int threads) {
+std::vector<float> rasterize(const TinIndex& tin, std::span<const double> z, const RasterGrid& grid,
+                             int row_begin, int row_end, int threads) {
   if (!(std::isfinite(grid.dx) && grid.dx > 0 && std::isfinite(grid.dy) && grid.dy > 0 &&
         std::isfinite(grid.x0) && std::isfinite(grid.y_top))) {
     throw std::invalid_argument("raster origin must be finite and dx, dy finite and > 0");

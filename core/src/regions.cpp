@@ -26,8 +26,8 @@ std::vector<Index> label_regions(const TinIndex& tin,
   for (size_t e = 0; e < constrained_edges.size(); ++e) {
     for (Index v : constrained_edges[e]) {
       if (v < 0 || v >= n_vertices) {
-        throw std::invalid_argument("constrained edge " + std::to_string(e) +
-                                    " refers to vertex " + std::to_string(v) + ", outside 0.." +
+        throw std::invalid_argument("constrained edge " + std::to_string(e) + " refers to vertex " +
+                                    std::to_string(v) + ", outside 0.." +
                                     std::to_string(n_vertices - 1));
       }
     }

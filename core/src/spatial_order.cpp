@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "chew_threads.hpp"
+#include "chew/threads.hpp"
 #include "hilbert_order.hpp"
 
 namespace blcore {

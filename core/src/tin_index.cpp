@@ -7,7 +7,7 @@
 #include <string>
 
 #include "blcore/tin.hpp"
-#include "chew_threads.hpp"
+#include "chew/threads.hpp"
 
 namespace blcore {
 
@@ -18,14 +18,11 @@ std::invalid_argument bad_triangle(size_t t, const std::string& what) {
 }
 
 // Top-left rule for the CCW edge a->b (y up): see tin.hpp.
-bool is_top_left(const Vec2& a, const Vec2& b) {
-  return b.y < a.y || (b.y == a.y && b.x < a.x);
-}
+bool is_top_left(const Vec2& a, const Vec2& b) { return b.y < a.y || (b.y == a.y && b.x < a.x); }
 
 }  // namespace
 
-TinIndex::TinIndex(std::span<const Vec2> vertices,
-                   std::span<const std::array<Index, 3>> triangles,
+TinIndex::TinIndex(std::span<const Vec2> vertices, std::span<const std::array<Index, 3>> triangles,
                    std::span<const std::array<Index, 3>> neighbors, Storage vertex_storage,
                    Storage topology_storage)
     : vertices_(vertices), triangles_(triangles), neighbors_(neighbors) {
@@ -90,15 +87,13 @@ void TinIndex::check_triangle(size_t t, Index n_triangles) const {
     bool points_back = false;
     for (int j = 0; j < 3; ++j) {
       const auto& N = triangles_[n];
-      if (neighbors_[n][j] == static_cast<Index>(t) && N[(j + 1) % 3] == b &&
-          N[(j + 2) % 3] == a) {
+      if (neighbors_[n][j] == static_cast<Index>(t) && N[(j + 1) % 3] == b && N[(j + 2) % 3] == a) {
         points_back = true;
       }
     }
     if (!points_back) {
-      throw bad_triangle(t, "neighbor " + std::to_string(n) + " across edge (" +
-                                std::to_string(a) + ", " + std::to_string(b) +
-                                ") does not share that edge back");
+      throw bad_triangle(t, "neighbor " + std::to_string(n) + " across edge (" + std::to_string(a) +
+                                ", " + std::to_string(b) + ") does not share that edge back");
     }
   }
 }
@@ -189,8 +184,9 @@ void TinIndex::build_grid() const {
       // The first and last rows reach to the box's edges (and a one-row
       // grid, whose cell height may be infinite, is the whole box).
       const double band_lo = cy == 0 ? ymin : std::max(ymin, grid_.y0 + cy * grid_.cell_h - pad_y);
-      const double band_hi =
-          cy == grid_.ny - 1 ? ymax : std::min(ymax, grid_.y0 + (cy + 1) * grid_.cell_h + pad_y);
+      const double band_hi = cy == grid_.ny - 1
+                                 ? ymax
+                                 : std::min(ymax, grid_.y0 + (cy + 1) * grid_.cell_h + pad_y);
       double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin;
       auto take = [&](double x) {
         xmin = std::min(xmin, x);

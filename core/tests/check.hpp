@@ -96,8 +96,7 @@ std::string show(const T& v) {
 }
 
 template <class A, class B>
-bool check_eq(const A& a, const B& b, const char* ea, const char* eb, const char* file,
-              int line) {
+bool check_eq(const A& a, const B& b, const char* ea, const char* eb, const char* file, int line) {
   const bool ok = (a == b);
   if (!ok) {
     return check(false, file, line,
@@ -120,9 +119,7 @@ inline int run_all(int argc, char** argv) {
       // already reported
     } catch (const std::exception& ex) {
       report_failure(__FILE__, __LINE__, std::string("uncaught exception: ") + ex.what());
-    } catch (...) {
-      report_failure(__FILE__, __LINE__, "uncaught non-std exception");
-    }
+    } catch (...) { report_failure(__FILE__, __LINE__, "uncaught non-std exception"); }
     if (s.current_failed) {
       ++failed;
       std::cout << "[FAIL] " << t.name << "\n";
@@ -141,34 +138,34 @@ inline int run_all(int argc, char** argv) {
 #define BLTEST_CAT2(a, b) a##b
 #define BLTEST_CAT(a, b) BLTEST_CAT2(a, b)
 
-#define TEST_CASE(name)                                                        \
-  static void BLTEST_CAT(bltest_fn_, name)();                                  \
-  static const ::bltest::Registrar BLTEST_CAT(bltest_reg_, name){              \
-      #name, &BLTEST_CAT(bltest_fn_, name)};                                   \
+#define TEST_CASE(name)                                                                          \
+  static void BLTEST_CAT(bltest_fn_, name)();                                                    \
+  static const ::bltest::Registrar BLTEST_CAT(bltest_reg_, name){#name,                          \
+                                                                 &BLTEST_CAT(bltest_fn_, name)}; \
   static void BLTEST_CAT(bltest_fn_, name)()
 
 #define CHECK(cond) ::bltest::check(static_cast<bool>(cond), __FILE__, __LINE__, #cond)
 
-#define CHECK_MSG(cond, msg)                                                   \
-  do {                                                                         \
-    const bool bltest_ok_ = static_cast<bool>(cond);                           \
-    std::ostringstream bltest_os_;                                             \
-    if (!bltest_ok_) bltest_os_ << #cond << "  [" << msg << "]";               \
-    ::bltest::check(bltest_ok_, __FILE__, __LINE__, bltest_os_.str());         \
+#define CHECK_MSG(cond, msg)                                           \
+  do {                                                                 \
+    const bool bltest_ok_ = static_cast<bool>(cond);                   \
+    std::ostringstream bltest_os_;                                     \
+    if (!bltest_ok_) bltest_os_ << #cond << "  [" << msg << "]";       \
+    ::bltest::check(bltest_ok_, __FILE__, __LINE__, bltest_os_.str()); \
   } while (0)
 
 #define CHECK_EQ(a, b) ::bltest::check_eq((a), (b), #a, #b, __FILE__, __LINE__)
 
-#define CHECK_NEAR(a, b, tol)                                                  \
-  do {                                                                         \
-    const double bltest_a_ = (a), bltest_b_ = (b), bltest_t_ = (tol);          \
-    CHECK_MSG(std::fabs(bltest_a_ - bltest_b_) <= bltest_t_,                   \
-              bltest_a_ << " vs " << bltest_b_ << " tol " << bltest_t_);       \
+#define CHECK_NEAR(a, b, tol)                                            \
+  do {                                                                   \
+    const double bltest_a_ = (a), bltest_b_ = (b), bltest_t_ = (tol);    \
+    CHECK_MSG(std::fabs(bltest_a_ - bltest_b_) <= bltest_t_,             \
+              bltest_a_ << " vs " << bltest_b_ << " tol " << bltest_t_); \
   } while (0)
 
-#define REQUIRE(cond)                                                          \
-  do {                                                                         \
-    if (!CHECK(cond)) throw ::bltest::RequireFailed{};                         \
+#define REQUIRE(cond)                                  \
+  do {                                                 \
+    if (!CHECK(cond)) throw ::bltest::RequireFailed{}; \
   } while (0)
 
 #ifndef BL_CHECK_NO_MAIN

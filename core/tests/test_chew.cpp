@@ -38,7 +38,8 @@ struct Fixture {
   static std::vector<Vec2> make(std::mt19937& rng) {
     std::uniform_int_distribution<int> c(-3, 3);
     std::vector<Vec2> p;
-    for (int i = 0; i < 12; ++i) p.push_back({static_cast<double>(c(rng)), static_cast<double>(c(rng))});
+    for (int i = 0; i < 12; ++i)
+      p.push_back({static_cast<double>(c(rng)), static_cast<double>(c(rng))});
     return p;
   }
 };
@@ -55,8 +56,8 @@ std::set<std::pair<Index, Index>> edges_of(const blcore::CdtResult& r) {
 }
 
 // kAuto's result and the engine it picked.
-std::pair<blcore::CdtResult, blcore::Engine> run_auto(const std::vector<Vec2>& pts,
-                                                      const std::vector<std::array<Index, 2>>& segs) {
+std::pair<blcore::CdtResult, blcore::Engine> run_auto(
+    const std::vector<Vec2>& pts, const std::vector<std::array<Index, 2>>& segs) {
   blcore::Engine used = blcore::Engine::kAuto;
   blcore::CdtResult r = blcore::triangulate(pts, {}, segs, blcore::Engine::kAuto, &used);
   return {std::move(r), used};
@@ -75,7 +76,9 @@ Pslg points_and_polylines(std::mt19937& rng, int n, const std::vector<std::vecto
   for (const auto& line : lines) {
     for (size_t i = 0; i < line.size(); ++i) {
       g.pts.push_back(line[i]);
-      if (i > 0) g.segs.push_back({static_cast<Index>(g.pts.size() - 2), static_cast<Index>(g.pts.size() - 1)});
+      if (i > 0)
+        g.segs.push_back(
+            {static_cast<Index>(g.pts.size() - 2), static_cast<Index>(g.pts.size() - 1)});
     }
   }
   return g;
@@ -187,7 +190,8 @@ TEST_CASE(auto_stays_incremental_on_short_segments) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<std::vector<Vec2>> lines(20);  // 20 polylines of 20 vertices, 0.01 apart
   for (int k = 0; k < 20; ++k) {
-    for (int i = 0; i < 20; ++i) lines[k].push_back({0.1 + 0.01 * i, 0.05 * k + 0.01 + 0.001 * u(rng)});
+    for (int i = 0; i < 20; ++i)
+      lines[k].push_back({0.1 + 0.01 * i, 0.05 * k + 0.01 + 0.001 * u(rng)});
   }
   const auto [pts, segs] = points_and_polylines(rng, 2000, lines);
   const auto [au, used] = run_auto(pts, segs);
@@ -223,7 +227,8 @@ TEST_CASE(auto_census_decides_before_any_flip) {
   CHECK(used == blcore::Engine::kChew);
   const auto inc = blcore::triangulate(pts, {}, stacked, blcore::Engine::kIncremental);
   CHECK(edges_of(au) == edges_of(inc));
-  CHECK(run_auto(pts, {stacked.front()}).second == blcore::Engine::kIncremental);  // one is not enough
+  CHECK(run_auto(pts, {stacked.front()}).second ==
+        blcore::Engine::kIncremental);  // one is not enough
 }
 
 TEST_CASE(split_builders_give_the_same_cdt_as_incremental) {
@@ -307,7 +312,8 @@ TEST_CASE(sweep_finds_a_conflict_in_either_half) {
   std::vector<Vec2> base;
   for (int i = 0; i < 600; ++i) base.push_back({u(rng), u(rng)});
   // The graph borrows its points: `sorted` must outlive it.
-  const auto graph_of = [&](const std::vector<Vec2>& extra, const std::vector<std::array<int, 2>>& extra_edges,
+  const auto graph_of = [&](const std::vector<Vec2>& extra,
+                            const std::vector<std::array<int, 2>>& extra_edges,
                             std::vector<Vec2>& sorted) {
     std::vector<Vec2> pts = base;
     pts.insert(pts.end(), extra.begin(), extra.end());
@@ -328,11 +334,13 @@ TEST_CASE(sweep_finds_a_conflict_in_either_half) {
     for (int r = 0; r < static_cast<int>(sorted.size()); ++r) {
       if (sorted[static_cast<size_t>(r)].y > 1.0) continue;
       const int band = std::min(11, static_cast<int>(sorted[static_cast<size_t>(r)].y * 12));
-      if (last[static_cast<size_t>(band)] >= 0) edges.push_back({last[static_cast<size_t>(band)], r});
+      if (last[static_cast<size_t>(band)] >= 0)
+        edges.push_back({last[static_cast<size_t>(band)], r});
       last[static_cast<size_t>(band)] = r;
     }
     for (const auto& [a, b] : extra_edges) {
-      const int ra = rank[base.size() + static_cast<size_t>(a)], rb = rank[base.size() + static_cast<size_t>(b)];
+      const int ra = rank[base.size() + static_cast<size_t>(a)],
+                rb = rank[base.size() + static_cast<size_t>(b)];
       edges.push_back({std::min(ra, rb), std::max(ra, rb)});
     }
     std::sort(edges.begin(), edges.end(), [](const auto& p, const auto& q) {
@@ -351,9 +359,10 @@ TEST_CASE(sweep_finds_a_conflict_in_either_half) {
   for (int k = 0; k <= 40; ++k) {
     const double x = 0.01 + 0.98 * k / 40.0, y = 1.5;
     const std::vector<std::pair<std::vector<Vec2>, std::vector<std::array<int, 2>>>> conflicts = {
-        {{{x - d, y - d}, {x + d, y + d}, {x - d, y + d}, {x + d, y - d}}, {{0, 1}, {2, 3}}},  // crossing
-        {{{x - d, y}, {x + d, y}, {x, y}}, {{0, 1}}},                                           // vertex inside
-        {{{x - d, y}, {x + d, y}, {x, y}, {x + 2 * d, y}}, {{0, 1}, {2, 3}}},                   // overlap
+        {{{x - d, y - d}, {x + d, y + d}, {x - d, y + d}, {x + d, y - d}},
+         {{0, 1}, {2, 3}}},  // crossing
+        {{{x - d, y}, {x + d, y}, {x, y}}, {{0, 1}}},  // vertex inside
+        {{{x - d, y}, {x + d, y}, {x, y}, {x + 2 * d, y}}, {{0, 1}, {2, 3}}},  // overlap
     };
     for (const auto& [pts, edges] : conflicts) {
       std::vector<Vec2> sorted;
@@ -374,15 +383,17 @@ TEST_CASE(lexicographic_order_is_x_then_y_then_index) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> any(-1e3, 1e3);
   for (int trial = 0; trial < 200; ++trial) {
-    std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.5, 3e-310, -3e-310, 1e300, -1e300,
-                                  500000.25, 500000.5, 5e6, -2.0};
+    std::vector<double> values = {0.0,   -0.0,   1.0,       -1.0,     0.5, 3e-310, -3e-310,
+                                  1e300, -1e300, 500000.25, 500000.5, 5e6, -2.0};
     for (int k = 0; k < 4; ++k) values.push_back(any(rng));
     // Values that differ only in their lowest digits (bits 0-10, 11-21).
-    for (int k = 1; k < 4; ++k) values.insert(values.end(), {1000 + k * 0x1p-31, 1000 + k * 0x1p-43});
+    for (int k = 1; k < 4; ++k)
+      values.insert(values.end(), {1000 + k * 0x1p-31, 1000 + k * 0x1p-43});
     std::uniform_int_distribution<size_t> pick(0, trial % 2 == 0 ? 3 : values.size() - 1);
     // Every 50th trial has 16k to 215k points: long runs of equal x across
     // many radix buckets.
-    std::vector<Vec2> pts(trial % 50 == 49 ? 16384 + 997 * static_cast<size_t>(trial) : 1 + trial * 7 % 300);
+    std::vector<Vec2> pts(trial % 50 == 49 ? 16384 + 997 * static_cast<size_t>(trial)
+                                           : 1 + trial * 7 % 300);
     for (Vec2& p : pts) p = {values[pick(rng)], values[pick(rng)]};
     std::vector<Index> expected(pts.size());
     for (size_t i = 0; i < pts.size(); ++i) expected[i] = static_cast<Index>(i);
@@ -468,14 +479,12 @@ TEST_CASE(id_pool_hands_out_each_id_once) {
   b.release(10);
   a.absorb(std::move(b));
   CHECK_EQ(a.take(), 10);  // b's freed id
-  CHECK_EQ(a.take(), 2);   // a's own range before b's
+  CHECK_EQ(a.take(), 2);  // a's own range before b's
   CHECK_EQ(a.take(), 11);
   bool threw = false;
   try {
     a.take();
-  } catch (const IdsExhausted&) {
-    threw = true;
-  }
+  } catch (const IdsExhausted&) { threw = true; }
   CHECK(threw);
   int handed = 0;
   for (const IdPool::Range& r : a.ranges()) handed += r.next - r.first;
@@ -484,8 +493,6 @@ TEST_CASE(id_pool_hands_out_each_id_once) {
   threw = false;
   try {
     empty.take();
-  } catch (const IdsExhausted&) {
-    threw = true;
-  }
+  } catch (const IdsExhausted&) { threw = true; }
   CHECK(threw);
 }

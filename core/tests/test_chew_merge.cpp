@@ -48,8 +48,9 @@ struct Setup {
     if (clean) builder = std::make_unique<StripBuilder>(graph, below_of, above_of, 2.0);
   }
   static std::vector<GEdge> sorted(std::vector<GEdge> e) {
-    std::sort(e.begin(), e.end(),
-              [](const GEdge& a, const GEdge& b) { return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi; });
+    std::sort(e.begin(), e.end(), [](const GEdge& a, const GEdge& b) {
+      return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi;
+    });
     return e;
   }
   int bottom() const { return graph.bottom(); }
@@ -85,7 +86,8 @@ EdgeSet finite_edges(const StripBuilder& b) {
   for (const auto& r : E.id_ranges()) {
     for (int id = r.first; id < r.next; ++id) {
       const int e = 2 * id;
-      if (!E.alive(e) || b.sites().is_infinite(E.org(e)) || b.sites().is_infinite(E.dest(e))) continue;
+      if (!E.alive(e) || b.sites().is_infinite(E.org(e)) || b.sites().is_infinite(E.dest(e)))
+        continue;
       out.insert({std::min(E.org(e), E.dest(e)), std::max(E.org(e), E.dest(e))});
     }
   }
@@ -95,11 +97,13 @@ EdgeSet finite_edges(const StripBuilder& b) {
 // The edges of the incremental engine's CDT of the same graph.
 EdgeSet incremental_edges(const Setup& s) {
   std::vector<std::array<Index, 2>> segs;
-  for (int k = 0; k < s.graph.edge_count() - 2; ++k) segs.push_back({s.graph.edge(k).lo, s.graph.edge(k).hi});
+  for (int k = 0; k < s.graph.edge_count() - 2; ++k)
+    segs.push_back({s.graph.edge(k).lo, s.graph.edge(k).hi});
   const auto r = blcore::triangulate(s.pts, {}, segs, blcore::Engine::kIncremental);
   EdgeSet out;
   for (const auto& t : r.triangles) {
-    for (size_t i = 0; i < 3; ++i) out.insert({std::min(t[i], t[(i + 1) % 3]), std::max(t[i], t[(i + 1) % 3])});
+    for (size_t i = 0; i < 3; ++i)
+      out.insert({std::min(t[i], t[(i + 1) % 3]), std::max(t[i], t[(i + 1) % 3])});
   }
   return out;
 }
@@ -163,12 +167,20 @@ TEST_CASE(rung_list_merges_both_sides_by_height) {
 TEST_CASE(rung_list_carries_runs_of_one_strip_whole) {
   // g_k from (k, k) to (10 + k, k), k = 0..3, nested ends; rank 4 at (5, -1)
   // under them all.
-  std::vector<Vec2> pts{{0, 0}, {1, 1}, {2, 2}, {3, 3}, {5, -1}, {10, 0}, {11, 1}, {12, 2}, {13, 3}};
+  std::vector<Vec2> pts{{0, 0},  {1, 1},  {2, 2},  {3, 3}, {5, -1},
+                        {10, 0}, {11, 1}, {12, 2}, {13, 3}};
   Setup s(pts, {{0, 5}, {1, 6}, {2, 7}, {3, 8}});
   REQUIRE(s.clean);
   const int g[4] = {s.g(0, 5), s.g(1, 6), s.g(2, 7), s.g(3, 8)};
-  Strip L{0, 4, {}, {{s.bottom(), 100, -1}, {g[0], 101, 102}, {g[1], 103, 104}, {g[2], 105, 106}, {g[3], 107, 108},
-                     {s.top(), -1, 109}}};
+  Strip L{0,
+          4,
+          {},
+          {{s.bottom(), 100, -1},
+           {g[0], 101, 102},
+           {g[1], 103, 104},
+           {g[2], 105, 106},
+           {g[3], 107, 108},
+           {s.top(), -1, 109}}};
   Strip R{4, 5, {{s.bottom(), 200, -1}, {g[0], -1, 201}}, {{s.bottom(), 300, -1}, {g[0], -1, 301}}};
   StripMerge m(*s.builder, L, R);
   m.list_rungs();
@@ -196,9 +208,13 @@ TEST_CASE(merged_sides_add_the_rungs_a_side_did_not_track) {
   Setup s = three_rungs();
   REQUIRE(s.clean);
   const int g0 = s.g(0, 5), g1 = s.g(1, 4), g2 = s.g(2, 3);
-  Strip L{0, 3, {{s.bottom(), 10, -1}, {s.top(), -1, 11}},
+  Strip L{0,
+          3,
+          {{s.bottom(), 10, -1}, {s.top(), -1, 11}},
           {{s.bottom(), 100, -1}, {g0, 101, 102}, {g1, 103, 104}, {s.top(), -1, 105}}};
-  Strip R{3, 4, {{s.bottom(), 200, -1}, {g2, 201, 202}, {g0, 203, 204}, {s.top(), -1, 205}},
+  Strip R{3,
+          4,
+          {{s.bottom(), 200, -1}, {g2, 201, 202}, {g0, 203, 204}, {s.top(), -1, 205}},
           {{s.bottom(), 300, -1}, {s.top(), -1, 301}}};
   StripMerge m(*s.builder, L, R);
   m.list_rungs();
@@ -232,9 +248,13 @@ TEST_CASE(regions_only_one_strip_reaches_move_whole) {
   const int g0 = s.g(0, 5), g1 = s.g(1, 4), g2 = s.g(2, 3);
   // R reaches nothing above g0 (no record there) but the region under the
   // top sentinel (205).
-  Strip L{0, 3, {{s.bottom(), 10, -1}, {s.top(), -1, 11}},
+  Strip L{0,
+          3,
+          {{s.bottom(), 10, -1}, {s.top(), -1, 11}},
           {{s.bottom(), 100, -1}, {g0, 101, 102}, {g1, 103, 104}, {s.top(), -1, 105}}};
-  Strip R{3, 4, {{s.bottom(), 200, -1}, {g2, 201, 202}, {g0, -1, 204}, {s.top(), -1, 205}},
+  Strip R{3,
+          4,
+          {{s.bottom(), 200, -1}, {g2, 201, 202}, {g0, -1, 204}, {s.top(), -1, 205}},
           {{s.bottom(), 300, -1}, {s.top(), -1, 301}}};
   StripMerge m(*s.builder, L, R);
   m.list_rungs();
@@ -435,7 +455,8 @@ TEST_CASE(step_2_zips_every_region_to_the_cdt) {
       const GEdge e = k % 2 == 0 ? GEdge{std::min(a, b), std::max(a, b)}
                                  : GEdge{static_cast<int>(rng() % static_cast<unsigned>(n)), b};
       if (e.lo >= e.hi) continue;
-      if (std::none_of(edges.begin(), edges.end(), [&](const GEdge& f) { return f.lo == e.lo && f.hi == e.hi; })) {
+      if (std::none_of(edges.begin(), edges.end(),
+                       [&](const GEdge& f) { return f.lo == e.lo && f.hi == e.hi; })) {
         edges.push_back(e);
       }
     }
@@ -466,7 +487,8 @@ TEST_CASE(step_2_zips_every_region_to_the_cdt) {
               "trial " << trial << " n " << n << " at " << m1 << ", " << m2);
     ++compared;
   }
-  std::printf("  %d merges compared, %d left strip sides closed in step 2\n", compared, sides_closed);
+  std::printf("  %d merges compared, %d left strip sides closed in step 2\n", compared,
+              sides_closed);
   CHECK(compared > 200);
 }
 

@@ -179,15 +179,11 @@ TEST_CASE(bad_levels_are_refused) {
   bool threw = false;
   try {
     bands(m, {1.0, 1.0});
-  } catch (const std::invalid_argument&) {
-    threw = true;
-  }
+  } catch (const std::invalid_argument&) { threw = true; }
   CHECK(threw);
   threw = false;
   try {
     bands(m, {std::nan("")});
-  } catch (const std::invalid_argument&) {
-    threw = true;
-  }
+  } catch (const std::invalid_argument&) { threw = true; }
   CHECK(threw);
 }

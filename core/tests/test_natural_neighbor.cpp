@@ -20,7 +20,8 @@ TEST_CASE(reproduces_planes_and_vertices) {
   for (auto& p : pts) p = {u(rng), u(rng)};
   const auto cdt = blcore::triangulate(pts, {}, {});
   std::vector<double> z(cdt.vertices.size());
-  for (size_t i = 0; i < z.size(); ++i) z[i] = 2.0 + 0.5 * cdt.vertices[i].x - 0.25 * cdt.vertices[i].y;
+  for (size_t i = 0; i < z.size(); ++i)
+    z[i] = 2.0 + 0.5 * cdt.vertices[i].x - 0.25 * cdt.vertices[i].y;
   const blcore::TinIndex tin(cdt.vertices, cdt.triangles, cdt.neighbors);
   std::vector<Vec2> q;
   for (int i = 0; i < 200; ++i) q.push_back({20 + 0.6 * u(rng), 20 + 0.6 * u(rng)});

@@ -167,9 +167,7 @@ Dy orient_exact(const Vec2& a, const Vec2& b, const Vec2& c) {
   return sub(mul(sub(D(b.x), D(a.x)), sub(D(c.y), D(a.y))),
              mul(sub(D(b.y), D(a.y)), sub(D(c.x), D(a.x))));
 }
-int orient_sign(const Vec2& a, const Vec2& b, const Vec2& c) {
-  return sgn(orient_exact(a, b, c));
-}
+int orient_sign(const Vec2& a, const Vec2& b, const Vec2& c) { return sgn(orient_exact(a, b, c)); }
 
 int incircle_sign(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
   const Dy adx = sub(D(a.x), D(d.x)), ady = sub(D(a.y), D(d.y));
@@ -178,9 +176,9 @@ int incircle_sign(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
   const Dy al = add(mul(adx, adx), mul(ady, ady));
   const Dy bl = add(mul(bdx, bdx), mul(bdy, bdy));
   const Dy cl = add(mul(cdx, cdx), mul(cdy, cdy));
-  const Dy det = add(add(mul(al, sub(mul(bdx, cdy), mul(cdx, bdy))),
-                         mul(bl, sub(mul(cdx, ady), mul(adx, cdy)))),
-                     mul(cl, sub(mul(adx, bdy), mul(bdx, ady))));
+  const Dy det = add(
+      add(mul(al, sub(mul(bdx, cdy), mul(cdx, bdy))), mul(bl, sub(mul(cdx, ady), mul(adx, cdy)))),
+      mul(cl, sub(mul(adx, bdy), mul(bdx, ady))));
   return sgn(det);
 }
 
@@ -229,8 +227,8 @@ bool intersection_ok(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2&
   const Dy Dn = sub(o0, o1);
   const Dy Nx = sub(mul(D(p1.x), o0), mul(D(p0.x), o1));
   const Dy Ny = sub(mul(D(p1.y), o0), mul(D(p0.y), o1));
-  return is_nearest(r.point.x, Nx, Dn) && is_nearest(r.point.y, Ny, Dn) &&
-         r.t_on_p >= 0.0 && r.t_on_p <= 1.0 && r.t_on_q >= 0.0 && r.t_on_q <= 1.0;
+  return is_nearest(r.point.x, Nx, Dn) && is_nearest(r.point.y, Ny, Dn) && r.t_on_p >= 0.0 &&
+         r.t_on_p <= 1.0 && r.t_on_q >= 0.0 && r.t_on_q <= 1.0;
 }
 
 bool crosses_properly(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1) {
@@ -371,7 +369,8 @@ std::array<Vec2, 4> nested_trapezoid(int j) {
   const double d = 0.01 * (1 + j % 7), e = 1e-5 * (1 + j % 5);
   const int k = j % 1000;
   return {Vec2{x0 - 1.0 - k * d, y0 + k * e}, Vec2{x0 + 1001.0 + k * d, y0 + k * e},
-          Vec2{x0 + 1001.0 + (k + 1) * d, y0 + (k + 1) * e}, Vec2{x0 - 1.0 - (k + 1) * d, y0 + (k + 1) * e}};
+          Vec2{x0 + 1001.0 + (k + 1) * d, y0 + (k + 1) * e},
+          Vec2{x0 - 1.0 - (k + 1) * d, y0 + (k + 1) * e}};
 }
 
 TEST_CASE(incircle_inexact_differences_adaptive_stages_agree_with_the_oracle) {
@@ -396,13 +395,15 @@ TEST_CASE(incircle_inexact_differences_adaptive_stages_agree_with_the_oracle) {
     const auto on = [&](double t) { return Vec2{cx + r * std::cos(t), cy + r * std::sin(t)}; };
     const Vec2 a = on(6.28 * unit(rng)), b = on(6.28 * unit(rng)), c = on(6.28 * unit(rng));
     const Vec2 q = on(6.28 * unit(rng));
-    const Vec2 qn{nudge(q.x, static_cast<int>(rng() % 9) - 4), nudge(q.y, static_cast<int>(rng() % 9) - 4)};
+    const Vec2 qn{nudge(q.x, static_cast<int>(rng() % 9) - 4),
+                  nudge(q.y, static_cast<int>(rng() % 9) - 4)};
     const int truth = incircle_sign(a, b, c, qn);
     zeros += truth == 0;
     ++total;
     if (sign_of(blcore::incircle(a, b, c, qn)) != truth) ++wrong;
   }
-  std::printf("  incircle, inexact differences: %d cases, %d cocircular, %d wrong\n", total, zeros, wrong);
+  std::printf("  incircle, inexact differences: %d cases, %d cocircular, %d wrong\n", total, zeros,
+              wrong);
   CHECK_EQ(wrong, 0);
 }
 
@@ -420,7 +421,9 @@ TEST_CASE(incircle_exact_differences_beyond_small_integers_agree_with_the_oracle
   for (int trial = 0; trial < 4000; ++trial) {
     const double cx = snap(1e3 * unit(rng)), cy = snap(1e3 * unit(rng));
     const double r = trial % 2 ? 3e3 : 5.0 + 50.0 * unit(rng);
-    const auto on = [&](double t) { return Vec2{snap(cx + r * std::cos(t)), snap(cy + r * std::sin(t))}; };
+    const auto on = [&](double t) {
+      return Vec2{snap(cx + r * std::cos(t)), snap(cy + r * std::sin(t))};
+    };
     const Vec2 a = on(6.28 * unit(rng)), b = on(6.28 * unit(rng)), c = on(6.28 * unit(rng));
     Vec2 q = on(6.28 * unit(rng));
     q.x += grid * static_cast<double>(static_cast<int>(rng() % 3) - 1);
@@ -428,7 +431,8 @@ TEST_CASE(incircle_exact_differences_beyond_small_integers_agree_with_the_oracle
     // lines through the centre (a rectangle), shifted by one grid step.
     const Vec2 ax{2 * cx - a.x, a.y}, axy{2 * cx - a.x, 2 * cy - a.y}, ay{a.x, 2 * cy - a.y};
     const Vec2 nudged{ay.x, ay.y + grid * static_cast<double>(trial % 3 - 1)};
-    for (const auto& quad : {std::array<Vec2, 4>{a, b, c, q}, std::array<Vec2, 4>{a, ax, axy, nudged}}) {
+    for (const auto& quad :
+         {std::array<Vec2, 4>{a, b, c, q}, std::array<Vec2, 4>{a, ax, axy, nudged}}) {
       const int truth = incircle_sign(quad[0], quad[1], quad[2], quad[3]);
       zeros += truth == 0;
       ++total;
@@ -500,9 +504,8 @@ TEST_CASE(incircle_cocircular_lattice) {
     double ox, oy;
     int k;
   };
-  const Xf transforms[] = {{0, 0, 0},         {0.5, -0.25, -3},  {5e5, 5e6, 0},
-                           {5e5, 5e6, -20},   {0, 0, -400},      {0, 0, 400},
-                           {0.125, 0.375, -10}, {123456.5, 0, 10}};
+  const Xf transforms[] = {{0, 0, 0},    {0.5, -0.25, -3}, {5e5, 5e6, 0},       {5e5, 5e6, -20},
+                           {0, 0, -400}, {0, 0, 400},      {0.125, 0.375, -10}, {123456.5, 0, 10}};
   int nonzero = 0, checked = 0, bad_nudge = 0, bad_radial = 0;
   for (const Xf& xf : transforms) {
     std::vector<Vec2> q;
@@ -647,16 +650,19 @@ TEST_CASE(extreme_and_mixed_magnitudes) {
       Vec2 p[4];
       for (auto& q : p) {
         const double th = U(rng) * 3.14159;
-        q = {std::ldexp(nudge(std::cos(th), K(rng)), s4), std::ldexp(nudge(std::sin(th), K(rng)), s4)};
+        q = {std::ldexp(nudge(std::cos(th), K(rng)), s4),
+             std::ldexp(nudge(std::sin(th), K(rng)), s4)};
       }
-      if (sign_of(blcore::incircle(p[0], p[1], p[2], p[3])) != incircle_sign(p[0], p[1], p[2], p[3]))
+      if (sign_of(blcore::incircle(p[0], p[1], p[2], p[3])) !=
+          incircle_sign(p[0], p[1], p[2], p[3]))
         ++bad_i;
     }
     // Mixed magnitudes within one call (inexact differences): each coordinate
     // gets its own exponent in [-40, 40].
     const Vec2 m1{std::ldexp(U(rng), W(rng)), std::ldexp(U(rng), W(rng))};
     const Vec2 m2{std::ldexp(U(rng), W(rng)), std::ldexp(U(rng), W(rng))};
-    const Vec2 m3{nudge(m1.x + tt * (m2.x - m1.x), K(rng)), nudge(m1.y + tt * (m2.y - m1.y), K(rng))};
+    const Vec2 m3{nudge(m1.x + tt * (m2.x - m1.x), K(rng)),
+                  nudge(m1.y + tt * (m2.y - m1.y), K(rng))};
     if (sign_of(blcore::orient2d(m1, m2, m3)) != orient_sign(m1, m2, m3)) ++bad_o;
     if (t % 3 == 1) {
       const Vec2 m4{std::ldexp(U(rng), W(rng)), std::ldexp(U(rng), W(rng))};
@@ -765,8 +771,10 @@ TEST_CASE(segment_intersection_correctly_rounded) {
     run(a0, a1, b0, b1);
     // Tiny and huge uniform magnitudes (1e-144 .. 1e144).
     const int s = (i % 2 ? 1 : -1) * 478;
-    run({std::ldexp(U(rng), s), std::ldexp(U(rng), s)}, {std::ldexp(U(rng), s), std::ldexp(U(rng), s)},
-        {std::ldexp(U(rng), s), std::ldexp(U(rng), s)}, {std::ldexp(U(rng), s), std::ldexp(U(rng), s)});
+    run({std::ldexp(U(rng), s), std::ldexp(U(rng), s)},
+        {std::ldexp(U(rng), s), std::ldexp(U(rng), s)},
+        {std::ldexp(U(rng), s), std::ldexp(U(rng), s)},
+        {std::ldexp(U(rng), s), std::ldexp(U(rng), s)});
     // Crossing near the origin with large endpoints (tiny results).
     const double L = 1e6;
     const double e1 = U(rng) * 1e-9, e2 = U(rng) * 1e-9;
@@ -798,7 +806,8 @@ TEST_CASE(incircle_integer_path_matches_oracle) {
   long disagreements = 0, zeros = 0, cases = 0;
   for (const double scale : {1.0, 0.25, 1024.0, 0x1p-20}) {
     for (const double offset : {0.0, 1000.0, 5e6}) {
-      for (const std::int64_t range : {std::int64_t{4}, std::int64_t{1} << 29, std::int64_t{3} << 29}) {
+      for (const std::int64_t range :
+           {std::int64_t{4}, std::int64_t{1} << 29, std::int64_t{3} << 29}) {
         std::uniform_int_distribution<std::int64_t> pick(-range, range);
         for (int i = 0; i < 400; ++i) {
           Vec2 p[4];
@@ -849,8 +858,10 @@ TEST_CASE(incircle_fixed_point_matches_oracle) {
   // one corner nudged by one grid step.
   for (int t = 0; t < 2000; ++t) {
     const double grid = std::ldexp(1.0, -static_cast<int>(rng() % 60));
-    const double cx = std::round(3e5 * unit(rng) / grid) * grid, cy = std::round(4e6 * unit(rng) / grid) * grid;
-    const double hx = std::round((1 + 1e3 * unit(rng)) / grid) * grid, hy = std::round((1 + 1e3 * unit(rng)) / grid) * grid;
+    const double cx = std::round(3e5 * unit(rng) / grid) * grid,
+                 cy = std::round(4e6 * unit(rng) / grid) * grid;
+    const double hx = std::round((1 + 1e3 * unit(rng)) / grid) * grid,
+                 hy = std::round((1 + 1e3 * unit(rng)) / grid) * grid;
     const Vec2 a{cx - hx, cy - hy}, b{cx + hx, cy - hy}, c{cx + hx, cy + hy};
     check(a, b, c, Vec2{cx - hx, cy + hy + grid * static_cast<double>(t % 3 - 1)});
   }
@@ -863,7 +874,7 @@ TEST_CASE(incircle_fixed_point_matches_oracle) {
     double* coords = &p[0].x;
     for (int i = 0; i < 8; ++i) {
       const int kind = static_cast<int>(rng() % 4);
-      double v = kind == 0 ? 0.0 : kind == 1 ? 1.0 : std::ldexp(0x1.fffffffffffffp52, top) ;
+      double v = kind == 0 ? 0.0 : kind == 1 ? 1.0 : std::ldexp(0x1.fffffffffffffp52, top);
       if (kind == 3) v = std::ldexp(static_cast<double>(rng() >> 11), top);
       coords[i] = rng() % 2 ? -v : v;
     }
@@ -889,8 +900,8 @@ TEST_CASE(incircle_fixed_point_matches_oracle) {
   const double big = 0x1p1000;
   CHECK(!blcore::detail::incircle_fixed_point({INFINITY, big}, {big, 0}, {0, big}, {big, big}, s));
   CHECK_EQ(s, 7.0);
-  std::printf("  incircle fixed point: %ld decided (%ld cocircular), %ld declined, %ld wrong\n", cases,
-              zeros, declined, wrong);
+  std::printf("  incircle fixed point: %ld decided (%ld cocircular), %ld declined, %ld wrong\n",
+              cases, zeros, declined, wrong);
   CHECK_EQ(wrong, 0L);
   CHECK(zeros > 500);
   CHECK(declined > 1000);
@@ -926,8 +937,8 @@ TEST_CASE(dot_sign_matches_oracle_near_perpendicular) {
     wrong += got != truth;
     naive_wrong += sign_of(naive) != truth;
   }
-  std::printf("  dot_sign: %d cases, %d zero, %d naive signs wrong, %d wrong\n", cases, zeros, naive_wrong,
-              wrong);
+  std::printf("  dot_sign: %d cases, %d zero, %d naive signs wrong, %d wrong\n", cases, zeros,
+              naive_wrong, wrong);
   CHECK(naive_wrong > 100);
   CHECK(zeros > 100);
   CHECK_EQ(wrong, 0);

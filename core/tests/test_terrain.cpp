@@ -236,13 +236,19 @@ TEST_CASE(tin_rejects_invalid_meshes) {
   const std::vector<Tri> ccw = {{0, 1, 2}}, cw = {{0, 2, 1}}, bad_id = {{0, 1, 3}};
   const std::vector<Tri> none = {{-1, -1, -1}}, self = {{0, -1, -1}};
   bool threw = false;
-  try { TinIndex(v, cw, none); } catch (const std::invalid_argument&) { threw = true; }
+  try {
+    TinIndex(v, cw, none);
+  } catch (const std::invalid_argument&) { threw = true; }
   CHECK(threw);
   threw = false;
-  try { TinIndex(v, bad_id, none); } catch (const std::invalid_argument&) { threw = true; }
+  try {
+    TinIndex(v, bad_id, none);
+  } catch (const std::invalid_argument&) { threw = true; }
   CHECK(threw);
   threw = false;
-  try { TinIndex(v, ccw, self); } catch (const std::invalid_argument&) { threw = true; }
+  try {
+    TinIndex(v, ccw, self);
+  } catch (const std::invalid_argument&) { threw = true; }
   CHECK(threw);
   const TinIndex ok(v, ccw, none);
   CHECK_EQ(ok.locate(Vec2{0.25, 0.25}), 0);
@@ -277,7 +283,9 @@ TEST_CASE(interpolate_linear_reproduces_a_plane_and_vertex_values) {
   const std::vector<double> out = tin.interpolate_linear(rough, std::vector<Vec2>{{-1, -1}});
   CHECK(std::isnan(out[0]));
   bool threw = false;
-  try { tin.interpolate_linear(std::vector<double>(3), q); } catch (const std::invalid_argument&) { threw = true; }
+  try {
+    tin.interpolate_linear(std::vector<double>(3), q);
+  } catch (const std::invalid_argument&) { threw = true; }
   CHECK(threw);
 }
 
@@ -301,16 +309,15 @@ void check_raster_matches_interpolation(const Mesh& m, const std::vector<double>
   for (size_t i = 0; i < ref.size(); ++i) {
     const float want = static_cast<float>(ref[i]);
     const bool same = std::isnan(want) ? std::isnan(img[i]) : img[i] == want;
-    CHECK_MSG(same, "pixel " << i << " at (" << centres[i].x << "," << centres[i].y << "): "
-                             << img[i] << " vs " << want);
+    CHECK_MSG(same, "pixel " << i << " at (" << centres[i].x << "," << centres[i].y
+                             << "): " << img[i] << " vs " << want);
     covered += !std::isnan(want);
   }
   CHECK(covered > 0);
   // Windows written separately and other thread counts give the same bits.
   std::vector<float> pieced;
   for (int r0 = 0; r0 < g.height; r0 += 7) {
-    const std::vector<float> part =
-        blcore::rasterize(tin, z, g, r0, std::min(g.height, r0 + 7), 3);
+    const std::vector<float> part = blcore::rasterize(tin, z, g, r0, std::min(g.height, r0 + 7), 3);
     pieced.insert(pieced.end(), part.begin(), part.end());
   }
   REQUIRE(pieced.size() == img.size());
@@ -328,7 +335,8 @@ TEST_CASE(rasterize_centres_on_edges_and_vertices) {
     return c.x > 2 && c.x < 3 && c.y > 2 && c.y < 3;
   });
   std::vector<double> z(m.vertices.size());
-  for (size_t i = 0; i < z.size(); ++i) z[i] = 3 * m.vertices[i].x + 17 * m.vertices[i].y * m.vertices[i].y;
+  for (size_t i = 0; i < z.size(); ++i)
+    z[i] = 3 * m.vertices[i].x + 17 * m.vertices[i].y * m.vertices[i].y;
   check_raster_matches_interpolation(m, z, {-0.75, 5.75, 0.5, 0.5, 14, 14}, 1);
   check_raster_matches_interpolation(m, z, {-0.75, 5.75, 0.5, 0.5, 14, 14}, 2);
 }
@@ -348,9 +356,15 @@ TEST_CASE(rasterize_validates_arguments) {
   const TinIndex tin = m.index();
   const std::vector<double> z(m.vertices.size(), 1.0);
   int threw = 0;
-  try { blcore::rasterize(tin, z, {0, 2, 0, 1, 2, 2}, 0, 2, 1); } catch (const std::invalid_argument&) { ++threw; }
-  try { blcore::rasterize(tin, z, {0, 2, 1, 1, 2, 2}, 1, 3, 1); } catch (const std::invalid_argument&) { ++threw; }
-  try { blcore::rasterize(tin, {}, {0, 2, 1, 1, 2, 2}, 0, 2, 1); } catch (const std::invalid_argument&) { ++threw; }
+  try {
+    blcore::rasterize(tin, z, {0, 2, 0, 1, 2, 2}, 0, 2, 1);
+  } catch (const std::invalid_argument&) { ++threw; }
+  try {
+    blcore::rasterize(tin, z, {0, 2, 1, 1, 2, 2}, 1, 3, 1);
+  } catch (const std::invalid_argument&) { ++threw; }
+  try {
+    blcore::rasterize(tin, {}, {0, 2, 1, 1, 2, 2}, 0, 2, 1);
+  } catch (const std::invalid_argument&) { ++threw; }
   CHECK_EQ(threw, 3);
   CHECK(blcore::rasterize(tin, z, {0, 2, 1, 1, 2, 2}, 1, 1, 1).empty());
   const std::vector<float> img = blcore::rasterize(tin, z, {0, 2, 1, 1, 3, 3}, 0, 3, 1);
@@ -378,8 +392,8 @@ size_t check_contours(const TinIndex& tin, const std::vector<double>& z,
   const auto all = blcore::contours(tin, z, levels);
   REQUIRE(all.size() == levels.size());
   const double scale = 1.0 + *std::max_element(z.begin(), z.end(), [](double a, double b) {
-    return std::fabs(a) < std::fabs(b);
-  });
+                         return std::fabs(a) < std::fabs(b);
+                       });
   size_t n = 0;
   for (size_t k = 0; k < levels.size(); ++k) {
     const double h = levels[k];
@@ -432,7 +446,8 @@ TEST_CASE(contours_on_random_terrain) {
   const size_t n = check_contours(tin, z, levels);
   CHECK(n > 20);
   const auto all = blcore::contours(tin, z, levels);
-  const size_t k45 = static_cast<size_t>(std::find(levels.begin(), levels.end(), 45.0) - levels.begin());
+  const size_t k45 = static_cast<size_t>(std::find(levels.begin(), levels.end(), 45.0) -
+                                         levels.begin());
   REQUIRE(all[k45].size() == all.back().size());
   // Open lines end on the boundary (hull or hole rim): both ends lie on an
   // edge without neighbour, up to the rounding of the crossing point.
@@ -549,10 +564,16 @@ TEST_CASE(contours_validate_inputs) {
   const TinIndex tin = m.index();
   std::vector<double> z(m.vertices.size(), 1.0);
   int threw = 0;
-  try { blcore::contours(tin, z, std::vector<double>{kNaN}); } catch (const std::invalid_argument&) { ++threw; }
+  try {
+    blcore::contours(tin, z, std::vector<double>{kNaN});
+  } catch (const std::invalid_argument&) { ++threw; }
   z[4] = kNaN;
-  try { blcore::contours(tin, z, std::vector<double>{1.0}); } catch (const std::invalid_argument&) { ++threw; }
-  try { blcore::contours(tin, {}, std::vector<double>{1.0}); } catch (const std::invalid_argument&) { ++threw; }
+  try {
+    blcore::contours(tin, z, std::vector<double>{1.0});
+  } catch (const std::invalid_argument&) { ++threw; }
+  try {
+    blcore::contours(tin, {}, std::vector<double>{1.0});
+  } catch (const std::invalid_argument&) { ++threw; }
   CHECK_EQ(threw, 3);
 }
 
@@ -561,8 +582,9 @@ TEST_CASE(contours_validate_inputs) {
 TEST_CASE(regions_separated_by_a_constrained_ring) {
   // Lattice 0..6 with a constrained square ring (1,1)-(5,1)-(5,5)-(1,5).
   const auto id = [](int x, int y) { return static_cast<Index>(y * 7 + x); };
-  const Mesh m = cdt(lattice(7), {{id(1, 1), id(5, 1)}, {id(5, 1), id(5, 5)},
-                                  {id(5, 5), id(1, 5)}, {id(1, 5), id(1, 1)}});
+  const Mesh m = cdt(
+      lattice(7),
+      {{id(1, 1), id(5, 1)}, {id(5, 1), id(5, 5)}, {id(5, 5), id(1, 5)}, {id(1, 5), id(1, 1)}});
   const TinIndex tin = m.index();
   const std::vector<Index> label = blcore::label_regions(tin, m.constrained_edges);
   REQUIRE(label.size() == m.triangles.size());
@@ -587,6 +609,8 @@ TEST_CASE(regions_separated_by_a_constrained_ring) {
   CHECK_EQ(*std::max_element(two.begin(), two.end()), 1);
   const std::vector<std::array<Index, 2>> bad = {{0, 99}};
   bool threw = false;
-  try { blcore::label_regions(tin, bad); } catch (const std::invalid_argument&) { threw = true; }
+  try {
+    blcore::label_regions(tin, bad);
+  } catch (const std::invalid_argument&) { threw = true; }
   CHECK(threw);
 }

@@ -27,7 +27,8 @@ struct Quad {
   std::vector<Vec2> vertices;
   std::vector<Tri> triangles{{0, 1, 2}, {0, 2, 3}};
   std::vector<Tri> neighbors{{kNoNeighbor, 1, kNoNeighbor}, {kNoNeighbor, kNoNeighbor, 0}};
-  explicit Quad(double u, double shift = 0) : vertices{{u + shift, 0}, {2 * u + shift, 0}, {2 * u + shift, 2 * u}, {shift, u}} {}
+  explicit Quad(double u, double shift = 0)
+      : vertices{{u + shift, 0}, {2 * u + shift, 0}, {2 * u + shift, 2 * u}, {shift, u}} {}
 };
 
 Index brute_owner(const TinIndex& tin, Vec2 q) {
@@ -82,7 +83,8 @@ TEST_CASE(extent_beyond_the_largest_double_locates_exactly) {
   const std::vector<Tri> t{{0, 1, 2}, {0, 2, 3}};
   const std::vector<Tri> n{{kNoNeighbor, 1, kNoNeighbor}, {kNoNeighbor, kNoNeighbor, 0}};
   const TinIndex tin(v, t, n);
-  for (Vec2 q : {Vec2{0, 5e307}, Vec2{-1e308, 1e307}, Vec2{1.4e308, 9e307}, Vec2{kInf, 0}, Vec2{0, kNaN}}) {
+  for (Vec2 q :
+       {Vec2{0, 5e307}, Vec2{-1e308, 1e307}, Vec2{1.4e308, 9e307}, Vec2{kInf, 0}, Vec2{0, kNaN}}) {
     CHECK(tin.locate(q) == brute_owner(tin, q));
   }
   CHECK(tin.locate(Vec2{0, 5e307}) != kNoNeighbor);

@@ -151,8 +151,8 @@ TEST_CASE(crossing_interpolates_z_along_both_segments) {
 }
 
 TEST_CASE(three_constraints_through_one_point) {
-  const auto r = sorted_edges(run({{0, 0}, {2, 2}, {2, 0}, {0, 2}, {1, -1}, {1, 3}},
-                                  {{0, 1}, {2, 3}, {4, 5}}));
+  const auto r = sorted_edges(
+      run({{0, 0}, {2, 2}, {2, 0}, {0, 2}, {1, -1}, {1, 3}}, {{0, 1}, {2, 3}, {4, 5}}));
   // All three pass through (1, 1): the first crossing creates it, the third
   // segment passes exactly through it.
   CHECK_EQ(r.vertices.size(), size_t{7});

@@ -74,8 +74,7 @@ inline void split(double a, double& hi, double& lo) {
 }
 
 // x + y == a * b exactly with b already split into (bhi, blo).
-inline void two_product_presplit(double a, double b, double bhi, double blo,
-                                 double& x, double& y) {
+inline void two_product_presplit(double a, double b, double bhi, double blo, double& x, double& y) {
   x = a * b;
   double ahi, alo;
   split(a, ahi, alo);

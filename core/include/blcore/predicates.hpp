@@ -47,8 +47,7 @@ int dot_sign(const Vec2& p, const Vec2& q, const Vec2& a, const Vec2& b);
 // The exact incircle sign (-1, 0, +1 in `sign`) by fixed-point integers, when
 // the eight coordinates span at most 124 bits (from the lowest set bit of
 // any to the highest of any); returns false, and leaves `sign`, otherwise.
-bool incircle_fixed_point(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d,
-                          double& sign);
+bool incircle_fixed_point(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d, double& sign);
 
 inline constexpr double kU = 0x1p-53;  // unit roundoff
 
@@ -153,10 +152,9 @@ inline double incircle(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& 
                      clift * (adxbdy - bdxady);
 
   constexpr double tau = detail::kIncircleTau;
-  const double perm =
-      (__builtin_fabs(bdxcdy) + __builtin_fabs(cdxbdy) + tau) * (alift + tau) +
-      (__builtin_fabs(cdxady) + __builtin_fabs(adxcdy) + tau) * (blift + tau) +
-      (__builtin_fabs(adxbdy) + __builtin_fabs(bdxady) + tau) * (clift + tau);
+  const double perm = (__builtin_fabs(bdxcdy) + __builtin_fabs(cdxbdy) + tau) * (alift + tau) +
+                      (__builtin_fabs(cdxady) + __builtin_fabs(adxcdy) + tau) * (blift + tau) +
+                      (__builtin_fabs(adxbdy) + __builtin_fabs(bdxady) + tau) * (clift + tau);
   const double errbound = detail::kIncircleErrA * perm + detail::kUnderflowGuard;
   if (__builtin_fabs(det) > errbound) return det;  // false for NaN -> exact path
   return detail::incircle_exact(a, b, c, d);
@@ -170,7 +168,7 @@ inline double incircle(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& 
 // coordinate (ties to even, as IEEE 754), within the domain documented in
 // predicates.cpp.  t_on_p / t_on_q are approximate (a few ulps), clamped to
 // [0, 1].
-SegmentIntersection segment_intersection(const Vec2& p0, const Vec2& p1,
-                                         const Vec2& q0, const Vec2& q1);
+SegmentIntersection segment_intersection(const Vec2& p0, const Vec2& p1, const Vec2& q0,
+                                         const Vec2& q1);
 
 }  // namespace blcore

@@ -41,7 +41,7 @@ struct RasterGrid {
 /// @throws std::invalid_argument for non-finite or non-positive dx/dy,
 ///         negative sizes, a row window outside [0, height], or
 ///         z.size() != tin.vertices().size().
-std::vector<float> rasterize(const TinIndex& tin, std::span<const double> z,
-                             const RasterGrid& grid, int row_begin, int row_end, int threads);
+std::vector<float> rasterize(const TinIndex& tin, std::span<const double> z, const RasterGrid& grid,
+                             int row_begin, int row_end, int threads);
 
 }  // namespace blcore

@@ -84,8 +84,8 @@ class TinIndex {
   /// across edge (a, b) has t as its neighbour across (b, a)).
   /// @throws std::invalid_argument naming the first offending triangle.
   TinIndex(std::span<const Vec2> vertices, std::span<const std::array<Index, 3>> triangles,
-           std::span<const std::array<Index, 3>> neighbors,
-           Storage vertex_storage = Storage::kCopy, Storage topology_storage = Storage::kCopy);
+           std::span<const std::array<Index, 3>> neighbors, Storage vertex_storage = Storage::kCopy,
+           Storage topology_storage = Storage::kCopy);
   // A copy would read the original's arrays; moving keeps them.
   TinIndex(const TinIndex&) = delete;
   TinIndex& operator=(const TinIndex&) = delete;
@@ -148,7 +148,9 @@ class TinIndex {
   void check_triangle(size_t t, Index n_triangles) const;
   // Builds the grid (and the box) once, whichever thread asks first; every
   // reader of grid_, lo_ or hi_ calls it before reading them.
-  void ensure_grid() const { std::call_once(*grid_once_, [this] { build_grid(); }); }
+  void ensure_grid() const {
+    std::call_once(*grid_once_, [this] { build_grid(); });
+  }
   void build_grid() const;
 
   // Meshes from this size on are checked and indexed in two halves at once

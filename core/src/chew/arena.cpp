@@ -17,7 +17,8 @@ namespace blcore::detail::chew {
 void* lazy_zeroed_bytes(size_t bytes) {
   if (bytes == 0) return nullptr;
 #ifdef BLCORE_HAVE_MMAP
-  void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+  void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE,
+                 MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
   if (p == MAP_FAILED) throw std::bad_alloc();
   return p;
 #else

@@ -7,9 +7,9 @@
 #include <utility>
 
 #include "chew/graph.hpp"
-#include "hilbert_order.hpp"
 #include "chew/strips.hpp"
 #include "chew/threads.hpp"
+#include "hilbert_order.hpp"
 
 namespace blcore::detail::chew {
 
@@ -18,9 +18,8 @@ namespace {
 constexpr int kParallelExportEdges = 1 << 15;
 }  // namespace
 
-bool triangulate_clean(std::span<const Vec2> points,
-                       std::span<const std::array<Index, 2>> segments, CdtResult& out,
-                       double initial_slack) {
+bool triangulate_clean(std::span<const Vec2> points, std::span<const std::array<Index, 2>> segments,
+                       CdtResult& out, double initial_slack) {
   const size_t n = points.size();
   const std::vector<Index> order = lexicographic_order(points);
   const auto P = [&](Index i) -> const Vec2& { return points[static_cast<size_t>(i)]; };
@@ -59,9 +58,10 @@ bool triangulate_clean(std::span<const Vec2> points,
   std::sort(keyed.begin(), keyed.end(), [](const Keyed& x, const Keyed& y) {
     return x.lo != y.lo ? x.lo < y.lo : x.hi != y.hi ? x.hi < y.hi : x.segment < y.segment;
   });
-  keyed.erase(std::unique(keyed.begin(), keyed.end(),
-                          [](const Keyed& x, const Keyed& y) { return x.lo == y.lo && x.hi == y.hi; }),
-              keyed.end());
+  keyed.erase(
+      std::unique(keyed.begin(), keyed.end(),
+                  [](const Keyed& x, const Keyed& y) { return x.lo == y.lo && x.hi == y.hi; }),
+      keyed.end());
   std::vector<GEdge> gedges;
   gedges.reserve(keyed.size());
   for (const Keyed& k : keyed) gedges.push_back({k.lo, k.hi});
@@ -108,7 +108,8 @@ bool triangulate_clean(std::span<const Vec2> points,
   for (const IdPool::Range& r : E.id_ranges()) total += 2 * static_cast<size_t>(r.next - r.first);
   for (size_t seen = 0; const IdPool::Range& r : E.id_ranges()) {
     const int from = 2 * r.first, to = 2 * r.next;
-    const auto cut = static_cast<int>(std::min<size_t>(total / 2 - std::min(total / 2, seen), to - from));
+    const auto cut = static_cast<int>(
+        std::min<size_t>(total / 2 - std::min(total / 2, seen), to - from));
     if (cut > 0) lower_ids.push_back({from, from + cut});
     if (from + cut < to) upper_ids.push_back({from + cut, to});
     seen += static_cast<size_t>(to - from);
@@ -140,7 +141,8 @@ bool triangulate_clean(std::span<const Vec2> points,
   };
   std::vector<std::array<int, 3>> face_edges, upper;
   const bool big = total >= kParallelExportEdges;
-  run_both([&] { faces_in(upper_ids, true, upper); }, [&] { faces_in(lower_ids, false, face_edges); }, big);
+  run_both([&] { faces_in(upper_ids, true, upper); },
+           [&] { faces_in(lower_ids, false, face_edges); }, big);
   const auto lower_count = static_cast<Index>(face_edges.size());
   // Face ids run through the lower scan's faces, then the upper's, without
   // concatenating the two (a serial copy of the upper half, with its page
@@ -168,9 +170,10 @@ bool triangulate_clean(std::span<const Vec2> points,
     // than serially after the fill.
     out.vertices.assign(points.begin(), points.end());
     out.triangles.resize(faces);
-    over_faces([&](int h) { E.prefetch(h); }, [&](size_t id, const std::array<int, 3>& f) {
-      out.triangles[id] = {ext(E.org(f[0])), ext(E.org(f[1])), ext(E.org(f[2]))};
-    });
+    over_faces([&](int h) { E.prefetch(h); },
+               [&](size_t id, const std::array<int, 3>& f) {
+                 out.triangles[id] = {ext(E.org(f[0])), ext(E.org(f[1])), ext(E.org(f[2]))};
+               });
   };
   const auto fill_neighbors = [&] {
     out.neighbors.resize(faces);
@@ -178,9 +181,10 @@ bool triangulate_clean(std::span<const Vec2> points,
       const Index label = -2 - E.onext(Edges::sym(h));  // < 0: an edge id, no face
       return label < 0 ? kNoNeighbor : label < kUpper ? label : lower_count + (label - kUpper);
     };
-    over_faces([&](int h) { E.prefetch(Edges::sym(h)); }, [&](size_t id, const std::array<int, 3>& f) {
-      out.neighbors[id] = {across(f[1]), across(f[2]), across(f[0])};
-    });
+    over_faces([&](int h) { E.prefetch(Edges::sym(h)); },
+               [&](size_t id, const std::array<int, 3>& f) {
+                 out.neighbors[id] = {across(f[1]), across(f[2]), across(f[0])};
+               });
   };
   run_both(fill_neighbors, fill_triangles, big);
   out.constrained_edges.clear();
@@ -191,9 +195,10 @@ bool triangulate_clean(std::span<const Vec2> points,
     out.constrained_edge_segment.push_back(k.segment);
   }
   out.vertex_map = std::move(vertex_map);
-  destroy_in_background(std::move(built), std::make_unique<Graph>(std::move(graph)), std::move(sorted),
-                        std::move(order), std::move(rank_of), std::move(below_of), std::move(above_of),
-                        std::move(face_edges), std::move(upper));
+  destroy_in_background(std::move(built), std::make_unique<Graph>(std::move(graph)),
+                        std::move(sorted), std::move(order), std::move(rank_of),
+                        std::move(below_of), std::move(above_of), std::move(face_edges),
+                        std::move(upper));
   return true;
 }
 

@@ -18,8 +18,7 @@ namespace blcore::detail::chew {
 /// then resolves it with the incremental engine's preprocessing.
 /// `initial_slack`: the builders' first id reserve, in times the estimate
 /// (see StripBuilder); each retry has four times more. For tests.
-bool triangulate_clean(std::span<const Vec2> points,
-                       std::span<const std::array<Index, 2>> segments, CdtResult& out,
-                       double initial_slack = 2);
+bool triangulate_clean(std::span<const Vec2> points, std::span<const std::array<Index, 2>> segments,
+                       CdtResult& out, double initial_slack = 2);
 
 }  // namespace blcore::detail::chew

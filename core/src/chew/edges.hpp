@@ -35,7 +35,8 @@ class Edges {
   /// records per edge id, its kind, and per vertex id the edge out of it
   /// plus one (0: none, so that fresh zero pages mean no edge).
   struct Store {
-    Store(size_t edge_ids, size_t vertex_ids) : half(2 * edge_ids), kind(edge_ids), out(vertex_ids) {}
+    Store(size_t edge_ids, size_t vertex_ids)
+        : half(2 * edge_ids), kind(edge_ids), out(vertex_ids) {}
     LazyArray<Half> half;
     LazyArray<EdgeKind> kind;
     LazyArray<int> out;
@@ -44,7 +45,10 @@ class Edges {
   /// Edges of the ids in `ids`, over `store`. Builders that share a store
   /// must hold edges of disjoint sets of vertices, and disjoint id ranges.
   Edges(Store& store, IdPool ids)
-      : half_(store.half.data()), kind_(store.kind.data()), out_(store.out.data()), ids_(std::move(ids)) {}
+      : half_(store.half.data()),
+        kind_(store.kind.data()),
+        out_(store.out.data()),
+        ids_(std::move(ids)) {}
 
   static int sym(int e) { return e ^ 1; }
   int org(int e) const { return half_[static_cast<size_t>(e)].org; }

@@ -87,7 +87,8 @@ bool Graph::sweep(std::vector<int>& below_of, std::vector<int>& above_of) {
   below_of.assign(static_cast<size_t>(n), bottom());
   above_of.assign(static_cast<size_t>(n), top());
   const int mid = n / 2;
-  std::vector<std::pair<int, int>> lower_upper, right_pairs;  // status neighbours, for rank_heights()
+  std::vector<std::pair<int, int>> lower_upper,
+      right_pairs;  // status neighbours, for rank_heights()
   bool left_clean = true, right_clean = true;
   run_both([&] { right_clean = sweep_range(mid, n, true, below_of, above_of, right_pairs); },
            [&] { left_clean = sweep_range(0, mid, false, below_of, above_of, lower_upper); },
@@ -218,7 +219,8 @@ void Graph::rank_heights(const std::vector<std::pair<int, int>>& lower_upper) {
   }
   for (size_t g = 0; g < m; ++g) first[g + 1] += first[g];
   std::vector<int> fill(first.begin(), first.end() - 1);
-  for (const auto& [lo, up] : lower_upper) uppers[static_cast<size_t>(fill[static_cast<size_t>(lo)]++)] = up;
+  for (const auto& [lo, up] : lower_upper)
+    uppers[static_cast<size_t>(fill[static_cast<size_t>(lo)]++)] = up;
   height_.assign(m, 0);
   std::vector<int> ready;
   for (int g = 0; g < bottom(); ++g) {

@@ -43,8 +43,8 @@ const int* own_records(const Rung& r, Alone a) { return a == Alone::kLeft ? r.re
 Alone carried_over(const Rung& before, const Rung& r, const Rung& after) {
   const Alone a = alone(r);
   if (a == Alone::kNo || alone(before) != a || alone(after) != a) return Alone::kNo;
-  if (own_records(before, a)[kAbove] < 0 || own_records(r, a)[kBelow] < 0 || own_records(r, a)[kAbove] < 0 ||
-      own_records(after, a)[kBelow] < 0) {
+  if (own_records(before, a)[kAbove] < 0 || own_records(r, a)[kBelow] < 0 ||
+      own_records(r, a)[kAbove] < 0 || own_records(after, a)[kBelow] < 0) {
     return Alone::kNo;
   }
   return a;
@@ -78,8 +78,8 @@ StripMerge::StripMerge(StripBuilder& builder, Strip& L, Strip& R)
 bool StripMerge::next_rung(Rung& r, size_t& i, size_t& j) const {
   if (i == L_.right.size() && j == R_.left.size()) return false;
   r = Rung{};
-  if (j == R_.left.size() ||
-      (i < L_.right.size() && L_.right[i].edge != R_.left[j].edge && graph_.below(L_.right[i].edge, R_.left[j].edge))) {
+  if (j == R_.left.size() || (i < L_.right.size() && L_.right[i].edge != R_.left[j].edge &&
+                              graph_.below(L_.right[i].edge, R_.left[j].edge))) {
     r.edge = L_.right[i].edge;
     r.li = static_cast<int>(i++);
   } else if (i == L_.right.size() || L_.right[i].edge != R_.left[j].edge) {
@@ -111,7 +111,8 @@ void StripMerge::list_rungs() {
   carried_ = 0;
   Rung seen[3];  // the rung before, this one and the next one, in turn
   int at = 1;    // this one's slot (the slots rotate: a Rung is 92 bytes)
-  bool have_before = false, have = next_rung(seen[1], i, j), have_after = have && next_rung(seen[2], i, j);
+  bool have_before = false, have = next_rung(seen[1], i, j),
+       have_after = have && next_rung(seen[2], i, j);
   while (have) {
     const Rung& before = seen[(at + 2) % 3];
     const Rung& r = seen[at];
@@ -135,7 +136,8 @@ void StripMerge::list_rungs() {
 // cross it and that the old strip did not track (they crossed an empty
 // region), merged by height (all of them cross the old outer side); each
 // rung that crosses learns its index there (r.*index).
-std::vector<Crossing> StripMerge::merged_side(std::vector<Crossing>& old, bool left, int Rung::*index) {
+std::vector<Crossing> StripMerge::merged_side(std::vector<Crossing>& old, bool left,
+                                              int Rung::* index) {
   std::vector<Rung>& rungs = s_.rungs;
   const auto crosses = [&](const Rung& r) { return !(left ? r.left_real : r.right_real); };
   // The runs carried to this side: R.left's (to M.left) or L.right's.
@@ -193,7 +195,7 @@ void StripMerge::merge_sides() {
 // same triangles. Those two infinite vertices move to the merged strip's
 // outer side with their edges, and the region is left as it is.
 void StripMerge::move_region(Rung& a, Rung& b, int (Rung::*rec)[2], std::vector<Crossing>& outer,
-                             int Rung::*outer_index) {
+                             int Rung::* outer_index) {
   int& up = outer[static_cast<size_t>(a.*outer_index)].above;
   int& down = outer[static_cast<size_t>(b.*outer_index)].below;
   if (up != -1 || down != -1) throw std::logic_error("chew: moved region's outer side is taken");
@@ -253,7 +255,8 @@ void StripMerge::strip_side(StripBuilder& b, int (Rung::*rec)[2], int (Rung::*pi
         b.edges_.prefetch_ring((rungs[k + kNear].*rec)[s]);
       }
     }
-    for (int s : {kAbove, kBelow}) strip(b.edges_, b.merge_scratch_->removed, rungs[k], s, rec, piece);
+    for (int s : {kAbove, kBelow})
+      strip(b.edges_, b.merge_scratch_->removed, rungs[k], s, rec, piece);
   }
 }
 
@@ -280,7 +283,8 @@ void StripMerge::strip_shared_side(StripBuilder* aside) {
   // free ids, so the two share nothing mutable), on another core when there
   // is one and enough to strip.
   run_both([&] { strip_side(*aside, &Rung::rec_r, &Rung::piece_r); },
-           [&] { strip_side(b_, &Rung::rec_l, &Rung::piece_l); }, s_.rungs.size() >= kParallelStripRungs);
+           [&] { strip_side(b_, &Rung::rec_l, &Rung::piece_l); },
+           s_.rungs.size() >= kParallelStripRungs);
 }
 
 // The infinite vertex of a merged side's crossing `index` seen from side s,
@@ -307,8 +311,10 @@ void StripMerge::join_rung(Rung& r, bool needed_above, bool needed_below) {
       if (r.piece_r[s] >= 0) edges_.remove(r.piece_r[s]);
       continue;
     }
-    const int a = r.end_l[s] = r.left_real ? graph_.edge(r.edge).lo : end_at(M_.left, r.mi_left, -1, s);
-    const int b = r.end_r[s] = r.right_real ? graph_.edge(r.edge).hi : end_at(M_.right, r.mi_right, +1, s);
+    const int a = r.end_l[s] = r.left_real ? graph_.edge(r.edge).lo
+                                           : end_at(M_.left, r.mi_left, -1, s);
+    const int b = r.end_r[s] = r.right_real ? graph_.edge(r.edge).hi
+                                            : end_at(M_.right, r.mi_right, +1, s);
     const int hl = r.piece_l[s], hr = r.piece_r[s];
     if (hl >= 0) {  // hl runs from L's infinite vertex to a: re-anchor it at b
       edges_.detach(hl);
@@ -351,10 +357,11 @@ void StripMerge::join_pieces() {
     Rung& r = rungs[k];
     const bool needed_above = k + 1 < K && (need_l[k] || need_r[k]);
     const bool needed_below = k > 0 && (need_l[k - 1] || need_r[k - 1]);
-    const bool has_pieces = r.rec_l[kAbove] >= 0 || r.rec_l[kBelow] >= 0 ||
-                            r.rec_r[kAbove] >= 0 || r.rec_r[kBelow] >= 0;
+    const bool has_pieces = r.rec_l[kAbove] >= 0 || r.rec_l[kBelow] >= 0 || r.rec_r[kAbove] >= 0 ||
+                            r.rec_r[kBelow] >= 0;
     // Nothing to join, remove or release (most rungs of moved regions).
-    if (!has_pieces && !(needed_above && !r.kept[kAbove]) && !(needed_below && !r.kept[kBelow])) continue;
+    if (!has_pieces && !(needed_above && !r.kept[kAbove]) && !(needed_below && !r.kept[kBelow]))
+      continue;
     join_rung(r, needed_above, needed_below);
     for (int v : {r.rec_l[kAbove], r.rec_l[kBelow], r.rec_r[kAbove], r.rec_r[kBelow]}) {
       if (v >= 0) released.push_back(v);
@@ -386,7 +393,8 @@ void StripMerge::zip_regions() {
       edges_.insert_after(Edges::sym(b.side[kBelow]), Edges::sym(c));
     }
     const int base = open_bottom_region_ && k == 0
-                         ? edges_.connect(Edges::sym(tangent_.second), tangent_.first, EdgeKind::kDelaunay)
+                         ? edges_.connect(Edges::sym(tangent_.second), tangent_.first,
+                                          EdgeKind::kDelaunay)
                          : Edges::sym(a.side[kAbove]);
     zip(edges_, sites_, base, b.end_l[kBelow], b.end_r[kBelow], mid_);
   }

@@ -98,10 +98,12 @@ class StripMerge {
 
  private:
   bool next_rung(Rung& r, size_t& i, size_t& j) const;
-  std::vector<Crossing> merged_side(std::vector<Crossing>& old, bool left, int Rung::*index);
-  void move_region(Rung& a, Rung& b, int (Rung::*rec)[2], std::vector<Crossing>& outer, int Rung::*outer_index);
+  std::vector<Crossing> merged_side(std::vector<Crossing>& old, bool left, int Rung::* index);
+  void move_region(Rung& a, Rung& b, int (Rung::*rec)[2], std::vector<Crossing>& outer,
+                   int Rung::* outer_index);
   void close_open_parts(bool bottom, Rung& sentinel, Rung& inner);
-  void close_part(bool left_part, bool bottom, int near_outer, int near_shared, int& outer, int& shared);
+  void close_part(bool left_part, bool bottom, int near_outer, int near_shared, int& outer,
+                  int& shared);
   std::pair<int, int> lower_tangent(int l_corner, int r_corner) const;
   void strip_side(StripBuilder& b, int (Rung::*rec)[2], int (Rung::*piece)[2]);
   int end_at(std::vector<Crossing>& side, int index, int sx, int s);

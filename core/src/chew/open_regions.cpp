@@ -41,7 +41,8 @@ void StripMerge::settle_open_regions() {
 void StripMerge::close_open_parts(bool bottom, Rung& sentinel, Rung& inner) {
   const int s = bottom ? kAbove : kBelow, t = 1 - s;
   const bool l_open = sentinel.rec_l[s] == kOpen, r_open = sentinel.rec_r[s] == kOpen;
-  if ((l_open && !r_open && sentinel.rec_r[s] < 0) || (r_open && !l_open && sentinel.rec_l[s] < 0)) {
+  if ((l_open && !r_open && sentinel.rec_r[s] < 0) ||
+      (r_open && !l_open && sentinel.rec_l[s] < 0)) {
     throw std::logic_error("chew: an open part beside no closed one");
   }
   if (l_open) {
@@ -49,8 +50,9 @@ void StripMerge::close_open_parts(bool bottom, Rung& sentinel, Rung& inner) {
                record(M_.left[static_cast<size_t>(sentinel.mi_left)], s), sentinel.rec_l[s]);
   }
   if (r_open) {
-    close_part(false, bottom, record(M_.right[static_cast<size_t>(inner.mi_right)], t), inner.rec_r[t],
-               record(M_.right[static_cast<size_t>(sentinel.mi_right)], s), sentinel.rec_r[s]);
+    close_part(false, bottom, record(M_.right[static_cast<size_t>(inner.mi_right)], t),
+               inner.rec_r[t], record(M_.right[static_cast<size_t>(sentinel.mi_right)], s),
+               sentinel.rec_r[s]);
   }
 }
 
@@ -67,9 +69,10 @@ void StripMerge::close_open_parts(bool bottom, Rung& sentinel, Rung& inner) {
 // top; the others are its mirror images (clockwise for counter-clockwise:
 // the right part under the top and the left one over the bottom; twice
 // mirrored, the right one over the bottom).
-void StripMerge::close_part(bool left_part, bool bottom, int near_outer, int near_shared, int& outer,
-                            int& shared) {
-  if (near_outer < 0 || near_shared < 0) throw std::logic_error("chew: an open region without its corners");
+void StripMerge::close_part(bool left_part, bool bottom, int near_outer, int near_shared,
+                            int& outer, int& shared) {
+  if (near_outer < 0 || near_shared < 0)
+    throw std::logic_error("chew: an open region without its corners");
   const bool mirrored = left_part == bottom;
   // Around a vertex: turn(h) is the edge before h counter-clockwise
   // (mirrored: clockwise); `after(h, x)` puts x just after h in that order.
@@ -122,7 +125,8 @@ void StripMerge::close_part(bool left_part, bool bottom, int near_outer, int nea
 // region's corners on the shared boundary: {ldi, rdi}, the edges whose
 // origins the base joins, or {-1, -1} if it is not between finite vertices.
 std::pair<int, int> StripMerge::lower_tangent(int l_corner, int r_corner) const {
-  if (l_corner < 0 || r_corner < 0) throw std::logic_error("chew: an open region without its corners");
+  if (l_corner < 0 || r_corner < 0)
+    throw std::logic_error("chew: an open region without its corners");
   const Sites& S = sites_;
   // The hull vertices next to the corners (the last edges of their fans,
   // next to the open face), and the lower hull edges from them: ldi leftward

@@ -90,7 +90,8 @@ struct Poly {  // coefficient k multiplies W^k
 
 Poly poly_add(const Poly& a, const Poly& b, bool subtract = false) {
   Poly r;
-  for (int k = 0; k < kTerms; ++k) r.c[k] = exact_add(a.c[k], subtract ? exact_neg(b.c[k]) : b.c[k]);
+  for (int k = 0; k < kTerms; ++k)
+    r.c[k] = exact_add(a.c[k], subtract ? exact_neg(b.c[k]) : b.c[k]);
   return r;
 }
 
@@ -166,7 +167,8 @@ int fpoly_sign(const FPoly& p) {
 }  // namespace
 
 Sites::Sites(std::span<const Vec2> finite) : finite_(finite) {
-  for (IdPool& pool : slots_) pool.add_range(first_slot(real_count()), first_slot(real_count()) + kOwnInfinite);
+  for (IdPool& pool : slots_)
+    pool.add_range(first_slot(real_count()), first_slot(real_count()) + kOwnInfinite);
 }
 
 // r = (sx W, sy W^2): (q - p) x (r - p) = (qx - px) sy W^2 - (qy - py) sx W + O(1).
@@ -221,7 +223,9 @@ bool Sites::circle_one_infinite(int a, int b, int d) const {
   const Vec2 &A = point(a), &B = point(b), &D = point(d);
   const double o = orient2d(A, B, D);
   if (o != 0) return o > 0;
-  const auto before = [](const Vec2& p, const Vec2& q) { return p.x != q.x ? p.x < q.x : p.y < q.y; };
+  const auto before = [](const Vec2& p, const Vec2& q) {
+    return p.x != q.x ? p.x < q.x : p.y < q.y;
+  };
   return before(A, B) ? before(A, D) && before(D, B) : before(B, D) && before(D, A);
 }
 
@@ -244,7 +248,9 @@ P incircle_polynomial(const int (&abc)[3], int d, Coords coords, Add add, Mul mu
     dy[i] = add(y, yd, true);
     lift[i] = add(mul(dx[i], dx[i]), mul(dy[i], dy[i]), false);
   }
-  const auto minor = [&](const P* p, const P* q) { return add(mul(p[1], q[2]), mul(p[2], q[1]), true); };
+  const auto minor = [&](const P* p, const P* q) {
+    return add(mul(p[1], q[2]), mul(p[2], q[1]), true);
+  };
   P det = mul(dx[0], minor(dy, lift));
   det = add(det, mul(dy[0], minor(dx, lift)), true);
   return add(det, mul(lift[0], minor(dx, dy)), false);
@@ -285,7 +291,8 @@ bool Sites::in_circle_limit(int a, int b, int c, int d) const {
     const FPoly det = incircle_polynomial<FPoly>(abc, d, coords, fpoly_add, fpoly_mul);
     if (const int sgn = fpoly_sign(det); sgn != 0) return sgn > 0;
     bool all_zero = true;
-    for (int k = 0; k < kTerms; ++k) all_zero = all_zero && (det.m[k] == 0 || (!det.finite[k] && det.v[k] == 0));
+    for (int k = 0; k < kTerms; ++k)
+      all_zero = all_zero && (det.m[k] == 0 || (!det.finite[k] && det.v[k] == 0));
     if (all_zero) return false;
   }
   arena.reset();

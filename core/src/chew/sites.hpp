@@ -43,7 +43,6 @@ struct Corner {
   std::int8_t sy;  ///< -1: seen from above its G-edge, +1: from below
 };
 
-
 /// Vertex ids 0..real_count()-1 are finite points (in x-sorted order);
 /// larger ids are infinite vertices, each at a fixed Corner.
 class Sites {
@@ -67,7 +66,8 @@ class Sites {
   /// side, bit 1: seen from below), so that no test loads it (a corner
   /// array's lookups are cache misses on the merge loop's path).
   static Corner corner(int v) {
-    return {static_cast<std::int8_t>((v & 1) != 0 ? 1 : -1), static_cast<std::int8_t>((v & 2) != 0 ? 1 : -1)};
+    return {static_cast<std::int8_t>((v & 1) != 0 ? 1 : -1),
+            static_cast<std::int8_t>((v & 2) != 0 ? 1 : -1)};
   }
 
   /// A new infinite vertex (ids of released ones are reused). THROWS

@@ -78,7 +78,8 @@ struct StripBuilder::Arena {
   static std::shared_ptr<Arena> plan_for(const Graph& graph, double slack);
 };
 
-std::shared_ptr<StripBuilder::Arena> StripBuilder::Arena::plan_for(const Graph& graph, double slack) {
+std::shared_ptr<StripBuilder::Arena> StripBuilder::Arena::plan_for(const Graph& graph,
+                                                                   double slack) {
   // Estimated ids for ranks lo..hi-1 (k ranks, e G-edge ends): 5k + 2e edge
   // ids and 2k + 2e infinite vertices, as slots, each of which
   // holds an infinite vertex of each corner (Sites), so that one corner may
@@ -194,12 +195,15 @@ Strip StripBuilder::leaf(int v) {
   // else downward: no G-edge of its own, and the bottom sentinel below.
   const bool alone = lefts.empty() && rights.empty();
   const bool open_top = alone && above_of_[static_cast<size_t>(v)] == graph_.top();
-  const bool open_bottom = alone && !open_top && below_of_[static_cast<size_t>(v)] == graph_.bottom();
+  const bool open_bottom = alone && !open_top &&
+                           below_of_[static_cast<size_t>(v)] == graph_.bottom();
   const auto fill_side = [&](std::vector<Crossing>& side, int sx, const std::vector<int>& own) {
     side.reserve(own.size() + 2);  // one allocation, not one per growth
-    side.push_back({below_of_[static_cast<size_t>(v)], open_bottom ? kOpen : new_infinite(sx, -1), -1});
+    side.push_back(
+        {below_of_[static_cast<size_t>(v)], open_bottom ? kOpen : new_infinite(sx, -1), -1});
     for (int g : own) side.push_back({g, new_infinite(sx, -1), new_infinite(sx, +1)});
-    side.push_back({above_of_[static_cast<size_t>(v)], -1, open_top ? kOpen : new_infinite(sx, +1)});
+    side.push_back(
+        {above_of_[static_cast<size_t>(v)], -1, open_top ? kOpen : new_infinite(sx, +1)});
   };
   fill_side(s.left, -1, lefts);
   fill_side(s.right, +1, rights);
@@ -207,7 +211,8 @@ Strip StripBuilder::leaf(int v) {
   // The infinite vertices counter-clockwise around v.
   std::vector<Spoke>& ring = scratch_->ring;
   ring.clear();
-  if (!open_bottom) ring.push_back({s.right.front().above, EdgeKind::kDelaunay, !open_top, EdgeKind::kBoundary});
+  if (!open_bottom)
+    ring.push_back({s.right.front().above, EdgeKind::kDelaunay, !open_top, EdgeKind::kBoundary});
   for (size_t i = 1; i + 1 < s.right.size(); ++i) {
     ring.push_back({s.right[i].below, EdgeKind::kG, false, EdgeKind::kBoundary});
     ring.push_back({s.right[i].above, EdgeKind::kG, true, EdgeKind::kBoundary});
@@ -246,8 +251,8 @@ Strip StripBuilder::leaf(int v) {
 // one region to zip.
 bool StripBuilder::pairs_up(int v) const {
   const auto i = static_cast<size_t>(v);
-  return graph_.incident(v).empty() && graph_.incident(v + 1).empty() && below_of_[i] == below_of_[i + 1] &&
-         above_of_[i] == above_of_[i + 1];
+  return graph_.incident(v).empty() && graph_.incident(v + 1).empty() &&
+         below_of_[i] == below_of_[i + 1] && above_of_[i] == above_of_[i + 1];
 }
 
 // merge(leaf(v), leaf(v + 1)) for a pair that pairs_up, without making and
@@ -279,7 +284,8 @@ Strip StripBuilder::pair(int v) {
   if (above == graph_.top()) {  // open upward (kOpen): the same without LA, RA
     const int LB = new_infinite(-1, -1), RB = new_infinite(+1, -1);
     Strip s{v, w + 1, {{below, LB, -1}, {above, -1, kOpen}}, {{below, RB, -1}, {above, -1, kOpen}}};
-    const int v_down = edges_.make(v, LB, EdgeKind::kDelaunay), w_down = edges_.make(w, RB, EdgeKind::kDelaunay);
+    const int v_down = edges_.make(v, LB, EdgeKind::kDelaunay),
+              w_down = edges_.make(w, RB, EdgeKind::kDelaunay);
     const int g_below = edges_.make(LB, RB, EdgeKind::kG);
     ring({g_below, Edges::sym(v_down)});
     ring({Edges::sym(w_down), Edges::sym(g_below)});
@@ -291,7 +297,8 @@ Strip StripBuilder::pair(int v) {
   if (below == graph_.bottom() && sites_.point(v).x != sites_.point(w).x) {
     const int LA = new_infinite(-1, +1), RA = new_infinite(+1, +1);
     Strip s{v, w + 1, {{below, kOpen, -1}, {above, -1, LA}}, {{below, kOpen, -1}, {above, -1, RA}}};
-    const int v_up = edges_.make(v, LA, EdgeKind::kDelaunay), w_up = edges_.make(w, RA, EdgeKind::kDelaunay);
+    const int v_up = edges_.make(v, LA, EdgeKind::kDelaunay),
+              w_up = edges_.make(w, RA, EdgeKind::kDelaunay);
     const int g_above = edges_.make(LA, RA, EdgeKind::kG);
     const int base = edges_.make(w, v, EdgeKind::kDelaunay);
     ring({Edges::sym(base), v_up});
@@ -304,10 +311,14 @@ Strip StripBuilder::pair(int v) {
   const int LB = new_infinite(-1, -1), LA = new_infinite(-1, +1);
   const int RB = new_infinite(+1, -1), RA = new_infinite(+1, +1);
   Strip s{v, w + 1, {{below, LB, -1}, {above, -1, LA}}, {{below, RB, -1}, {above, -1, RA}}};
-  const int v_up = edges_.make(v, LA, EdgeKind::kDelaunay), v_down = edges_.make(v, LB, EdgeKind::kDelaunay);
-  const int w_down = edges_.make(w, RB, EdgeKind::kDelaunay), w_up = edges_.make(w, RA, EdgeKind::kDelaunay);
-  const int left = edges_.make(LA, LB, EdgeKind::kBoundary), right = edges_.make(RB, RA, EdgeKind::kBoundary);
-  const int g_below = edges_.make(LB, RB, EdgeKind::kG), g_above = edges_.make(LA, RA, EdgeKind::kG);
+  const int v_up = edges_.make(v, LA, EdgeKind::kDelaunay),
+            v_down = edges_.make(v, LB, EdgeKind::kDelaunay);
+  const int w_down = edges_.make(w, RB, EdgeKind::kDelaunay),
+            w_up = edges_.make(w, RA, EdgeKind::kDelaunay);
+  const int left = edges_.make(LA, LB, EdgeKind::kBoundary),
+            right = edges_.make(RB, RA, EdgeKind::kBoundary);
+  const int g_below = edges_.make(LB, RB, EdgeKind::kG),
+            g_above = edges_.make(LA, RA, EdgeKind::kG);
   ring({v_up, v_down});
   ring({w_down, w_up});
   ring({g_below, Edges::sym(v_down), Edges::sym(left)});
@@ -326,7 +337,8 @@ Strip StripBuilder::merge(Strip&& L, Strip&& R, StripBuilder* aside) {
   m.plan_regions();
   m.settle_open_regions();
   m.strip_shared_side(aside);
-  if (aside != nullptr) absorb(std::move(*aside));  // its freed ids, for the joins and the merge loop
+  if (aside != nullptr)
+    absorb(std::move(*aside));  // its freed ids, for the joins and the merge loop
   m.join_pieces();
   m.zip_regions();
   return std::move(m.merged());

@@ -8,15 +8,16 @@
 #include <exception>
 #include <memory>
 #include <system_error>
+#include <thread>
 #include <tuple>
 #include <type_traits>
-#include <thread>
 
 namespace blcore::detail::chew {
 
 /// Threads that all calls together may start beyond their callers' own.
 inline std::atomic<int>& spare_threads() {
-  static std::atomic<int> spare{std::max(1, static_cast<int>(std::thread::hardware_concurrency())) - 1};
+  static std::atomic<int> spare{std::max(1, static_cast<int>(std::thread::hardware_concurrency())) -
+                                1};
   return spare;
 }
 
@@ -36,13 +37,10 @@ void run_both(First&& first, Second&& second, bool worth_a_thread = true) {
   const auto guarded = [&] {
     try {
       first();
-    } catch (...) {
-      failure = std::current_exception();
-    }
+    } catch (...) { failure = std::current_exception(); }
   };
   int n = spare_threads().load();
-  while (n > 0 && !spare_threads().compare_exchange_weak(n, n - 1)) {
-  }
+  while (n > 0 && !spare_threads().compare_exchange_weak(n, n - 1)) {}
   {
     std::jthread worker;  // joined before this scope is left, also by an exception of second
     if (n > 0) {

@@ -33,11 +33,13 @@ class MergeLoop {
       if (A == top_left && B == top_right) return;
       Candidate l = left_candidate(basel, A, B);
       Candidate r = right_candidate(basel, A, B);
-      if (!l.valid && !r.valid && top_left < 0) return;  // open upward: the base is the upper hull's bridge
+      if (!l.valid && !r.valid && top_left < 0)
+        return;  // open upward: the base is the upper hull's bridge
       if (!l.valid && !r.valid) clip_pockets(basel, A, B, l, r);
       // Section 5: "the candidate that corresponds to the lower of circles
       // ABC and ABD"; the new edge is the next base.
-      const bool right = !l.valid || (r.valid && S_.in_circle(edges_.dest(l.edge), A, B, edges_.dest(r.edge)));
+      const bool right = !l.valid ||
+                         (r.valid && S_.in_circle(edges_.dest(l.edge), A, B, edges_.dest(r.edge)));
       if (right) {
         if (A == top_left && edges_.dest(r.edge) == top_right) return;
         basel = edges_.connect(r.edge, Edges::sym(basel), EdgeKind::kDelaunay);
@@ -89,7 +91,8 @@ class MergeLoop {
       const int into_c = Edges::sym(edges_.onext(Edges::sym(c.edge)));  // Y -> C
       const int Y = edges_.org(into_c);
       const int C = edges_.dest(c.edge);
-      if (!on_left(Y) || Y == A || !(S_.is_infinite(A) || S_.is_infinite(Y)) || S_.orient(Y, C, A) <= 0) {
+      if (!on_left(Y) || Y == A || !(S_.is_infinite(A) || S_.is_infinite(Y)) ||
+          S_.orient(Y, C, A) <= 0) {
         break;
       }
       if (c.valid ? !S_.in_circle(A, B, C, Y) : S_.orient(Y, A, B) <= 0) break;
@@ -135,7 +138,8 @@ class MergeLoop {
       const int out_of_d = edges_.lnext(c.edge);  // D -> X
       const int X = edges_.dest(out_of_d);
       const int D = edges_.dest(c.edge);
-      if (on_left(X) || X == B || !(S_.is_infinite(B) || S_.is_infinite(X)) || S_.orient(B, D, X) <= 0) {
+      if (on_left(X) || X == B || !(S_.is_infinite(B) || S_.is_infinite(X)) ||
+          S_.orient(B, D, X) <= 0) {
         break;
       }
       if (c.valid ? !S_.in_circle(A, B, D, X) : S_.orient(X, A, B) <= 0) break;
@@ -192,7 +196,9 @@ bool MergeLoop::clip_pocket(int start, bool right_side) {
   const auto mine = [&](int v) { return on_left(v) != right_side; };
   // The face walked is left of the right side's candidate edge (ccw), or
   // right of the left side's (cw): follow lnext, or the reverse of it.
-  const auto step = [&](int e) { return right_side ? edges_.lnext(e) : Edges::sym(edges_.onext(e)); };
+  const auto step = [&](int e) {
+    return right_side ? edges_.lnext(e) : Edges::sym(edges_.onext(e));
+  };
   std::vector<int> chain{start};  // edges: chain[i] runs from vertex i to i+1
   bool clipped = false;
   for (int guard = 0; guard < (1 << 20); ++guard) {
