@@ -42,9 +42,11 @@ import orjson
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 from bench import inputs as bench_inputs  # noqa: E402
+from bench import sections  # noqa: E402
 from bench.freeze_probe import FreezeProbe, overlapping  # noqa: E402
 
-BEGIN, END = "<!-- load-test:begin -->", "<!-- load-test:end -->"
+TAG = "load-test"
+BEGIN, END = sections.markers(TAG)
 CRS = "EPSG:32633"
 X0, Y0, SIDE = 500_000.0, 5_000_000.0, 10_000.0
 TARGET_P99_MS = 50.0
@@ -444,14 +446,8 @@ def render(results: dict[str, Any]) -> str:
 
 
 def write_markdown(path: Path, section: str) -> None:
-    old = path.read_text() if path.exists() else ""
-    if BEGIN in old and END in old:
-        before, rest = old.split(BEGIN, 1)
-        after = rest.split(END, 1)[1].lstrip("\n")
-        new = before + section + ("\n" + after if after else "")
-    else:
-        new = old.rstrip("\n") + "\n\n" + section if old else section
-    path.write_text(new)
+    """Replace this script's section of BENCHMARKS.md (see :mod:`bench.sections`)."""
+    sections.write_section(path, section, TAG)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from bench import inputs as bench_inputs
+from bench import sections
 from bench.run_one import TOOLS
 
 REPO = Path(__file__).resolve().parent.parent
@@ -344,7 +345,7 @@ def _write_keeping_terrain(out_path: Path, md: str) -> None:
     if out_path.exists():
         old = out_path.read_text()
         for tag in ("terrain-eval", "load-test", "products-http", "whole-path"):
-            begin, end = f"<!-- {tag}:begin -->", f"<!-- {tag}:end -->"
+            begin, end = sections.markers(tag)
             if begin in old and end in old:
                 md += "\n" + begin + old.split(begin, 1)[1].split(end, 1)[0] + end + "\n"
     out_path.write_text(md)

@@ -62,6 +62,7 @@ from typing import Any
 import numpy as np
 
 from bench import inputs as bench_inputs
+from bench import sections
 from bench.run_all import _cpu_model, _git_rev, _loadavg, _mem_total
 from bench.run_one import _vm_status
 
@@ -85,8 +86,8 @@ LABELS = {
     "scikit-image": "scikit-image `find_contours` (raster)",
     "gdal_contour": "GDAL `gdal_contour` (raster)",
 }
-BEGIN = "<!-- terrain-eval:begin -->"
-END = "<!-- terrain-eval:end -->"
+TAG = "terrain-eval"
+BEGIN, END = sections.markers(TAG)
 
 
 class Unavailable(Exception):
@@ -423,14 +424,8 @@ def render(results: dict, info: dict, reps: int) -> str:
 
 
 def write_section(path: Path, section: str) -> None:
-    text = path.read_text() if path.exists() else "# Benchmarks\n"
-    if BEGIN in text and END in text:
-        pre, rest = text.split(BEGIN, 1)
-        post = rest.split(END, 1)[1].lstrip("\n")
-        text = pre + section + post
-    else:
-        text = text.rstrip("\n") + "\n\n" + section
-    path.write_text(text)
+    """Replace this script's section of BENCHMARKS.md (see :mod:`bench.sections`)."""
+    sections.write_section(path, section, TAG)
 
 
 def main(argv: list[str] | None = None) -> int:

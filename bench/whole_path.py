@@ -48,13 +48,14 @@ from typing import Any
 import numpy as np
 
 from bench import inputs as bench_inputs
+from bench import sections
 from bench.run_all import _cpu_model, _git_rev, _loadavg, _mem_total
 from bench.run_one import _vm_status, wait_until_quiet
 from bench.terrain_eval import synthetic_z
 
 REPO = Path(__file__).resolve().parent.parent
-BEGIN = "<!-- whole-path:begin -->"
-END = "<!-- whole-path:end -->"
+TAG = "whole-path"
+BEGIN, END = sections.markers(TAG)
 SIZES = {"1e6": 1_000_000, "1e7": 10_000_000}
 GRID = (2000, 2000)
 INTERVAL = 5.0
@@ -375,13 +376,8 @@ def render(results: dict[str, dict[str, Any]], before: dict[str, dict[str, Any]]
 
 
 def write_section(path: Path, section: str) -> None:
-    text = path.read_text() if path.exists() else "# Benchmarks\n"
-    if BEGIN in text and END in text:
-        pre, rest = text.split(BEGIN, 1)
-        text = pre + section + rest.split(END, 1)[1].lstrip("\n")
-    else:
-        text = text.rstrip("\n") + "\n\n" + section
-    path.write_text(text)
+    """Replace this script's section of BENCHMARKS.md (see :mod:`bench.sections`)."""
+    sections.write_section(path, section, TAG)
 
 
 def main(argv: list[str] | None = None) -> int:
