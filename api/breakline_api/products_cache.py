@@ -94,7 +94,7 @@ __all__ = [
 log = logging.getLogger("breakline_api.products")
 
 #: bump when a product's bytes change for the same parameters and library version
-PRODUCT_FORMAT = 1
+PRODUCT_FORMAT = 2
 CACHE_CONTROL = "private, max-age=0, must-revalidate"
 #: a Range header with more ranges than this is answered with the whole file (not worth a multipart)
 MAX_RANGES = 100

@@ -10,8 +10,8 @@ work when stderr is a terminal (``--quiet`` turns it off).
 ``--crs`` is the CRS of the *inputs* that carry none (CSV/XYZ, LAS without
 one in its header, GeoJSON without a ``crs`` member: the user's statement
 that the file is not RFC 7946 lon/lat); outputs are in the surface's working CRS (the
-inputs' projected CRS, or the UTM zone for lon/lat input) unless
-``--out-crs`` says otherwise.
+inputs' projected CRS, or the UTM zone for lon/lat input), GeoJSON outputs
+in WGS84 lon/lat (RFC 7946), unless ``--out-crs`` says otherwise.
 
 More commands come from other installed packages, as entry points in the
 ``breakline.commands`` group (``breakline serve`` from ``breakline_api``):
@@ -300,7 +300,7 @@ def _cmd_mesh(args: argparse.Namespace) -> int:
         if fmt not in values(MeshFormat):
             raise ValueError(f"cannot tell the mesh format from {args.output!r}; give --format")
     surface = _surface(args)
-    surface.mesh(fmt, args.output, **({"offset": "auto"} if args.offset_auto else {}))
+    surface.mesh(fmt, args.output, offset="auto" if args.offset_auto else None, crs=args.out_crs)
     if not args.quiet:
         print(f"breakline: wrote {args.output} ({fmt}, {surface.triangles.shape[0]} triangles)", file=sys.stderr)
     return 0
@@ -442,7 +442,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="tin: exact on the TIN (default); raster: marching squares on a grid",
     )
     con.add_argument("--resolution", type=_positive_float, metavar="R", help="grid pixel size for --method raster")
-    con.add_argument("--out-crs", metavar="CRS", help="CRS of the output; default the surface's working CRS")
+    con.add_argument(
+        "--out-crs",
+        metavar="CRS",
+        help="CRS of the output (outside RFC 7946, with a 'crs' member); default WGS84 lon/lat per RFC 7946 "
+        "(planar without a CRS)",
+    )
     con.add_argument(
         "--filled", action="store_true", help="write the filled bands between levels (polygons) instead of lines"
     )
@@ -477,7 +482,13 @@ def build_parser() -> argparse.ArgumentParser:
     mesh.add_argument(
         "--offset-auto",
         action="store_true",
-        help="coordinates relative to a local origin (keeps float32 formats, PLY/STL, precise)",
+        help="ply/vtp/stl/obj: coordinates relative to a local origin, recorded in the file's header (STL at "
+        "UTM magnitudes needs it: float32 would round by more than 1 mm)",
+    )
+    mesh.add_argument(
+        "--out-crs",
+        metavar="CRS",
+        help="geojson: CRS of the output (outside RFC 7946, with a 'crs' member); default WGS84 lon/lat",
     )
     mesh.set_defaults(func=_cmd_mesh)
 

@@ -11,8 +11,9 @@ each carries its own ``closed`` flag). Properties:
   divisible by ``index_every``); False when ``index_every`` is None;
 * ``closed``: the line is a ring (first point repeated at the end);
 * ``length``: the line's length: geodesic metres on the WGS84 ellipsoid
-  (GeographicLib) when the output CRS is geographic (lon/lat), else planar
-  in the output CRS's units (metres for the projected working CRS).
+  (GeographicLib) when the output CRS is geographic (lon/lat, the default),
+  else planar in the output CRS's units (``crs=`` a projected CRS, or a
+  surface without a CRS).
 
 Orientation: higher ground on the left of every line, so closed rings
 run counter-clockwise around hills and clockwise around hollows.
@@ -29,10 +30,15 @@ Methods:
   stop at the edge of the data). Smoother looking, about one pixel from
   the TIN lines, but blind to features smaller than a pixel.
 
-Coordinates are in the surface's CRS unless ``crs`` is given (transformed
-with pyproj, x, y order). Outside WGS84 lon/lat the collection carries the
-GeoJSON 2008 ``crs`` member (as GDAL and :func:`breakline.io.read_geojson`
-read it), since RFC 7946 readers would otherwise assume lon/lat.
+Coordinates (:func:`breakline.crs.geojson_output_crs`): WGS84 lon/lat by
+default, per RFC 7946 (axis order lon, lat; no ``crs`` member; full float64
+precision, not rounded to RFC 7946's "typical" 6 decimals). ``crs`` asks for
+another CRS (transformed with pyproj, x, y order): that output is outside
+RFC 7946 and carries the GeoJSON 2008 ``crs`` member (as GDAL and
+:func:`breakline.io.read_geojson` read it), since an RFC 7946 reader would
+otherwise take it for lon/lat. A surface without a CRS cannot be placed on
+the globe: its contours keep its planar coordinates, without a ``crs``
+member (not RFC 7946 either).
 
 Filled bands (``filled=True``, :func:`contours` with method ``"tin"``):
 one Feature per non-empty band between consecutive levels, a ``Polygon``
@@ -63,9 +69,11 @@ import numpy.typing as npt
 
 from . import crs as _crs
 from .atomic import write_bytes_atomic
-from .errors import InputError, NoCrsError
+from .errors import InputError
 
 if TYPE_CHECKING:
+    import pyproj
+
     from .surface_data import SurfaceData
     from .tin import Band
 
@@ -228,17 +236,24 @@ def _tin_bands(surface: SurfaceData, levels: npt.NDArray[np.float64]) -> list[Ba
     return surface.tin.contour_bands(levels)
 
 
-def _band_features(surface: SurfaceData, lv: npt.NDArray[np.float64], crs: _crs.CrsLike | None) -> list[dict[str, Any]]:
+def _to_output(
+    surface: SurfaceData, parts: list[npt.NDArray[np.float64]], out_crs: pyproj.CRS | None
+) -> list[npt.NDArray[np.float64]]:
+    """``parts`` (coordinate arrays in the surface's CRS) in ``out_crs``: one transformation, split back."""
+    if out_crs is None or surface.crs is None or not parts or out_crs == surface.crs:
+        return parts
+    split = np.cumsum([p.shape[0] for p in parts])[:-1]
+    return np.split(_crs.transform_xy(np.concatenate(parts), surface.crs, out_crs), split)
+
+
+def _band_features(
+    surface: SurfaceData, lv: npt.NDArray[np.float64], out_crs: pyproj.CRS | None
+) -> list[dict[str, Any]]:
     z = surface.tin.z[surface.triangles]
     zmin, zmax = float(z.min()), float(z.max())
     bands = _tin_bands(surface, lv)
-    rings = [r for band in bands for poly in band for r in poly]
-    if crs is not None and rings and not (surface.crs is not None and _crs.as_crs(crs) == surface.crs):
-        if surface.crs is None:
-            raise NoCrsError()
-        split = np.cumsum([r.shape[0] for r in rings])[:-1]
-        moved = iter(np.split(_crs.transform_xy(np.concatenate(rings), surface.crs, crs), split))
-        bands = [[[next(moved) for _ in poly] for poly in band] for band in bands]
+    moved = iter(_to_output(surface, [r for band in bands for poly in band for r in poly], out_crs))
+    bands = [[[next(moved) for _ in poly] for poly in band] for band in bands]
     feats = []
     for b, band in enumerate(bands):
         if not band:
@@ -275,15 +290,6 @@ def _nondegenerate(line: Line) -> bool:
     return bool(xy.shape[0] >= 2 and (xy != xy[0]).any())
 
 
-def _crs_member(crs: _crs.CrsLike) -> dict[str, Any] | None:
-    c = _crs.as_crs(crs)
-    if c == _crs.as_crs(_crs.WGS84):
-        return None
-    auth = c.to_authority()
-    name = f"urn:ogc:def:crs:{auth[0]}::{auth[1]}" if auth else c.to_wkt()
-    return {"type": "name", "properties": {"name": name}}
-
-
 def contours(
     surface: SurfaceData,
     interval: float | None = None,
@@ -310,7 +316,9 @@ def contours(
             ``interval`` may still be given to count index contours.
         index_every: mark every k-th level from ``base`` as ``index``.
         method: ``"tin"`` (exact) or ``"raster"`` (marching squares on a grid).
-        crs: CRS of the output coordinates; default the surface's.
+        crs: CRS of the output coordinates; default WGS84 lon/lat (RFC
+            7946) when the surface has a CRS, else its planar coordinates.
+            Any other CRS is outside RFC 7946 and adds the ``crs`` member.
         resolution, shape: the grid of ``method="raster"`` (see
             :mod:`breakline.rasters`; default about 1000 px on the long side).
         filled: polygons of the bands between consecutive levels instead
@@ -335,13 +343,14 @@ def contours(
         raise InputError("the surface has no triangles, so it has no contours")
     base = float(base)
     lv, step = _levels(surface, interval, base, levels)
+    out_crs = _crs.geojson_output_crs(surface.crs, crs)
+    fc: dict[str, Any] = {"type": "FeatureCollection"}
+    member = _crs.geojson_crs_member(out_crs)
+    if member is not None:
+        fc["crs"] = member
     if filled:
-        fc_bands: dict[str, Any] = {"type": "FeatureCollection", "features": _band_features(surface, lv, crs)}
-        out_crs = crs if crs is not None else surface.crs
-        member = _crs_member(out_crs) if out_crs is not None else None
-        if member is not None:
-            fc_bands["crs"] = member
-        return fc_bands
+        fc["features"] = _band_features(surface, lv, out_crs)
+        return fc
     index = _is_index(lv, step, base, index_every)
     if lv.size == 0:
         traced: list[list[Line]] = []
@@ -351,16 +360,9 @@ def contours(
         traced = _raster_lines(surface, lv, resolution=resolution, shape=shape)
 
     kept = [(i, ln) for i, lines in enumerate(traced) for ln in lines if _nondegenerate(ln)]
-    coords = [ln[0] for _, ln in kept]
-    if crs is not None and coords and not (surface.crs is not None and _crs.as_crs(crs) == surface.crs):
-        if surface.crs is None:
-            raise NoCrsError()
-        # one transformation for all lines, split back afterwards
-        split = np.cumsum([c.shape[0] for c in coords])[:-1]
-        coords = np.split(_crs.transform_xy(np.concatenate(coords), surface.crs, crs), split)
-    out_crs = crs if crs is not None else surface.crs
-    geographic = out_crs is not None and _crs.is_geographic(_crs.as_crs(out_crs))
-    feats = [
+    coords = _to_output(surface, [ln[0] for _, ln in kept], out_crs)
+    geographic = out_crs is not None and _crs.is_geographic(out_crs)
+    fc["features"] = [
         {
             "type": "Feature",
             "geometry": {"type": "LineString", "coordinates": xy.tolist()},
@@ -373,10 +375,6 @@ def contours(
         }
         for (i, (_, closed)), xy in zip(kept, coords, strict=True)
     ]
-    fc: dict[str, Any] = {"type": "FeatureCollection", "features": feats}
-    member = _crs_member(out_crs) if out_crs is not None else None
-    if member is not None:
-        fc["crs"] = member
     return fc
 
 

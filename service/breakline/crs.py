@@ -16,12 +16,12 @@ pyproj and geographiclib are imported lazily, on first use.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, TypeAlias, Union
+from typing import TYPE_CHECKING, Any, TypeAlias, Union
 
 import numpy as np
 import numpy.typing as npt
 
-from .errors import InputError
+from .errors import InputError, NoCrsError
 from .validation import coordinate_array, lonlat_array
 
 if TYPE_CHECKING:
@@ -33,6 +33,8 @@ __all__ = [
     "check_surface_crs",
     "geodesic_area",
     "geodesic_length",
+    "geojson_crs_member",
+    "geojson_output_crs",
     "is_geographic",
     "transform_xy",
     "utm_crs_for",
@@ -144,6 +146,40 @@ def working_crs_for(crs: pyproj.CRS, xy: npt.ArrayLike) -> pyproj.CRS:
     lam = np.radians(lonlat[:, 0])
     lon = math.degrees(math.atan2(float(np.sin(lam).mean()), float(np.cos(lam).mean())))
     return utm_crs_for(lon, float(lonlat[:, 1].mean()))
+
+
+def geojson_output_crs(source: pyproj.CRS | None, crs: CrsLike | None) -> pyproj.CRS | None:
+    """The CRS a GeoJSON output of data in ``source`` is written in.
+
+    ``crs`` when given (projected output is outside RFC 7946 and carries the
+    GeoJSON 2008 ``crs`` member, :func:`geojson_crs_member`); else WGS84
+    lon/lat (RFC 7946) when ``source`` is known; else None: data without a
+    CRS cannot be placed on the globe, so it keeps its planar coordinates
+    (not RFC 7946 either, and without a ``crs`` member, there being none to
+    name).
+
+    Raises:
+        NoCrsError: ``crs`` given for data without a CRS.
+        InputError: ``crs`` is unknown.
+    """
+    if crs is None:
+        return None if source is None else as_crs(WGS84)
+    if source is None:
+        raise NoCrsError()
+    return as_crs(crs)
+
+
+def geojson_crs_member(crs: pyproj.CRS | None) -> dict[str, Any] | None:
+    """The GeoJSON 2008 ``crs`` member naming ``crs``; None for WGS84 lon/lat (RFC 7946) and for no CRS.
+
+    GDAL and :func:`breakline.io.read_geojson` read the member; without it an
+    RFC 7946 reader would take projected coordinates for lon/lat.
+    """
+    if crs is None or crs.equals(as_crs(WGS84), ignore_axis_order=True):
+        return None
+    auth = crs.to_authority()
+    name = f"urn:ogc:def:crs:{auth[0]}::{auth[1]}" if auth else crs.to_wkt()
+    return {"type": "name", "properties": {"name": name}}
 
 
 def transform_xy(xy: npt.ArrayLike, src: CrsLike, dst: CrsLike) -> npt.NDArray[np.float64]:

@@ -6,14 +6,21 @@ above) and only the vertices they use, renumbered in their order in
 (GeoJSON: WGS84 lon/lat by default, RFC 7946).
 
 ``ply``, ``vtp``, ``stl``, ``obj``
-    Written by pyvista (VTK), binary where the format allows. VTP keeps
-    float64 points and a point array ``elevation`` (the true z, also when an
-    ``offset`` is applied) and the offset as field data ``offset``. PLY and
-    STL store float32 coordinates: at UTM magnitudes that is only 0.25-1 m
-    resolution, so pass ``offset="auto"`` (or an (x, y, z) triple) to write
-    coordinates relative to a local origin; without an offset a
-    :class:`PrecisionWarning` says how much is lost. OBJ is text at full
-    precision.
+    Coordinates are never rounded by more than :data:`MAX_ROUNDING` (1 mm
+    in metres) without an error. PLY is binary little-endian, ``property
+    float`` x, y, z where float32 keeps every coordinate within 1 mm,
+    ``property double`` where it would not (UTM northings ~5e6 are rounded
+    by up to 0.25 m in float32). VTP (VTK XML PolyData) keeps float64 points
+    and a point array ``elevation`` (the true z, also when an ``offset`` is
+    applied). OBJ is text with the shortest exact decimals. STL is float32
+    by its specification: a surface that float32 would move by more than
+    1 mm is refused (:class:`~breakline.errors.InputError` naming
+    ``offset='auto'``) rather than shifted unasked, since an STL reader
+    would not see a shift. ``offset="auto"`` (or an (x, y, z) triple)
+    writes coordinates relative to a local origin, recorded in every
+    format's header as the (x, y, z) to add back: PLY ``comment offset x y
+    z``, OBJ ``# offset x y z``, the STL 80-byte header ``breakline offset
+    x,y,z``, VTP field data ``offset``.
 ``landxml``
     LandXML 1.2 ``<Surface>`` with a TIN ``<Definition>``: ``<P id>`` points
     as "northing easting elevation" (y x z), 1-based ids, ``<F>`` faces
@@ -43,7 +50,6 @@ import io
 import math
 import os
 import tempfile
-import warnings
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Literal
@@ -54,7 +60,7 @@ import numpy.typing as npt
 
 from . import crs as _crs
 from .atomic import atomic_output
-from .errors import InputError, NoCrsError
+from .errors import InputError
 from .options import MeshFormat, values
 
 if TYPE_CHECKING:
@@ -62,20 +68,18 @@ if TYPE_CHECKING:
 
     from .surface_data import SurfaceData
 
-__all__ = ["FORMATS", "PrecisionWarning", "chain_edges", "surface_boundaries", "write_mesh"]
+__all__ = ["FORMATS", "MAX_ROUNDING", "auto_offset", "chain_edges", "surface_boundaries", "write_mesh"]
 
 FORMATS: tuple[str, ...] = values(MeshFormat)
 _ALIASES = {"xml": "landxml", "json": "geojson"}
-_PYVISTA = ("ply", "vtp", "stl", "obj")
-_FLOAT32 = ("ply", "stl")
+_OFFSET_FORMATS = ("ply", "vtp", "stl", "obj")
 _CHUNK = 65536
 LANDXML_NS = "http://www.landxml.org/schema/LandXML-1.2"
+#: the most a coordinate may be rounded when written (coordinate units: 1 mm in metres)
+MAX_ROUNDING = 1e-3
+_STL_HEADER = 80
 
 Offset = Sequence[float] | Literal["auto"] | None
-
-
-class PrecisionWarning(UserWarning):
-    """Coordinates written to a float32 format lose more than 1 mm."""
 
 
 # ---------------------------------------------------------------------------
@@ -94,6 +98,29 @@ def _compact(surface: SurfaceData) -> tuple[npt.NDArray[np.float64], npt.NDArray
     return v[used], new_id[t], new_id
 
 
+def auto_offset(xmin: float, ymin: float) -> tuple[float, float, float]:
+    """The offset of ``offset="auto"`` for used vertices with least x, y ``xmin``, ``ymin``.
+
+    The lower-left corner of their bounding box rounded down to 1000 units,
+    z 0: a round origin near the data, the same for every format.
+    """
+    # in floats: at 1e308 the floor is an integer beyond float64, and an array of it an object array
+    return (math.floor(xmin / 1000) * 1000.0, math.floor(ymin / 1000) * 1000.0, 0.0)
+
+
+def format_offset(offset: npt.ArrayLike, sep: str = " ") -> str:
+    """An offset as its three shortest exact decimals, joined by ``sep``."""
+    return sep.join(repr(float(c)) for c in np.asarray(offset, dtype=np.float64).ravel())
+
+
+def float32_rounding(coords: npt.NDArray[np.float64]) -> float:
+    """The largest change float32 makes to any of ``coords`` (0 for none)."""
+    if coords.size == 0:
+        return 0.0
+    with np.errstate(over="ignore", invalid="ignore"):  # beyond the float32 range: inf, an infinite error
+        return float(np.abs(coords.astype(np.float32).astype(np.float64) - coords).max())
+
+
 def _offset(vertices: npt.NDArray[np.float64], offset: Offset) -> npt.NDArray[np.float64]:
     if offset is None:
         return np.zeros(3)
@@ -102,10 +129,8 @@ def _offset(vertices: npt.NDArray[np.float64], offset: Offset) -> npt.NDArray[np
             raise InputError(f"offset must be 'auto', an (x, y, z) triple or None, got {offset!r}")
         if vertices.shape[0] == 0:
             return np.zeros(3)
-        # the lower-left corner of the bounding box, rounded down to 1000 units
         lo = vertices[:, :2].min(axis=0)
-        # in floats: at 1e308 the floor is an integer beyond float64, and an array of it an object array
-        return np.array([math.floor(lo[0] / 1000) * 1000.0, math.floor(lo[1] / 1000) * 1000.0, 0.0])
+        return np.array(auto_offset(float(lo[0]), float(lo[1])))
     o = np.asarray(offset, dtype=np.float64).ravel()
     if o.shape != (3,) or not np.isfinite(o).all():
         raise InputError(f"offset must be a finite (x, y, z) triple, got {offset!r}")
@@ -171,51 +196,92 @@ def chain_edges(edges: npt.ArrayLike) -> list[tuple[npt.NDArray[np.int64], bool]
 # ---------------------------------------------------------------------------
 
 
-def _polydata(surface: SurfaceData, offset: Offset) -> tuple[pv.PolyData, npt.NDArray[np.float64]]:
-    import pyvista as pv
-
+def _local(
+    surface: SurfaceData, fmt: str, offset: Offset
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """(used vertices relative to the offset, triangles renumbered to them, the offset)."""
     v, t, _ = _compact(surface)
     o = _offset(v, offset)
+    local = v - o
+    if not np.isfinite(local).all():  # coordinates near +-1.8e308 on both sides of the offset
+        raise InputError(f"offset: the coordinates relative to the offset overflow ({fmt}); write them without one")
+    return local, t, o
+
+
+def _ply(local: npt.NDArray[np.float64], t: npt.NDArray[np.int64], offset: npt.NDArray[np.float64] | None) -> bytes:
+    """Binary little-endian PLY: float x, y, z where float32 keeps them within :data:`MAX_ROUNDING`, else double."""
+    double = float32_rounding(local) > MAX_ROUNDING
+    kind, dtype = ("double", "<f8") if double else ("float", "<f4")
+    lines = ["ply", "format binary_little_endian 1.0", "comment breakline mesh"]
+    if offset is not None:
+        lines += ["comment offset: add it to x y z for the surface's coordinates", f"comment offset {format_offset(offset)}"]
+    lines += [f"element vertex {local.shape[0]}", *(f"property {kind} {a}" for a in "xyz")]
+    lines += [f"element face {t.shape[0]}", "property list uchar int vertex_indices", "end_header"]
+    faces = np.empty(t.shape[0], dtype=[("n", "u1"), ("v", "<i4", (3,))])
+    faces["n"] = 3
+    faces["v"] = t
+    return ("\n".join(lines) + "\n").encode() + local.astype(dtype).tobytes() + faces.tobytes()
+
+
+def _polydata(
+    local: npt.NDArray[np.float64], t: npt.NDArray[np.int64], o: npt.NDArray[np.float64] | None
+) -> pv.PolyData:
+    import pyvista as pv
+
     faces = np.empty((t.shape[0], 4), dtype=np.int64)
     faces[:, 0] = 3
     faces[:, 1:] = t
-    mesh = pv.PolyData(v - o, faces.ravel() if t.shape[0] else None)
-    mesh.point_data["elevation"] = v[:, 2]
-    if offset is not None:
+    mesh = pv.PolyData(local, faces.ravel() if t.shape[0] else None)
+    mesh.point_data["elevation"] = local[:, 2] + (0.0 if o is None else o[2])
+    if o is not None:
         mesh.field_data["offset"] = o
-    return mesh, v - o
+    return mesh
 
 
-def _write_pyvista(surface: SurfaceData, fmt: str, path: Path | None, offset: Offset) -> bytes | None:
-    mesh, local = _polydata(surface, offset)
-    if not np.isfinite(local).all():  # coordinates near +-1.8e308 on both sides of the offset
-        raise InputError(f"offset: the coordinates relative to the offset overflow ({fmt}); write them without one")
-    if fmt in _FLOAT32 and local.size:
+def _stl_header(local: npt.NDArray[np.float64], offset: npt.NDArray[np.float64] | None) -> bytes:
+    """The STL header recording ``offset``; refuses coordinates float32 would move by more than MAX_ROUNDING."""
+    lost = float32_rounding(local)
+    if lost > MAX_ROUNDING:
         big = float(np.abs(local).max())
-        if big > float(np.finfo(np.float32).max):
-            raise InputError(
-                f"{fmt.upper()} stores float32 coordinates: |coordinate| up to {big:.6g} (after any offset) is "
-                "beyond the float32 range; write vtp or obj"
-            )
-        lost = float(np.spacing(np.float32(big))) / 2
-        if lost > 1e-3:
-            warnings.warn(
-                f"{fmt.upper()} stores float32 coordinates: at |coordinate| up to {big:.6g} they are "
-                f"rounded by up to {lost:.3g} units; pass offset='auto' for a local origin",
-                PrecisionWarning,
-                stacklevel=4,
-            )
+        raise InputError(
+            f"STL stores float32 coordinates: at |coordinate| up to {big:.6g} they would be rounded by up to "
+            f"{lost:.3g} units (more than {MAX_ROUNDING:g}); pass offset='auto' to write them relative to a "
+            "local origin (recorded in the STL header), or write ply, vtp or obj"
+        )
+    text = "breakline mesh" if offset is None else f"breakline offset {format_offset(offset, ',')}"
+    if len(text) > _STL_HEADER:
+        raise InputError(f"offset: {text[17:]} does not fit the 80-byte STL header; round it")
+    return text.encode().ljust(_STL_HEADER, b" ")
+
+
+def _vtk_bytes(
+    local: npt.NDArray[np.float64], t: npt.NDArray[np.int64], o: npt.NDArray[np.float64] | None, fmt: str
+) -> bytes:
+    mesh = _polydata(local, t, o)
     # VTK writers want a file name with the format's extension.
-    with tempfile.TemporaryDirectory(prefix="breakline-", dir=None if path is None else path.parent) as tmp:
+    with tempfile.TemporaryDirectory(prefix="breakline-") as tmp:
         out = Path(tmp) / f"mesh.{fmt}"
         if fmt == "obj":  # text only
             mesh.save(out)
         else:
             mesh.save(out, binary=True)
-        if path is None:
-            return out.read_bytes()
-        os.replace(out, path)
-        return None
+        return out.read_bytes()
+
+
+def _mesh_bytes(surface: SurfaceData, fmt: str, offset: Offset) -> bytes:
+    """The bytes of a ply/vtp/stl/obj file, the offset recorded in its header."""
+    local, t, o = _local(surface, fmt, offset)
+    recorded = None if offset is None else o
+    if fmt == "ply":
+        return _ply(local, t, recorded)
+    header = _stl_header(local, recorded) if fmt == "stl" else b""
+    data = _vtk_bytes(local, t, recorded, fmt)
+    if fmt == "stl":
+        return header + data[_STL_HEADER:]
+    if fmt == "obj" and recorded is not None:
+        note = f"# offset: add it to x y z for the surface's coordinates\n# offset {format_offset(recorded)}\n"
+        return note.encode() + data
+    return data
 
 
 # ---------------------------------------------------------------------------
@@ -359,22 +425,26 @@ def write_landxml(
 def write_geojson(surface: SurfaceData, f: IO[bytes], crs: _crs.CrsLike | None = None) -> None:
     """Stream the triangles as a GeoJSON FeatureCollection of Polygons with z.
 
-    ``crs``: CRS of the output; default WGS84 lon/lat when the surface has
-    a CRS (RFC 7946), else its planar coordinates.
+    ``crs``: CRS of the output; default WGS84 lon/lat (RFC 7946, no ``crs``
+    member) when the surface has a CRS, else its planar coordinates (not
+    RFC 7946; no member). Another CRS is outside RFC 7946 and adds the
+    GeoJSON 2008 ``crs`` member (:func:`breakline.crs.geojson_output_crs`).
     """
     import orjson
 
     v = np.asarray(surface.vertices, dtype=np.float64)
     tris = np.asarray(surface.triangles, dtype=np.int64).reshape(-1, 3)
-    target = crs if crs is not None else (_crs.WGS84 if surface.crs is not None else None)
-    if target is not None:
-        if surface.crs is None:
-            raise NoCrsError()
+    target = _crs.geojson_output_crs(surface.crs, crs)
+    if target is not None and surface.crs is not None:
         used = np.unique(tris)
         out = v.copy()
         out[used] = _crs.transform_xy(v[used], surface.crs, target)
         v = out
-    f.write(b'{"type":"FeatureCollection","features":[')
+    member = _crs.geojson_crs_member(target)
+    f.write(b'{"type":"FeatureCollection",')
+    if member is not None:
+        f.write(b'"crs":%s,' % orjson.dumps(member))
+    f.write(b'"features":[')
     ring = np.column_stack([tris, tris[:, :1]])  # closed: first position repeated
     for s in range(0, tris.shape[0], _CHUNK):
         # orjson writes the (k, 4, 3) block at C speed; features are then cut
@@ -421,10 +491,11 @@ def write_mesh(
         path: output file, written atomically (temp file + rename); None to
             return the bytes.
         offset: ply/vtp/stl/obj: ``"auto"`` or (x, y, z) subtracted from the
-            coordinates (``"auto"``: the bounding box's lower-left corner
-            rounded down to 1000 units, z 0).
+            coordinates and recorded in the file's header (``"auto"``:
+            :func:`auto_offset`).
         name: landxml: the ``<Surface name>``.
-        crs: geojson: output CRS (default WGS84 lon/lat if the surface has one).
+        crs: geojson: output CRS (default WGS84 lon/lat, RFC 7946, if the
+            surface has one; another CRS is outside RFC 7946).
         timestamp: landxml: the ``date``/``time`` attributes (default now, UTC).
 
     Returns:
@@ -434,14 +505,16 @@ def write_mesh(
     fmt = _ALIASES.get(fmt, fmt)
     if fmt not in FORMATS:
         raise InputError(f"unknown mesh format {format!r}; supported: {', '.join(FORMATS)}")
-    if offset is not None and fmt not in _PYVISTA:
+    if offset is not None and fmt not in _OFFSET_FORMATS:
         raise InputError(f"offset is not supported for {fmt}")
+    if crs is not None and fmt != "geojson":
+        raise InputError(f"crs applies to format geojson only, not to {fmt}")
     out = None if path is None else Path(path)
-    if fmt in _PYVISTA:
-        return _write_pyvista(surface, fmt, out, offset)
 
     def write(fh: IO[bytes]) -> None:
-        if fmt == "landxml":
+        if fmt in _OFFSET_FORMATS:
+            fh.write(_mesh_bytes(surface, fmt, offset))
+        elif fmt == "landxml":
             write_landxml(surface, fh, name=name, timestamp=timestamp)
         else:
             write_geojson(surface, fh, crs=crs)

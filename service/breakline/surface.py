@@ -254,15 +254,15 @@ class Surface:
 
         Args:
             crs: CRS of the output coordinates. Default WGS84 lon/lat (RFC
-                7946) when the surface has a CRS, else the surface's planar
-                coordinates.
+                7946, no ``crs`` member) when the surface has a CRS, else the
+                surface's planar coordinates (not RFC 7946; no member). Any
+                other CRS is outside RFC 7946 and adds the GeoJSON 2008
+                ``crs`` member (:func:`breakline.crs.geojson_output_crs`).
         """
         items = self.conflicts
         xy = np.array([[c.x, c.y] for c in items], dtype=np.float64).reshape(-1, 2)
-        target = crs if crs is not None else (_crs.WGS84 if self.crs is not None else None)
-        if target is not None:
-            if self.crs is None:
-                raise NoCrsError()
+        target = _crs.geojson_output_crs(self.crs, crs)
+        if target is not None and self.crs is not None:
             xy = _crs.transform_xy(xy, self.crs, target)
         feats = [
             {
@@ -272,7 +272,8 @@ class Surface:
             }
             for c, (x, y) in zip(items, xy, strict=True)
         ]
-        return {"type": "FeatureCollection", "features": feats}
+        member = _crs.geojson_crs_member(target)
+        return {"type": "FeatureCollection", **({"crs": member} if member else {}), "features": feats}
 
     # ------------------------------------------------------------ products
 
@@ -342,8 +343,9 @@ class Surface:
     ) -> dict[str, Any]:
         """Contour lines as a GeoJSON FeatureCollection of LineStrings.
 
-        Properties ``elevation``, ``index``, ``closed``; coordinates in the
-        surface CRS unless ``crs``. See :func:`breakline.contours.contours`
+        Properties ``elevation``, ``index``, ``closed``, ``length``;
+        coordinates WGS84 lon/lat (RFC 7946) unless ``crs`` (then outside RFC
+        7946, with a ``crs`` member). See :func:`breakline.contours.contours`
         (``resolution``, ``shape`` for ``method="raster"``).
         ``filled=True``: the bands between consecutive levels instead, one
         Polygon/MultiPolygon Feature per band with ``elevation_min`` and

@@ -140,10 +140,10 @@ def test_band_areas_equal_the_per_triangle_reference(name, request) -> None:
 def test_bands_are_valid_disjoint_and_cover_the_surface(name, request) -> None:
     if name in SURFACES:
         s, levels = SURFACES[name]
-        fc = s.contours(levels=levels, filled=True)
+        fc = s.contours(levels=levels, filled=True, crs=s.crs)
     else:
         s = request.getfixturevalue(name)
-        fc = s.contours(interval=2.0, filled=True)
+        fc = s.contours(interval=2.0, filled=True, crs=s.crs)
     _check_rings(fc)
     geoms = [g for _, _, g in _geoms(fc)]
     union = shapely.union_all(geoms)
@@ -159,8 +159,8 @@ def test_bands_are_valid_disjoint_and_cover_the_surface(name, request) -> None:
 def test_band_boundaries_are_contour_lines_or_the_surface_boundary(name, request) -> None:
     s = request.getfixturevalue(name)
     interval = 1.0 if name == "valley" else 5.0
-    fc = s.contours(interval=interval, filled=True)
-    lines = s.contours(interval=interval)
+    fc = s.contours(interval=interval, filled=True, crs=s.crs)
+    lines = s.contours(interval=interval, crs=s.crs)
     on_level: dict[float, set[tuple[float, float]]] = {}
     for f in lines["features"]:
         on_level.setdefault(f["properties"]["elevation"], set()).update(map(tuple, f["geometry"]["coordinates"]))
@@ -215,7 +215,7 @@ def test_lake_lies_in_one_flat_band(valley) -> None:
     rings = [bcrs.transform_xy(np.array(r)[:, :2], bcrs.WGS84, valley.crs) for r in lake["geometry"]["coordinates"]]
     water = shapely.Polygon(rings[0], rings[1:])
     for levels in (np.arange(455.0, 490.0, 1.0), np.array([460.0, level, 470.0])):  # the second: lake at a level
-        fc = valley.contours(levels=levels, filled=True)
+        fc = valley.contours(levels=levels, filled=True, crs=valley.crs)
         hit = [(lo, hi, g) for lo, hi, g in _geoms(fc) if g.intersection(water).area > 1e-9 * water.area]
         assert len(hit) == 1, [(lo, hi) for lo, hi, _ in hit]
         lo, hi, g = hit[0]
@@ -234,7 +234,7 @@ def test_flat_surface_is_one_band() -> None:
 
 
 def test_band_properties_and_crs(valley) -> None:
-    fc = valley.contours(interval=5.0, filled=True)
+    fc = valley.contours(interval=5.0, filled=True, crs=valley.crs)
     z = valley.vertices[valley.triangles, 2]
     props = [f["properties"] for f in fc["features"]]
     assert props[0]["elevation_min"] == z.min() and props[-1]["elevation_max"] == z.max()

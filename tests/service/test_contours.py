@@ -60,7 +60,7 @@ def test_contour_levels() -> None:
 
 
 def test_features_and_index_contours(jacksboro) -> None:
-    fc = jacksboro.contours(5.0, index_every=5)
+    fc = jacksboro.contours(5.0, index_every=5, crs=jacksboro.crs)
     assert fc["type"] == "FeatureCollection"
     assert fc["crs"]["properties"]["name"] == "urn:ogc:def:crs:EPSG::32616"
     feats = fc["features"]
@@ -115,7 +115,7 @@ def test_empty_surface() -> None:
 @pytest.mark.parametrize("name", ["valley", "jacksboro"])
 def test_tin_contour_vertices_interpolate_to_their_level(name, request) -> None:
     s = request.getfixturevalue(name)
-    lines = _lines(s.contours(1.0 if name == "valley" else 5.0))
+    lines = _lines(s.contours(1.0 if name == "valley" else 5.0, crs=s.crs))
     assert len(lines) > 50
     xy = np.concatenate([c for _, c, _ in lines])
     level = np.concatenate([np.full(c.shape[0], h) for h, c, _ in lines])
@@ -229,7 +229,7 @@ def test_raster_contours_are_within_a_pixel_of_tin_contours() -> None:
 
 
 def test_lonlat_output_round_trips(valley) -> None:
-    native = valley.contours(5.0)
+    native = valley.contours(5.0, crs=valley.crs)
     ll = valley.contours(5.0, crs="EPSG:4326")
     assert "crs" not in ll  # RFC 7946 default
     assert len(ll["features"]) == len(native["features"])
@@ -241,7 +241,7 @@ def test_lonlat_output_round_trips(valley) -> None:
 
 
 def test_write_geojson(valley, tmp_path) -> None:
-    fc = valley.contours(2.0, index_every=5)
+    fc = valley.contours(2.0, index_every=5, crs=valley.crs)
     fc["features"][0]["properties"]["n"] = np.int64(3)  # numpy scalars serialise
     out = tmp_path / "c.geojson"
     write_geojson(fc, out)
@@ -256,7 +256,7 @@ def test_write_geojson(valley, tmp_path) -> None:
 def test_lengths_planar_in_metres_and_geodesic_for_lonlat(valley) -> None:
     from geographiclib.geodesic import Geodesic
 
-    native = valley.contours(5.0)
+    native = valley.contours(5.0, crs=valley.crs)
     ll = valley.contours(5.0, crs="EPSG:4326")
     for f, g in zip(native["features"], ll["features"], strict=True):
         xy = np.asarray(f["geometry"]["coordinates"])

@@ -12,7 +12,8 @@ import orjson
 import pytest
 
 from breakline import Surface
-from breakline.meshes import FORMATS, PrecisionWarning, chain_edges
+from breakline.errors import InputError
+from breakline.meshes import FORMATS, chain_edges
 
 pv = pytest.importorskip("pyvista")
 
@@ -93,11 +94,11 @@ def test_float32_formats_with_offset(valley: Surface, tmp_path: Path, fmt: str) 
         np.testing.assert_allclose(corners, v[t], rtol=0, atol=1e-3)
 
 
-@pytest.mark.parametrize("fmt", ["ply", "stl"])
-def test_float32_formats_warn_about_precision(valley: Surface, fmt: str) -> None:
-    with pytest.warns(PrecisionWarning, match="offset='auto'"):
-        data = valley.mesh(fmt)
-    assert data[:3] == b"ply" if fmt == "ply" else len(data) == 84 + 50 * valley.triangles.shape[0]
+def test_utm_ply_is_double_and_stl_is_refused_without_offset(valley: Surface) -> None:
+    ply = valley.mesh("ply")
+    assert ply is not None and b"property double x" in ply.split(b"end_header")[0]
+    with pytest.raises(InputError, match="offset='auto'"):
+        valley.mesh("stl")
 
 
 def test_offset_triple_and_errors(planar: Surface) -> None:

@@ -18,6 +18,8 @@ from fastapi.concurrency import run_in_threadpool
 
 from breakline import Surface
 from breakline.atomic import write_bytes_atomic
+from breakline.crs import WGS84
+from breakline.meshes import auto_offset, format_offset
 from breakline.options import ElevationMethod, MeshFormat
 
 from .. import operations
@@ -26,7 +28,7 @@ from ..errors import Problem
 from ..http import COG, problems
 from ..presenters import SURFACES_PATH
 from ..products_cache import Builder, ProductSpec
-from ..store import SurfaceStore
+from ..store import SurfaceRecord, SurfaceStore
 
 router = APIRouter(prefix=SURFACES_PATH, tags=["surfaces"])
 
@@ -35,6 +37,18 @@ CACHED = (
     " Built on the first request and kept (`BREAKLINE_PRODUCT_CACHE_BYTES`, least recently used go first): "
     "a strong `ETag` (the bytes' sha256), `Last-Modified`, `If-None-Match`/`If-Modified-Since` (304), "
     "`Range` (one or several: 206, `multipart/byteranges`), `If-Range`, HEAD."
+)
+#: how every GeoJSON product places its coordinates
+GEOJSON_CRS = (
+    "Coordinates per RFC 7946 by default: WGS84 longitude, latitude (in that order), no `crs` member, "
+    "full double precision. `crs` asks for another CRS: that output is outside RFC 7946 and carries the "
+    "GeoJSON 2008 `crs` member naming it (read by GDAL). A surface without a CRS keeps its planar "
+    "coordinates, without a `crs` member (not RFC 7946 either: they cannot be placed on the globe)."
+)
+#: the ``crs`` query parameter of a GeoJSON product
+CRS_QUERY = Query(
+    description="CRS of the output coordinates (outside RFC 7946 unless WGS84); default WGS84 lon/lat",
+    examples=["EPSG:32632"],
 )
 #: the conditional and range responses of a product
 CACHE_RESPONSES: dict[int | str, dict[str, Any]] = {
@@ -56,6 +70,13 @@ def _bytes_builder(store: SurfaceStore, surface_id: str, make: Callable[..., byt
 # ---------------------------------------------------------------- contours
 
 
+def _output_crs(rec: SurfaceRecord, crs: str | None) -> str | None:
+    """The output CRS of a GeoJSON product as its key names it: the default spelled out (WGS84, or none without a CRS)."""
+    if crs is not None:
+        return crs
+    return WGS84 if rec.crs is not None else None
+
+
 def _contours(surface: Surface, kwargs: dict[str, Any], max_bytes: int) -> bytes:
     operations.check_contour_answer(surface, kwargs, max_bytes, "BREAKLINE_MAX_RESPONSE_BYTES", "query.interval")
     try:
@@ -74,8 +95,8 @@ def _contours(surface: Surface, kwargs: dict[str, Any], max_bytes: int) -> bytes
     summary="Contour lines (GeoJSON)",
     description=(
         "Contour lines every `interval` z units from `base`, as a GeoJSON FeatureCollection of "
-        "LineStrings with properties `elevation`, `index`, `closed`; coordinates in `crs` "
-        "(default the surface's CRS). An answer estimated over `BREAKLINE_MAX_RESPONSE_BYTES` is refused "
+        "LineStrings with properties `elevation`, `index`, `closed`, `length` (geodesic metres in lon/lat, "
+        "else planar in the output CRS's units). " + GEOJSON_CRS + " An answer estimated over `BREAKLINE_MAX_RESPONSE_BYTES` is refused "
         "(413) before tracing: ask for it as a job (`POST /v1/jobs`, type `contours`)." + CACHED
     ),
     responses={
@@ -110,7 +131,7 @@ async def contours(
     base: Annotated[float, Query(allow_inf_nan=False, description="the level the interval counts from")] = 0.0,
     index_every: Annotated[int | None, Query(ge=1, description="mark every k-th level as index")] = None,
     method: Annotated[ElevationMethod, Query(description="tin: exact; raster: on a grid")] = ElevationMethod.TIN,
-    crs: Annotated[str | None, Query(description="CRS of the output coordinates")] = None,
+    crs: Annotated[str | None, CRS_QUERY] = None,
     filled: Annotated[
         bool,
         Query(description="filled bands between levels (Polygon/MultiPolygon, elevation_min/max); tin only"),
@@ -127,7 +148,8 @@ async def contours(
     }
     if filled:
         kwargs["filled"] = True
-    spec = ProductSpec(rec, "contours", {**kwargs, "filled": filled}, "geojson", "application/geo+json")
+    params = {**kwargs, "filled": filled, "crs": _output_crs(rec, crs)}
+    spec = ProductSpec(rec, "contours", params, "geojson", "application/geo+json")
     build = _bytes_builder(store, surface_id, _contours, kwargs, settings.max_response_bytes)
     return await products.respond(request, spec, build)
 
@@ -185,6 +207,14 @@ MESH_TYPES: dict[str, tuple[str, str]] = {
 }
 
 
+#: the response header recording ``offset=auto``
+OFFSET_HEADER = "X-Breakline-Offset"
+
+
+def _invalid(detail: str) -> Problem:
+    return Problem(422, "invalid-input", detail, title="Invalid input")
+
+
 def _mesh(surface: Surface, fmt: str, kwargs: dict[str, Any]) -> bytes:
     try:
         data = surface.mesh(fmt, **kwargs)
@@ -198,17 +228,30 @@ def _mesh(surface: Surface, fmt: str, kwargs: dict[str, Any]) -> bytes:
     "/{surface_id}/mesh",
     summary="The TIN as a mesh file",
     description=(
-        "The surface's triangles (and only the vertices they use) as a file: `ply` (binary, float32, "
+        "The surface's triangles (and only the vertices they use) as a file: `ply` (binary, "
         "`application/octet-stream`), `vtp` (VTK XML PolyData, float64, `application/octet-stream`), "
-        "`stl` (binary, float32, `model/stl`), `obj` (text, `model/obj`), `landxml` (LandXML 1.2 TIN "
-        "with breaklines, `application/xml`) or `geojson` (one Polygon per triangle, WGS84 lon/lat when "
-        "the surface has a CRS, `application/geo+json`). Coordinates in the surface's CRS except "
-        "geojson. PLY and STL store float32: pass `offset=auto` to write ply/vtp/stl/obj coordinates "
-        "relative to a local origin (the bounding box's lower-left corner rounded down to 1000 units). "
-        "Sent as an attachment (`Content-Disposition`)." + CACHED
+        "`stl` (binary, float32, `model/stl`), `obj` (text, shortest exact decimals, `model/obj`), `landxml` "
+        "(LandXML 1.2 TIN with breaklines, `application/xml`) or `geojson` (one Polygon per triangle, "
+        "`application/geo+json`). Coordinates in the surface's CRS except geojson. Never rounded by more "
+        "than 1 mm: PLY is `property float` x, y, z where float32 keeps them within 1 mm and `property "
+        "double` where it would not (UTM coordinates); STL is float32 by its specification, so an STL "
+        "that float32 would move by more than 1 mm is refused (422) unless `offset=auto`. `offset=auto` "
+        "writes ply/vtp/stl/obj coordinates relative to a local origin (the lower-left corner of the "
+        "triangles' bounding box rounded down to 1000 units, z 0), recorded in the file (PLY `comment "
+        "offset x y z`, OBJ `# offset x y z`, the STL header `breakline offset x,y,z`, VTP field data "
+        "`offset`) and in the response header `X-Breakline-Offset: x,y,z`: add it back for the surface's "
+        "coordinates. geojson: " + GEOJSON_CRS + " Sent as an attachment (`Content-Disposition`)." + CACHED
     ),
     responses={
-        200: {"content": {t: {} for t in dict.fromkeys(t for t, _ in MESH_TYPES.values())}},
+        200: {
+            "content": {t: {} for t in dict.fromkeys(t for t, _ in MESH_TYPES.values())},
+            "headers": {
+                OFFSET_HEADER: {
+                    "description": "with `offset=auto`: the x,y,z subtracted from the coordinates",
+                    "schema": {"type": "string", "example": "440000.0,5204000.0,0.0"},
+                }
+            },
+        },
         **CACHE_RESPONSES,
         **problems(401, 404, 422, 501),
     },
@@ -221,25 +264,31 @@ async def mesh(
     products: ProductsDep,
     format: Annotated[MeshFormat, Query(description="the file format")],
     offset: Annotated[
-        Literal["auto"] | None, Query(description="ply/vtp/stl/obj: write coordinates relative to a local origin")
+        Literal["auto"] | None,
+        Query(description="ply/vtp/stl/obj: write coordinates relative to a local origin (recorded)"),
     ] = None,
+    crs: Annotated[str | None, CRS_QUERY] = None,
 ) -> Response:
     rec = await run_in_threadpool(operations.stored_record, store, surface_id)
     if offset is not None and format in (MeshFormat.LANDXML, MeshFormat.GEOJSON):
-        raise Problem(
-            422,
-            "invalid-input",
-            f"query.offset: not supported for format={format.value!r} (only ply, vtp, stl, obj)",
-            title="Invalid input",
-        )
+        raise _invalid(f"query.offset: not supported for format={format.value!r} (only ply, vtp, stl, obj)")
+    if crs is not None and format != MeshFormat.GEOJSON:
+        raise _invalid(f"query.crs: applies to format=geojson only, not to {format.value!r}")
     kwargs: dict[str, Any] = {}
+    headers = {}
     if offset is not None:
         kwargs["offset"] = offset
+        xmin, ymin = rec.bbox[:2] if rec.bbox else (0.0, 0.0)
+        headers[OFFSET_HEADER] = format_offset(auto_offset(xmin, ymin), ",")
     if format == MeshFormat.LANDXML:
         kwargs["name"] = rec.name or "breakline"
+    params: dict[str, Any] = {"format": format, "offset": offset}
+    if format == MeshFormat.GEOJSON:
+        kwargs["crs"] = crs
+        params["crs"] = _output_crs(rec, crs)
     media_type, ext = MESH_TYPES[format]
-    disposition = {"Content-Disposition": f'attachment; filename="{surface_id}.{ext}"'}
-    spec = ProductSpec(rec, "mesh", {"format": format, "offset": offset}, ext, media_type, disposition)
+    headers["Content-Disposition"] = f'attachment; filename="{surface_id}.{ext}"'
+    spec = ProductSpec(rec, "mesh", params, ext, media_type, headers)
     return await products.respond(request, spec, _bytes_builder(store, surface_id, _mesh, format.value, kwargs))
 
 
