@@ -214,7 +214,10 @@ def _ply(local: npt.NDArray[np.float64], t: npt.NDArray[np.int64], offset: npt.N
     kind, dtype = ("double", "<f8") if double else ("float", "<f4")
     lines = ["ply", "format binary_little_endian 1.0", "comment breakline mesh"]
     if offset is not None:
-        lines += ["comment offset: add it to x y z for the surface's coordinates", f"comment offset {format_offset(offset)}"]
+        lines += [
+            "comment offset: add it to x y z for the surface's coordinates",
+            f"comment offset {format_offset(offset)}",
+        ]
     lines += [f"element vertex {local.shape[0]}", *(f"property {kind} {a}" for a in "xyz")]
     lines += [f"element face {t.shape[0]}", "property list uchar int vertex_indices", "end_header"]
     faces = np.empty(t.shape[0], dtype=[("n", "u1"), ("v", "<i4", (3,))])

@@ -10,7 +10,6 @@ import json
 import re
 import struct
 import time
-import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
@@ -40,9 +39,7 @@ def _create(client: Any, fc: dict[str, Any]) -> str:
 
 
 def _local_mesh(surface: Surface, fmt: str, **kw: Any) -> bytes:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # PrecisionWarning of float32 PLY/STL at projected magnitudes
-        data = surface.mesh(fmt, **kw)
+    data = surface.mesh(fmt, **kw)
     assert data is not None
     return data
 

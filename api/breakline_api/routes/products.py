@@ -96,7 +96,9 @@ def _contours(surface: Surface, kwargs: dict[str, Any], max_bytes: int) -> bytes
     description=(
         "Contour lines every `interval` z units from `base`, as a GeoJSON FeatureCollection of "
         "LineStrings with properties `elevation`, `index`, `closed`, `length` (geodesic metres in lon/lat, "
-        "else planar in the output CRS's units). " + GEOJSON_CRS + " An answer estimated over `BREAKLINE_MAX_RESPONSE_BYTES` is refused "
+        "else planar in the output CRS's units). "
+        + GEOJSON_CRS
+        + " An answer estimated over `BREAKLINE_MAX_RESPONSE_BYTES` is refused "
         "(413) before tracing: ask for it as a job (`POST /v1/jobs`, type `contours`)." + CACHED
     ),
     responses={
