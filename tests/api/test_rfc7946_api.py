@@ -43,8 +43,37 @@ def test_default_is_rfc7946_and_crs_names_the_projection(client: Any, valley_id:
     assert default.status_code == projected.status_code == 200, (default.text, projected.text)
     assert default.headers["content-type"] == "application/geo+json"
     assert_rfc7946_of(default.json(), projected.json(), UTM)
+
+
+def _builds(client: Any, kind: str) -> float:
+    """``breakline_product_builds_total`` of ``kind``, summed over the sample lines naming it."""
+    lines = client.get("/metrics").text.splitlines()
+    return sum(
+        float(ln.split()[-1])
+        for ln in lines
+        if ln.startswith("breakline_product_builds_total{") and f'kind="{kind}"' in ln
+    )
+
+
+@pytest.fixture()
+def fresh_id(client: Any) -> str:
+    """A surface of its own, so that none of its products is built before the test asks."""
+    r = client.post("/v1/surfaces", content=VALLEY.read_bytes(), headers={"Content-Type": "application/geo+json"})
+    assert r.status_code == 201, r.text
+    return str(r.json()["id"])
+
+
+@pytest.mark.parametrize("kind", PRODUCTS)
+def test_default_and_explicit_wgs84_are_one_product(client: Any, fresh_id: str, kind: str) -> None:
+    path, params = PRODUCTS[kind]
+    url = f"/v1/surfaces/{fresh_id}/{path}"
     wgs84 = client.get(url, params={**params, "crs": "EPSG:4326"})
-    assert wgs84.content == default.content  # one product: the default is spelled out in its key
+    builds = _builds(client, path)
+    default = client.get(url, params=params)
+    assert wgs84.content == default.content
+    # the key spells the default out (it changed from the surface's CRS to WGS84): not built again
+    assert _builds(client, path) == builds
+    assert default.headers["etag"] == wgs84.headers["etag"]
 
 
 def test_contour_lengths_geodesic_by_default(client: Any, valley_id: str) -> None:
