@@ -214,7 +214,13 @@ class ContoursParams(BaseModel):
     base: float = Field(default=0.0, description="the level the interval counts from")
     index_every: int | None = Field(default=None, ge=1, description="mark every k-th level as index")
     method: ElevationMethod = Field(default=ElevationMethod.TIN, description="tin: exact; raster: on a grid")
-    crs: str | None = Field(default=None, description="CRS of the output coordinates")
+    crs: str | None = Field(
+        default=None,
+        description=(
+            "CRS of the output coordinates; default WGS84 lon/lat (RFC 7946, no `crs` member); another CRS is "
+            "outside RFC 7946 and adds the `crs` member"
+        ),
+    )
 
 
 class DemParams(BaseModel):
