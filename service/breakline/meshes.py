@@ -241,15 +241,23 @@ def _polydata(
     return mesh
 
 
-def _stl_header(local: npt.NDArray[np.float64], offset: npt.NDArray[np.float64] | None) -> bytes:
-    """The STL header recording ``offset``; refuses coordinates float32 would move by more than MAX_ROUNDING."""
+def _stl_header(local: npt.NDArray[np.float64], offset: npt.NDArray[np.float64] | None, auto: bool) -> bytes:
+    """The STL header recording ``offset``; refuses coordinates float32 would move by more than MAX_ROUNDING.
+
+    ``auto``: the offset is ``"auto"`` already (the error then suggests another format).
+    """
     lost = float32_rounding(local)
     if lost > MAX_ROUNDING:
         big = float(np.abs(local).max())
+        remedy = (
+            "the surface is too large for float32 even relative to the offset: write ply, vtp or obj"
+            if auto
+            else "pass offset='auto' to write them relative to a local origin (recorded in the STL header), or "
+            "write ply, vtp or obj"
+        )
         raise InputError(
             f"STL stores float32 coordinates: at |coordinate| up to {big:.6g} they would be rounded by up to "
-            f"{lost:.3g} units (more than {MAX_ROUNDING:g}); pass offset='auto' to write them relative to a "
-            "local origin (recorded in the STL header), or write ply, vtp or obj"
+            f"{lost:.3g} units (more than {MAX_ROUNDING:g}); {remedy}"
         )
     text = "breakline mesh" if offset is None else f"breakline offset {format_offset(offset, ',')}"
     if len(text) > _STL_HEADER:
@@ -277,7 +285,7 @@ def _mesh_bytes(surface: SurfaceData, fmt: str, offset: Offset) -> bytes:
     recorded = None if offset is None else o
     if fmt == "ply":
         return _ply(local, t, recorded)
-    header = _stl_header(local, recorded) if fmt == "stl" else b""
+    header = _stl_header(local, recorded, isinstance(offset, str)) if fmt == "stl" else b""
     data = _vtk_bytes(local, t, recorded, fmt)
     if fmt == "stl":
         return header + data[_STL_HEADER:]

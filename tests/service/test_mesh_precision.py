@@ -90,6 +90,17 @@ def test_stl_at_utm_magnitudes_is_refused_without_offset(utm, tmp_path: Path) ->
         s.mesh("stl", offset=(0.0, 0.0, 0.0))
 
 
+def test_stl_too_large_for_float32_even_with_offset_is_refused(jacksboro: Surface) -> None:
+    data = jacksboro.mesh("ply", offset="auto")  # 33 km across: float32 would round by ~2 mm at its far corner
+    assert data is not None
+    pts, _, offset, kind = read_ply(data)
+    v, _ = used_vertices(jacksboro.vertices, jacksboro.triangles)
+    assert kind == "double" and max_error(pts, v, offset) <= MM
+    with pytest.raises(InputError, match="too large for float32 even relative to the offset") as err:
+        jacksboro.mesh("stl", offset="auto")
+    assert "pass offset" not in str(err.value)
+
+
 def test_small_planar_stl_needs_no_offset() -> None:
     s = Surface.from_points([[0, 0, 1], [10, 0, 2], [0, 10, 3], [10, 10, 4]])
     data = s.mesh("stl")
