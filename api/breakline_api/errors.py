@@ -90,7 +90,15 @@ class BodyTooLarge(Problem):
 
 
 def _body(status: int, kind: str, title: str, detail: str, instance: str, extra: dict[str, Any]) -> dict[str, Any]:
-    return {"type": _TYPE + kind, "title": title, "status": status, "detail": detail, "instance": instance, **extra}
+    # a kind that is a URI already (the OGC API's exception types) is the type itself
+    return {
+        "type": kind if "://" in kind else _TYPE + kind,
+        "title": title,
+        "status": status,
+        "detail": detail,
+        "instance": instance,
+        **extra,
+    }
 
 
 def problem_response(

@@ -34,6 +34,7 @@ from .jobs.runners import JobRunners
 from .jobs.worker import JobWorkers, Liveness
 from .metrics import Metrics, MetricsMiddleware
 from .middleware import PUBLIC_PATHS, ApiKeyMiddleware, BodyLimitMiddleware, HeadMiddleware
+from .ogc import routes as ogc
 from .products_cache import ProductCache
 from .routes import evaluation, health, jobs, products, surfaces
 from .settings import Settings, data_dir_problem
@@ -139,6 +140,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             {"name": "surfaces", "description": "Terrain surfaces (TINs)"},
             {"name": "jobs", "description": "Contours, DEMs and builds in the background"},
             {"name": "health", "description": "Liveness and metrics"},
+            {"name": "ogcapi", "description": "OGC API - Processes - Part 1: Core (OGC 18-062r2)"},
         ],
     )
     app.state.settings = settings
@@ -153,6 +155,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(evaluation.router)
     app.include_router(products.router)
     app.include_router(jobs.router)
+    app.include_router(ogc.router)  # OGC API - Processes beside /v1, over the same operations and job queue
 
     if settings.auth_enabled:
         _document_auth(app)

@@ -46,6 +46,7 @@ __all__ = [
     "check_surface_points",
     "contour_answer_bytes",
     "contour_level_count",
+    "point_elevations",
     "raster_grid",
     "store_built",
     "stored_record",
@@ -89,6 +90,16 @@ def stored_surface(store: SurfaceStore, surface_id: str | None) -> Surface:
     if surface is None:
         raise surface_not_found(surface_id)
     return surface
+
+
+def point_elevations(
+    store: SurfaceStore, surface_id: str, xy: Any, crs: str | None, method: str, limit: int, where: str
+) -> Any:
+    """z of the stored surface at the (m, 2) points ``xy`` (in ``crs``); 413 over ``limit`` points, 404."""
+    rec = stored_record(store, surface_id)
+    check_point_limit(xy.shape[0], limit, where, "points", "request", "BREAKLINE_MAX_ELEVATION_POINTS")
+    surface = stored_surface(store, surface_id)
+    return surface.elevations(xy, method=method, crs=None if crs is not None and crs == rec.crs else crs)
 
 
 # ---------------------------------------------------------------- limits

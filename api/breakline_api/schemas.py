@@ -272,7 +272,8 @@ class JobPublic(BaseModel):
     """A job's state."""
 
     id: str = Field(description="job id (32 hex digits)")
-    type: Literal["contours", "dem", "build"]
+    # echo and elevations: jobs of the OGC API processes (/ogcapi)
+    type: Literal["contours", "dem", "build", "echo", "elevations"]
     surface: str | None = Field(description="the input surface (contours, dem)")
     params: dict[str, Any] = Field(description="the job's parameters (build: the options only)")
     status: Literal["queued", "running", "succeeded", "failed", "cancelled"]

@@ -315,6 +315,18 @@ class JobQueue:
                 ).rowcount
             )
 
+    def delete(self, job_id: str) -> bool:
+        """Delete a finished job, row then files (a dismissed job); False if it is not there or not finished."""
+        with self.db.transaction() as db:
+            row = db.execute(
+                "DELETE FROM jobs WHERE id = ? AND status IN ('succeeded', 'failed', 'cancelled') RETURNING result",
+                (job_id,),
+            ).fetchone()
+        if row is None:
+            return False
+        self.files.remove_job(job_id, json.loads(row[0]) if row[0] else None)
+        return True
+
     def delete_finished(self, before: str) -> Results:
         """Delete the jobs finished before ``before`` (a timestamp); their (id, result)."""
         with self.db.transaction() as db:

@@ -9,6 +9,10 @@
 ``dem``
     ``Surface.to_geotiff(..., progress=hook)`` of a stored surface; the COG
     is stored as ``jobs/<id>.tif`` and returned by reference.
+``echo``, ``elevations``
+    the OGC API processes of the same names (``/ogcapi``): the message back
+    after ``pause`` seconds (in steps, so a dismiss stops it), the surface's
+    z at ``points``; the result is stored in the row.
 ``build``
     ``Surface.from_geojson`` of a FeatureCollection (kept as
     ``jobs/<id>.input.json`` until the job ends); the result is a new stored
@@ -20,6 +24,8 @@ dict stored in the job's row (file names relative to ``jobs/``, ids).
 
 from __future__ import annotations
 
+import math
+import time
 from typing import Any
 
 import numpy as np
@@ -41,6 +47,8 @@ __all__ = ["CONTOUR_BATCHES", "JobRunners", "contours_in_batches"]
 
 #: contour jobs trace their levels in about this many batches (one progress step each)
 CONTOUR_BATCHES = 20
+#: seconds between two progress steps of an ``echo`` job's pause (how soon a dismiss stops it)
+ECHO_STEP = 0.05
 
 
 def contours_in_batches(surface: Surface, params: dict[str, Any], hook: ProgressHook) -> dict[str, Any]:
@@ -89,7 +97,14 @@ class JobRunners:
 
     def run(self, job: JobRecord, hook: ProgressHook) -> dict[str, Any]:
         """Do ``job``'s work; its result. Raises :class:`Problem` (the job fails with it) or ``Cancelled``."""
-        runner = {"contours": self.contours, "dem": self.dem, "build": self.build}[job.type]
+        runners = {
+            "contours": self.contours,
+            "dem": self.dem,
+            "build": self.build,
+            "echo": self.echo,
+            "elevations": self.elevations,
+        }
+        runner = runners[job.type]
         return runner(job, hook)
 
     def discard(self, result: dict[str, Any]) -> None:
@@ -129,6 +144,24 @@ class JobRunners:
         )
         h, w = spec.shape
         return {"file": name, "width": int(w), "height": int(h), "transform": list(spec.transform)[:6]}
+
+    def echo(self, job: JobRecord, hook: ProgressHook) -> dict[str, Any]:
+        steps = max(1, math.ceil(float(job.params.get("pause", 0.0)) / ECHO_STEP))
+        for k in range(steps):
+            hook("echo", k, steps)  # raises Cancelled once the job is dismissed
+            time.sleep(float(job.params.get("pause", 0.0)) / steps)
+        hook("echo", steps, steps)
+        return {"message": job.params["message"]}
+
+    def elevations(self, job: JobRecord, hook: ProgressHook) -> dict[str, Any]:
+        assert job.surface is not None
+        xy = np.asarray(job.params["points"], dtype=np.float64).reshape(-1, 2)
+        limit = self.settings.max_elevation_points
+        z = operations.point_elevations(
+            self.store, job.surface, xy, job.params.get("crs"), job.params["method"], limit, "inputs.points"
+        )
+        hook("elevations", 1, 1)
+        return {"z": [None if not np.isfinite(v) else float(v) for v in z]}
 
     def build(self, job: JobRecord, hook: ProgressHook) -> dict[str, Any]:
         src = self.files.input(job.id)

@@ -176,6 +176,8 @@ async def job_result(job_id: str, jobs: JobsDep, store: StoreDep) -> Response:
             **{k: v for k, v in rec.result.items() if k != "file"},
         }
         return Response(orjson.dumps(ref), media_type="application/json")
+    if rec.type != "build":  # echo, elevations (jobs of /ogcapi): the result is in the row
+        return Response(orjson.dumps(rec.result), media_type="application/json")
     sid = rec.result["surface"]
     srec = await run_in_threadpool(store.get, sid)
     if srec is None:

@@ -1,0 +1,1 @@
+"""OGC API – Processes – Part 1: Core (OGC 18-062r2) under ``/ogcapi``, over the same operations and jobs as ``/v1``."""
