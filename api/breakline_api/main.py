@@ -115,7 +115,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 allow_origins=list(settings.cors_origins),
                 allow_methods=["GET", "POST", "DELETE", "OPTIONS"],
                 allow_headers=["Content-Type", "Authorization", "X-API-Key"],
-                expose_headers=["Location"],
+                expose_headers=["Location", "Preference-Applied", "Link"],  # the OGC API's execution headers
             )
         )
     middleware += [

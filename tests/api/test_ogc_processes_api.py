@@ -186,6 +186,22 @@ def test_job_list(client: httpx.Client) -> None:
     for job in listing["jobs"]:
         _status_info(job)
     assert info["jobID"] in {j["jobID"] for j in listing["jobs"]}
+    _wait(client, info["jobID"], {"successful"})
+    # the standard's filters: processID, status, type, limit
+    for query, listed in (
+        ({"processID": "echo"}, True),
+        ({"processID": ["dem", "echo"], "status": "successful", "type": "process"}, True),
+        ({"processID": "dem"}, False),
+        ({"processID": "nope"}, False),
+        ({"status": ["running", "failed"]}, False),
+    ):
+        found = _json(client.get("/ogcapi/jobs", params=query))["jobs"]
+        assert (info["jobID"] in {j["jobID"] for j in found}) == listed, query
+        wanted = query.get("processID")
+        if wanted is not None:
+            assert {j["processID"] for j in found} <= set([wanted] if isinstance(wanted, str) else wanted), query
+    assert len(_json(client.get("/ogcapi/jobs", params={"limit": 1}))["jobs"]) == 1
+    assert client.get("/ogcapi/jobs", params={"status": "done"}).status_code == 422
 
 
 def test_dismiss_running_job(client: httpx.Client) -> None:

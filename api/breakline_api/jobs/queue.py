@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import logging
 import uuid
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -183,9 +184,21 @@ class JobQueue:
             row = db.execute(f"SELECT {_COLUMNS} FROM jobs WHERE id = ?", (job_id,)).fetchone()
         return JobRecord.from_row(row) if row else None
 
-    def list(self, limit: int = 100, offset: int = 0, status: str | None = None) -> tuple[list[JobRecord], int]:
-        """Jobs newest first (``created``, then id, descending), optionally of one status; and their total."""
-        where, args = ("WHERE status = ?", [status]) if status is not None else ("", [])
+    def list(
+        self,
+        limit: int = 100,
+        offset: int = 0,
+        status: str | Sequence[str] | None = None,
+        types: Sequence[str] | None = None,
+    ) -> tuple[list[JobRecord], int]:
+        """Jobs newest first (``created``, then id, descending), optionally of some statuses and types; and their total."""
+        clauses: list[str] = []
+        args: list[Any] = []
+        for column, values in (("status", [status] if isinstance(status, str) else status), ("type", types)):
+            if values is not None:
+                clauses.append(f"{column} IN ({', '.join('?' * len(values))})" if values else "0")
+                args += list(values)
+        where = f"WHERE {' AND '.join(clauses)}" if clauses else ""
         with self.db.transaction() as db:
             rows = db.execute(
                 f"SELECT {_COLUMNS} FROM jobs {where} ORDER BY created DESC, id DESC LIMIT ? OFFSET ?",

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from ..jobs.queue import JobRecord
 from .processes import process_of_job
 from .schemas import OGC_PATH, REL
 
-__all__ = ["STATUS", "job_link", "status_info"]
+__all__ = ["STATUS", "OgcStatus", "job_link", "status_info"]
+
+OgcStatus = Literal["accepted", "running", "successful", "failed", "dismissed"]
 
 #: the queue's job status -> the standard's ``status`` (``statusCode.yaml``)
 STATUS = {

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import asyncio
 import time
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import orjson
 from fastapi import APIRouter, Query, Request, Response
@@ -29,7 +29,7 @@ from ..errors import PROBLEM_JSON, Problem
 from ..http import body_schema, check_json_type, parse_model, problems
 from ..jobs.queue import FINISHED, JobQueue, JobRecord
 from ..store import SurfaceStore
-from .jobs import job_link, status_info
+from .jobs import STATUS, OgcStatus, job_link, status_info
 from .processes import PROCESSES, Context, Output, Process, process_of_job
 from .schemas import CONFORMANCE, OGC_PATH, REL, ExecuteRequest, ogc_exception
 
@@ -199,14 +199,24 @@ async def execute(
 # ---------------------------------------------------------------- jobs
 
 
-@router.get("/jobs", summary="The jobs (job-list)", responses=problems(401, 422))
+@router.get(
+    "/jobs",
+    summary="The jobs (job-list)",
+    description="Every job of the queue (`/v1/jobs` too), newest first, filtered by `processID`, `status`, `type`.",
+    responses=problems(401, 422),
+)
 async def job_list(
     request: Request,
     jobs: JobsDep,
     limit: Annotated[int, Query(ge=1, le=1000, description="at most this many, newest first")] = 100,
+    process_ids: Annotated[list[str] | None, Query(alias="processID", description="only these processes")] = None,
+    status: Annotated[list[OgcStatus] | None, Query(description="only jobs with these statuses")] = None,
+    kind: Annotated[list[Literal["process"]] | None, Query(alias="type", description="only jobs of this type")] = None,
 ) -> Response:
     root = _root(request)
-    recs, _ = await run_in_threadpool(jobs.list, limit, 0, None)
+    types = None if process_ids is None else [PROCESSES[p].job_type for p in process_ids if p in PROCESSES]
+    statuses = None if status is None else [s for s, o in STATUS.items() if o in status]
+    recs, _ = await run_in_threadpool(jobs.list, limit, 0, statuses, types)
     self_link = {"href": f"{root}{OGC_PATH}/jobs", "rel": "self", "type": _JSON}
     return _json({"jobs": [status_info(r, root) for r in recs], "links": [self_link]})
 
