@@ -134,6 +134,7 @@ def test_core(client: httpx.Client) -> None:
     # results of a running job: 404 result-not-ready
     slow = _submit(client, "echo", {"message": "slow", "pause": 5})
     _exception(client.get(f"/ogcapi/jobs/{slow['jobID']}/results"), 404, "result-not-ready")
+    assert _json(client.delete(f"/ogcapi/jobs/{slow['jobID']}"))["status"] == "dismissed"  # leaves nothing running
 
     # exceptions: no-such-process, no-such-job (pygeoapi #1279 gave a 500), bad inputs are 4xx
     _exception(client.get("/ogcapi/processes/nope"), 404, "no-such-process")

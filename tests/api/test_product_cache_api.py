@@ -211,7 +211,7 @@ def test_head_on_every_get_route(client: httpx.Client, synthetic: dict[str, Any]
     gets = [p for p, ops in paths.items() if "get" in ops]
     assert len(gets) >= 12, gets
     for template in [*gets, "/openapi.json", "/docs", "/redoc"]:  # and the API's description
-        url = _fill(template, {"surface_id": sid, "job_id": job_id})
+        url = _fill(template, {"surface_id": sid, "job_id": job_id, "process_id": "echo"})
         query = next((q for suffix, q in REQUIRED_QUERY.items() if template.endswith(suffix)), "")
         if query:
             url += "?" + query
