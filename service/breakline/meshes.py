@@ -42,6 +42,7 @@ import datetime as _dt
 import io
 import math
 import os
+import re
 import tempfile
 import warnings
 from collections.abc import Callable, Iterable, Sequence
@@ -241,16 +242,26 @@ def _units(surface: SurfaceData) -> str:
     )
 
 
+# Characters XML 1.0 cannot hold at all, not even as a character reference
+# (C0 controls but tab/newline/return, surrogates, U+FFFE/U+FFFF).
+_XML_INVALID = re.compile("[^\t\n\r\u0020-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+
+
+def _xml_attr(value: str) -> str:
+    """``value`` as a quoted XML attribute; characters XML cannot hold become U+FFFD."""
+    return quoteattr(_XML_INVALID.sub("\ufffd", value))
+
+
 def _coordinate_system(surface: SurfaceData) -> str:
     crs = surface.crs
     if crs is None:
         return ""
-    attrs = [f"name={quoteattr(crs.name)}"]
+    attrs = [f"name={_xml_attr(crs.name)}"]
     epsg = crs.to_epsg()
     if epsg is not None:
         attrs.append(f'epsgCode="{epsg}"')
     try:
-        attrs.append(f"ogcWktCode={quoteattr(crs.to_wkt('WKT1_GDAL'))}")
+        attrs.append(f"ogcWktCode={_xml_attr(crs.to_wkt('WKT1_GDAL'))}")
     except Exception:  # noqa: BLE001 - some CRSs have no WKT1 form; the name and EPSG code remain
         pass
     return f"  <CoordinateSystem {' '.join(attrs)}/>\n"
@@ -304,7 +315,7 @@ def write_landxml(
             f"  <Units>{_units(surface)}</Units>\n"
             f"{_coordinate_system(surface)}"
             f'  <Application name="breakline" manufacturer="Breakline" version="{__version__}"/>\n'
-            f"  <Surfaces>\n    <Surface name={quoteattr(name)}>\n"
+            f"  <Surfaces>\n    <Surface name={_xml_attr(name)}>\n"
         ).encode()
     )
     # breaklines: constrained edges of the kept triangles, chained

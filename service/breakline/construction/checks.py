@@ -7,9 +7,11 @@ import numpy.typing as npt
 
 from .._geometry import point_segment_distance, points_in_rings, ring_edges, segment_intersections
 from ..conflicts import ConflictLog
-from ..io import Line, PointSet, Polygon
+from ..io import Line, PointSet, Polygon, SurfaceInput
+from .rings import check_boundaries_hold_points, check_rings
 
 __all__ = [
+    "check_input_polygons",
     "check_lake_breaklines",
     "check_lake_overlaps",
     "check_shores",
@@ -20,6 +22,17 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int32]
+
+
+def check_input_polygons(inp: SurfaceInput) -> None:
+    """Refuse (InputError) lake and boundary rings that are not simple, holes outside their ring, and a
+    boundary holding none of the points that carry a z (:mod:`.rings`, exact predicates)."""
+    check_rings(inp.lakes + inp.boundaries)
+    if inp.boundaries:
+        with_z = [inp.points.xyz[:, :2]]
+        with_z += [ln.xy for ln in inp.breaklines if ln.z is not None]
+        with_z += [r[:, :2] for lake in inp.lakes for r in lake.rings]
+        check_boundaries_hold_points(inp.boundaries, np.concatenate(with_z))
 
 
 def drop_lake_points(log: ConflictLog, pts: PointSet, lakes: list[Polygon]) -> PointSet:

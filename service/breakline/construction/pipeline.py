@@ -16,6 +16,7 @@ from ..lakes import Lake, lakes_from_input
 from ..tin import spatially_ordered
 from ..triangulation import triangulate
 from .checks import (
+    check_input_polygons,
     check_lake_breaklines,
     check_lake_overlaps,
     check_shores,
@@ -75,6 +76,7 @@ def _shore_distance(opts: SurfaceOptions, drape: Drape) -> float:
 def build_surface(inputs: Sequence[SurfaceInput], opts: SurfaceOptions) -> BuiltSurface:
     """Build a surface from parsed inputs (the steps of :mod:`breakline.construction`)."""
     inp, geodesic = project(inputs)
+    check_input_polygons(inp)
     log = ConflictLog()
     pts = drop_lake_points(log, inp.points, inp.lakes)
     if has_duplicate_xy(pts.xyz[:, :2]):
