@@ -252,6 +252,24 @@ class JobQueue:
             listener.cancel_requested(job_id)
         return self.get(job_id)
 
+    def cancel_for_surface(self, surface_id: str) -> list[str]:
+        """:meth:`cancel` every queued or running job of a surface (its deletion); their ids.
+
+        A job that finishes before its cancel request is read keeps its
+        result; one that sees the request ends ``cancelled`` with its
+        result discarded (see :mod:`.worker`).
+        """
+        with self.db.transaction() as db:
+            ids = [
+                str(r[0])
+                for r in db.execute(
+                    "SELECT id FROM jobs WHERE surface = ? AND status IN ('queued', 'running')", (surface_id,)
+                )
+            ]
+        for job_id in ids:
+            self.cancel(job_id)
+        return ids
+
     # ------------------------------------------------------------ running
 
     def update(self, job_id: str, where_status: tuple[str, ...] | None = None, **fields: Any) -> bool:

@@ -177,8 +177,19 @@ async def get_surface(surface_id: str, store: StoreDep) -> SurfacePublic:
     return surface_public(rec, store.damage(rec.id))
 
 
-@router.delete("/{surface_id}", status_code=204, summary="Delete a surface", responses=problems(401, 404))
-async def delete_surface(surface_id: str, store: StoreDep, products: ProductsDep) -> Response:
+@router.delete(
+    "/{surface_id}",
+    status_code=204,
+    summary="Delete a surface",
+    description=(
+        "Removes the surface and its cached products. Its jobs are cancelled first: queued ones at once, "
+        "running ones at their next progress step; they end `cancelled` with no result, so nothing is served "
+        "for a deleted surface. A job that had already finished keeps its result."
+    ),
+    responses=problems(401, 404),
+)
+async def delete_surface(surface_id: str, store: StoreDep, products: ProductsDep, jobs: JobsDep) -> Response:
+    await run_in_threadpool(jobs.cancel_for_surface, surface_id)  # a surface that is not there has no jobs
     if not await run_in_threadpool(store.delete, surface_id):
         raise operations.surface_not_found(surface_id)
     await run_in_threadpool(products.drop_surface, surface_id)
