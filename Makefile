@@ -39,7 +39,7 @@ PY_SOURCES  := service api tests bench
 CPP_SOURCES := $(sort $(shell find core -name '*.cpp' -o -name '*.hpp'))
 LINTS := lint-ruff lint-format lint-types lint-imports lint-compileall lint-clang-format lint-werror
 
-.PHONY: all venv install install-bench ctest pytest test run bench lint $(LINTS) clean distclean help
+.PHONY: all venv install install-bench ctest pytest test run bench lint $(LINTS) fuzz fuzz-core reliability clean distclean help
 
 all: test
 
@@ -49,6 +49,9 @@ help:
 	@echo "make test      - install, lint, then C++ tests (ASan+UBSan, ctest) and the pytest suite"
 	@echo "make run       - install, then serve the API with the demo surface (http://127.0.0.1:8000/docs)"
 	@echo "make bench     - run bench/run_all.py against Triangle and CGAL, write BENCHMARKS.md"
+	@echo "make fuzz      - the reader fuzzer (atheris) for FUZZ_SECONDS (default 300); findings in $(FUZZ_DIR)"
+	@echo "make fuzz-core - the core's libFuzzer target (needs clang) for FUZZ_SECONDS"
+	@echo "make reliability - the fuzzers for a short budget and the hostile-input/limits tests, with their counts"
 	@echo "make lint      - ruff (lint + format check), mypy, import contracts, clang-format check, core -Werror build"
 	@echo "make clean     - remove build/ and caches; make distclean also removes .venv and bench/.cache"
 
@@ -126,6 +129,40 @@ lint-werror: venv
 	cmake -S core -B $(BUILD)/lint -G Ninja -DCMAKE_BUILD_TYPE=Release \
 		-DBLCORE_PYTHON=OFF -DBLCORE_BUILD_TESTS=ON -DBLCORE_WERROR=ON
 	cmake --build $(BUILD)/lint -j $(JOBS)
+
+# Fuzzing. The bounded runs are part of make test (tests/fuzz/test_fuzz_readers.py,
+# ctest's fuzz_triangulate); these run the same targets for a time budget.
+FUZZ_SECONDS ?= 300
+FUZZ_DIR     := $(BUILD)/fuzz
+fuzz: install
+	@mkdir -p $(FUZZ_DIR)/readers/corpus $(FUZZ_DIR)/readers/artifacts
+	$(VPY) tests/fuzz/fuzz_readers.py --seed-corpus $(FUZZ_DIR)/readers/corpus
+	$(VPY) tests/fuzz/fuzz_readers.py -max_total_time=$(FUZZ_SECONDS) -timeout=20 -rss_limit_mb=3000 \
+		-artifact_prefix=$(FUZZ_DIR)/readers/artifacts/ $(FUZZ_DIR)/readers/corpus 2>&1 | grep -v '^INFO: Instrumenting'
+
+# libFuzzer needs clang; without it, ctest's build of the same file replays
+# its corpus and seeded random inputs under ASan/UBSan (make ctest).
+CLANGXX ?= clang++
+fuzz-core:
+	@if ! command -v $(CLANGXX) >/dev/null; then \
+		echo "make fuzz-core needs clang (libFuzzer): apt-get install clang, or CLANGXX=/path/to/clang++"; \
+		echo "without it, make ctest runs core/tests/fuzz_triangulate.cpp on its corpus and seeded random inputs"; \
+		exit 1; fi
+	@mkdir -p $(FUZZ_DIR)/core/corpus
+	$(CLANGXX) -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -Icore/include -Icore/src \
+		core/tests/fuzz_triangulate.cpp $(sort $(wildcard core/src/*.cpp core/src/*/*.cpp)) -o $(FUZZ_DIR)/core/fuzz_triangulate
+	$(FUZZ_DIR)/core/fuzz_triangulate -max_total_time=$(FUZZ_SECONDS) -artifact_prefix=$(FUZZ_DIR)/core/ $(FUZZ_DIR)/core/corpus
+
+# The figures of RELIABILITY.md that a script produces: the reader fuzzer's
+# executions for RELIABILITY_FUZZ_SECONDS, and the pass counts of the
+# hostile-input, limits, damaged-file and extreme-coordinate test files.
+RELIABILITY_FUZZ_SECONDS ?= 60
+reliability: install
+	$(MAKE) fuzz FUZZ_SECONDS=$(RELIABILITY_FUZZ_SECONDS) | grep -E 'Done [0-9]+ runs|ERROR|crash'
+	$(VPY) -m pytest -q -p no:cacheprovider tests/api/test_hostile_inputs_api.py tests/service/test_cli_hostile.py \
+		tests/api/test_limits_api.py tests/api/test_damaged_files_api.py tests/api/test_extreme_coordinates_api.py \
+		tests/api/test_schemathesis_api.py tests/fuzz tests/service/test_ring_checks.py \
+		tests/api/test_delete_cancels_jobs_api.py | tail -3
 
 clean:
 	rm -rf $(BUILD) .pytest_cache .hypothesis .mypy_cache .ruff_cache .import_linter_cache

@@ -104,6 +104,14 @@ def check_header(p: Path) -> None:
         raise InputError(f"{bad}: the header claims {count} points, more than the file's {room} bytes of points hold")
 
 
+# What laspy raises on a damaged file whose header fits it, besides LaspyException (found by
+# tests/fuzz/fuzz_readers.py): its own errors, and the plain ones of its
+# parsing (a compressed point format without the LAZ VLR is a ValueError, a
+# short record a struct.error). MemoryError is not among them: the header
+# check bounds what laspy allocates.
+_PARSE_ERRORS = (OSError, ValueError, EOFError, IndexError, KeyError, struct.error)
+
+
 def _read(p: Path) -> laspy.LasData:
     """The whole file, read by laspy once its header is known to fit it."""
     try:
@@ -113,19 +121,24 @@ def _read(p: Path) -> laspy.LasData:
     check_header(p)
     try:
         return laspy.read(p)
-    except (OSError, laspy.errors.LaspyException) as exc:
+    except (laspy.errors.LaspyException, *_PARSE_ERRORS) as exc:
         raise InputError(f"cannot read LAS file {str(p)!r}: {exc}") from None
 
 
 def _xyz(las: laspy.LasData) -> FloatArray:
-    """(n, 3) float64 x, y, z (scaled and offset, as the file means them)."""
-    return np.column_stack(
-        [
-            np.asarray(las.x, dtype=np.float64),
-            np.asarray(las.y, dtype=np.float64),
-            np.asarray(las.z, dtype=np.float64),
-        ]
-    )
+    """(n, 3) float64 x, y, z (scaled and offset, as the file means them).
+
+    A header's scale can overflow them: the caller refuses non-finite
+    coordinates, so numpy's overflow warning is not raised as well.
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.column_stack(
+            [
+                np.asarray(las.x, dtype=np.float64),
+                np.asarray(las.y, dtype=np.float64),
+                np.asarray(las.z, dtype=np.float64),
+            ]
+        )
 
 
 def _file_crs(las: laspy.LasData) -> pyproj.CRS | None:
