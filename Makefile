@@ -149,7 +149,7 @@ fuzz-core:
 		echo "without it, make ctest runs core/tests/fuzz_triangulate.cpp on its corpus and seeded random inputs"; \
 		exit 1; fi
 	@mkdir -p $(FUZZ_DIR)/core/corpus
-	$(CLANGXX) -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -Icore/include -Icore/src \
+	$(CLANGXX) -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -DBLCORE_LIBFUZZER -pthread -Icore/include -Icore/src \
 		core/tests/fuzz_triangulate.cpp $(sort $(wildcard core/src/*.cpp core/src/*/*.cpp)) -o $(FUZZ_DIR)/core/fuzz_triangulate
 	$(FUZZ_DIR)/core/fuzz_triangulate -max_total_time=$(FUZZ_SECONDS) -artifact_prefix=$(FUZZ_DIR)/core/ $(FUZZ_DIR)/core/corpus
 

@@ -155,7 +155,9 @@ endif()
 # ---------------------------------------------------------------------------
 if(BLCORE_BUILD_TESTS)
   enable_testing()
-  file(GLOB BLCORE_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp")
+  # test_*.cpp: the tests; fuzz_*.cpp: libFuzzer targets that build as tests too (a main replaying a corpus)
+  file(GLOB BLCORE_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp"
+       "${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz_*.cpp")
   # Any other .cpp in core/tests is shared test support code (no main()).
   file(GLOB BLCORE_TEST_ALL_CPP CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cpp")
   set(BLCORE_TEST_SUPPORT_SOURCES ${BLCORE_TEST_ALL_CPP})
