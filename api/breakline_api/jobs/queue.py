@@ -252,7 +252,7 @@ class JobQueue:
             listener.cancel_requested(job_id)
         return self.get(job_id)
 
-    def cancel_for_surface(self, surface_id: str) -> list[str]:
+    def cancel_for_surface(self, surface_id: str) -> tuple[str, ...]:
         """:meth:`cancel` every queued or running job of a surface (its deletion); their ids.
 
         A job that finishes before its cancel request is read keeps its
@@ -260,12 +260,12 @@ class JobQueue:
         result discarded (see :mod:`.worker`).
         """
         with self.db.transaction() as db:
-            ids = [
+            ids = tuple(
                 str(r[0])
                 for r in db.execute(
                     "SELECT id FROM jobs WHERE surface = ? AND status IN ('queued', 'running')", (surface_id,)
                 )
-            ]
+            )
         for job_id in ids:
             self.cancel(job_id)
         return ids

@@ -144,26 +144,33 @@ def check_rings(polys: list[Polygon]) -> None:
     have a vertex strictly outside it.
     """
     for poly in polys:
-        for r, ring in enumerate(poly.rings):
-            contact = self_contact(ring)
-            if contact is not None:
-                e1, e2 = contact
-                c = poly.ring_coordinate[r]
-                raise InputError(
-                    f"{poly.ring_where(r).label(int(c[e1]))}: ring is not simple: its edge from this coordinate "
-                    f"meets its edge from coordinate {int(c[e2])} (a bow-tie or a ring touching itself)"
-                )
-        outer = poly.rings[0]
-        for r, hole in enumerate(poly.rings[1:], start=1):
-            where = point_in_ring(hole, outer)
-            out = np.flatnonzero(where < 0)
-            if out.size:
-                c = int(poly.ring_coordinate[r][out[0]])
-                raise InputError(f"{poly.ring_where(r).label(c)}: the hole has a vertex outside its outer ring")
-            cross = _proper_crossing(hole, outer)
-            if cross is not None:
-                c = int(poly.ring_coordinate[r][cross[0]])
-                raise InputError(f"{poly.ring_where(r).label(c)}: the hole's edge from here crosses its outer ring")
+        for r in range(len(poly.rings)):
+            _check_simple(poly, r)
+        for r in range(1, len(poly.rings)):
+            _check_hole(poly, r)
+
+
+def _check_simple(poly: Polygon, r: int) -> None:
+    contact = self_contact(poly.rings[r])
+    if contact is not None:
+        coordinate = poly.ring_coordinate[r]
+        raise InputError(
+            f"{poly.ring_where(r).label(int(coordinate[contact[0]]))}: ring is not simple: its edge from this "
+            f"coordinate meets its edge from coordinate {int(coordinate[contact[1]])} "
+            "(a bow-tie or a ring touching itself)"
+        )
+
+
+def _check_hole(poly: Polygon, r: int) -> None:
+    hole, outer, coordinate = poly.rings[r], poly.rings[0], poly.ring_coordinate[r]
+    out = np.flatnonzero(point_in_ring(hole, outer) < 0)
+    if out.size:
+        where = poly.ring_where(r).label(int(coordinate[out[0]]))
+        raise InputError(f"{where}: the hole has a vertex outside its outer ring")
+    cross = _proper_crossing(hole, outer)
+    if cross is not None:
+        where = poly.ring_where(r).label(int(coordinate[cross[0]]))
+        raise InputError(f"{where}: the hole's edge from here crosses its outer ring")
 
 
 def check_boundaries_hold_points(boundaries: list[Polygon], xy: FloatArray) -> None:
