@@ -23,6 +23,7 @@ __all__ = ["check_boundaries_hold_points", "check_rings", "orient2d", "point_in_
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int8]
+IndexArray = npt.NDArray[np.intp]
 
 # Shewchuk's ccwerrboundA, (3 + 16 eps) eps, for a determinant of two products.
 _ERRBOUND = (3.0 + 16.0 * 2.0**-53) * 2.0**-53
@@ -52,17 +53,33 @@ def orient2d(a: FloatArray, b: FloatArray, c: FloatArray) -> IntArray:
     return out
 
 
-def _box_pairs(
-    a1: FloatArray, b1: FloatArray, a2: FloatArray, b2: FloatArray
-) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """Index pairs (i, j) whose segment boxes a1[i]b1[i] and a2[j]b2[j] meet (float comparisons: exact)."""
-    lo2, hi2 = np.minimum(a2, b2), np.maximum(a2, b2)
-    step = max(1, _CHUNK // max(1, a2.shape[0]))
-    for s in range(0, a1.shape[0], step):
-        lo1 = np.minimum(a1[s : s + step], b1[s : s + step])[:, None, :]
-        hi1 = np.maximum(a1[s : s + step], b1[s : s + step])[:, None, :]
-        i, j = np.nonzero(np.all((lo1 <= hi2) & (hi1 >= lo2), axis=2))
-        yield i + s, j
+def _sweep_pairs(a: FloatArray, b: FloatArray) -> Iterator[tuple[IndexArray, IndexArray]]:
+    """Index pairs (i, j), i != j, of segments a[i]b[i], a[j]b[j] whose boxes meet (float comparisons: exact).
+
+    A sweep over x: with the segments sorted by their left end, those whose
+    x-range meets segment i's and that come after it are a contiguous run,
+    so the work is the number of x-overlapping pairs (about linear for a
+    shoreline), not all k^2 pairs. Pairs come in chunks of at most _CHUNK.
+    """
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    order = np.argsort(lo[:, 0], kind="stable")
+    xs = lo[order, 0]
+    end = np.searchsorted(xs, hi[order, 0], side="right")
+    counts = np.maximum(end - np.arange(order.size) - 1, 0)
+    first = 0
+    while first < order.size:
+        run = np.cumsum(counts[first:])
+        last = first + max(1, int(np.searchsorted(run, _CHUNK, side="right")))
+        c = counts[first:last]
+        total = int(c.sum())
+        if total:
+            i = np.repeat(np.arange(first, last), c)
+            start = np.repeat(np.cumsum(c) - c, c)
+            j = i + 1 + (np.arange(total) - start)
+            oi, oj = order[i], order[j]
+            meet = (lo[oj, 1] <= hi[oi, 1]) & (hi[oj, 1] >= lo[oi, 1])
+            yield oi[meet], oj[meet]
+        first = last
 
 
 def _open_ring_edges(ring: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -81,9 +98,9 @@ def self_contact(ring: FloatArray) -> tuple[int, int] | None:
     if back.any():
         e = int(np.argmax(back))
         return int(prev[e]), e
-    for i, j in _box_pairs(a, b, a, b):
+    for i, j in _sweep_pairs(a, b):
         gap = (j - i) % k
-        far = (i < j) & (gap != 1) & (gap != k - 1)
+        far = (gap != 1) & (gap != k - 1)
         i, j = i[far], j[far]
         if i.size == 0:
             continue
@@ -101,7 +118,12 @@ def _proper_crossing(r1: FloatArray, r2: FloatArray) -> tuple[int, int] | None:
     """An edge of ring r1 and one of r2 that cross at a point interior to both; None if none do."""
     a1, b1 = _open_ring_edges(r1)
     a2, b2 = _open_ring_edges(r2)
-    for i, j in _box_pairs(a1, b1, a2, b2):
+    n1 = a1.shape[0]
+    for p, q in _sweep_pairs(np.concatenate([a1, a2]), np.concatenate([b1, b2])):
+        # pairs of one edge of each ring, as (edge of r1, edge of r2)
+        mixed = (p < n1) != (q < n1)
+        p, q = p[mixed], q[mixed]
+        i, j = np.where(p < n1, p, q), np.where(p < n1, q, p) - n1
         if i.size == 0:
             continue
         o1, o2 = orient2d(a1[i], b1[i], a2[j]), orient2d(a1[i], b1[i], b2[j])
@@ -181,12 +203,26 @@ def check_boundaries_hold_points(boundaries: list[Polygon], xy: FloatArray) -> N
     invented from the nearest point outside.
     """
     for k, bd in enumerate(boundaries):
-        held = point_in_ring(xy, bd.rings[0]) >= 0
-        for hole in bd.rings[1:]:
-            held[held] = point_in_ring(xy[held], hole) <= 0
-        if not held.any():
+        if not _holds_any(bd, xy):
             feature = bd.where.feature if bd.where.feature is not None else k
             raise InputError(
                 f"boundary feature {feature} contains none of the survey points ({bd.where.label()}): "
                 "its surface would hold no data, only z invented from points outside it"
             )
+
+
+def _holds_any(bd: Polygon, xy: FloatArray) -> bool:
+    """True iff a point of ``xy`` lies in the boundary's area (edges included): the points in its
+    outer ring's box, a chunk at a time, until one is held (usually in the first chunk)."""
+    outer = bd.rings[0][:, :2]
+    box = np.all((xy >= outer.min(axis=0)) & (xy <= outer.max(axis=0)), axis=1)
+    cand = xy[box]
+    step = max(1, _CHUNK // max(1, outer.shape[0]))
+    for s in range(0, cand.shape[0], step):
+        part = cand[s : s + step]
+        held = point_in_ring(part, outer) >= 0
+        for hole in bd.rings[1:]:
+            held[held] = point_in_ring(part[held], hole) <= 0
+        if held.any():
+            return True
+    return False
