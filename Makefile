@@ -137,8 +137,10 @@ FUZZ_DIR     := $(BUILD)/fuzz
 fuzz: install
 	@mkdir -p $(FUZZ_DIR)/readers/corpus $(FUZZ_DIR)/readers/artifacts
 	$(VPY) tests/fuzz/fuzz_readers.py --seed-corpus $(FUZZ_DIR)/readers/corpus
+	@# the log, then its summary: a pipe would hide the fuzzer's exit status (sh has no pipefail)
 	$(VPY) tests/fuzz/fuzz_readers.py -max_total_time=$(FUZZ_SECONDS) -timeout=20 -rss_limit_mb=3000 \
-		-artifact_prefix=$(FUZZ_DIR)/readers/artifacts/ $(FUZZ_DIR)/readers/corpus 2>&1 | grep -v '^INFO: Instrumenting'
+		-artifact_prefix=$(FUZZ_DIR)/readers/artifacts/ $(FUZZ_DIR)/readers/corpus > $(FUZZ_DIR)/readers/log 2>&1; \
+		status=$$?; grep -v '^INFO: Instrumenting' $(FUZZ_DIR)/readers/log | tail -40; exit $$status
 
 # libFuzzer needs clang; without it, ctest's build of the same file replays
 # its corpus and seeded random inputs under ASan/UBSan (make ctest).
