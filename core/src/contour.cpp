@@ -43,12 +43,7 @@ class LevelTracer {
     const auto& T = tin_.triangles()[t];
     const Index a = std::min(T[(i + 1) % 3], T[(i + 2) % 3]);
     const Index b = std::max(T[(i + 1) % 3], T[(i + 2) % 3]);
-    const Vec2& pa = tin_.vertices()[a];
-    const Vec2& pb = tin_.vertices()[b];
-    if (z_[a] == h_) return pa;
-    if (z_[b] == h_) return pb;
-    const double s = (h_ - z_[a]) / (z_[b] - z_[a]);
-    return {pa.x + s * (pb.x - pa.x), pa.y + s * (pb.y - pa.y)};
+    return detail::level_crossing(tin_.vertices()[a], tin_.vertices()[b], z_[a], z_[b], h_);
   }
 
   Index across(Index t, int i) const { return tin_.neighbors()[t][i]; }

@@ -73,18 +73,13 @@ struct BoundaryEdge {
 bool same(const Vec2& a, const Vec2& b) { return a.x == b.x && a.y == b.y; }
 bool less_xy(const Vec2& a, const Vec2& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); }
 
-// The level-h crossing on edge (u, v): the formula of contour.cpp, kept bit
-// for bit identical (from the lower-id endpoint; exactly a vertex at h), so
-// band boundaries are the contour lines and both triangles of an edge agree.
+// The level-h crossing on edge (u, v): detail::level_crossing, as contour.cpp
+// computes it (from the lower-id endpoint; exactly a vertex at h), so band
+// boundaries are the contour lines bit for bit and both triangles of an edge agree.
 Vec2 crossing(std::span<const Vec2> P, std::span<const double> z, Index u, Index v, double h) {
   const Index a = std::min(u, v), b = std::max(u, v);
-  const Vec2& pa = P[static_cast<size_t>(a)];
-  const Vec2& pb = P[static_cast<size_t>(b)];
-  if (z[static_cast<size_t>(a)] == h) return pa;
-  if (z[static_cast<size_t>(b)] == h) return pb;
-  const double s = (h - z[static_cast<size_t>(a)]) /
-                   (z[static_cast<size_t>(b)] - z[static_cast<size_t>(a)]);
-  return {pa.x + s * (pb.x - pa.x), pa.y + s * (pb.y - pa.y)};
+  const auto ia = static_cast<size_t>(a), ib = static_cast<size_t>(b);
+  return detail::level_crossing(P[ia], P[ib], z[ia], z[ib], h);
 }
 
 // Position of direction v->d in clockwise order starting just after the

@@ -174,19 +174,7 @@ void check_raster(const TinIndex& tin, const std::vector<double>& z) {
   }
 }
 
-// Finite contour vertices are checked only on a TIN whose extent is a
-// finite double: on one wider than DBL_MAX (1e308 and -1e308) a crossing
-// point a + t (b - a) overflows -- an open finding (RELIABILITY.md).
-bool extent_is_finite(const TinIndex& tin) {
-  double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-  for (const Vec2& v : tin.vertices()) {
-    x0 = std::min(x0, v.x), x1 = std::max(x1, v.x), y0 = std::min(y0, v.y), y1 = std::max(y1, v.y);
-  }
-  return std::isfinite(x1 - x0) && std::isfinite(y1 - y0);
-}
-
 void check_contours(const TinIndex& tin, const std::vector<double>& z) {
-  const bool finite = extent_is_finite(tin);
   const std::vector<double> levels{0.5, 1.0, 3.0, 3.5, 7.0};
   const auto lines = blcore::contours(tin, z, levels);
   require(lines.size() == levels.size(), "one contour list per level");
@@ -194,7 +182,8 @@ void check_contours(const TinIndex& tin, const std::vector<double>& z) {
     for (const auto& line : level) {
       require(line.points.size() >= 2, "a contour line of fewer than two vertices");
       for (const Vec2& p : line.points) {
-        require(!finite || (std::isfinite(p.x) && std::isfinite(p.y)), "non-finite contour vertex");
+        // also on a TIN wider than the largest double (vertices at -1e308 and 1e308)
+        require(std::isfinite(p.x) && std::isfinite(p.y), "non-finite contour vertex");
       }
     }
   }
