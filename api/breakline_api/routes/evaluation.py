@@ -8,6 +8,7 @@ its body is read: look up, parse, check, evaluate, serialise.
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
@@ -82,6 +83,22 @@ def _parse_elevations(body: bytes) -> tuple[FloatArray, str | None, str]:
     return np.asarray(req.points, dtype=np.float64).reshape(-1, 2), req.crs, req.method
 
 
+EvalStep = Callable[[SurfaceStore, Settings, str, str | None, bytes], bytes]
+
+
+async def _on_eval_pool(request: Request, step: EvalStep, surface_id: str) -> Response:
+    """The body read here, then ``step`` (parse, evaluate, serialise) in one hop to the evaluation pool.
+
+    The hot path: no dependencies, so nothing else runs on the event loop per request.
+    """
+    state = request.app.state
+    body = await request.body()
+    content = await asyncio.get_running_loop().run_in_executor(
+        state.eval_pool, step, state.store, state.settings, surface_id, request.headers.get("content-type"), body
+    )
+    return Response(content, media_type="application/json")
+
+
 def _elevations(
     store: SurfaceStore, settings: Settings, surface_id: str, content_type: str | None, body: bytes
 ) -> bytes:
@@ -123,13 +140,7 @@ def _elevations(
     },
 )
 async def elevations(surface_id: str, request: Request) -> Response:
-    # the hot path: no dependencies, one hop to the evaluation pool for everything after the body is read
-    state = request.app.state
-    body = await request.body()
-    content = await asyncio.get_running_loop().run_in_executor(
-        state.eval_pool, _elevations, state.store, state.settings, surface_id, request.headers.get("content-type"), body
-    )
-    return Response(content, media_type="application/json")
+    return await _on_eval_pool(request, _elevations, surface_id)
 
 
 def _profile(store: SurfaceStore, settings: Settings, surface_id: str, content_type: str | None, body: bytes) -> bytes:
@@ -172,9 +183,4 @@ def _profile(store: SurfaceStore, settings: Settings, surface_id: str, content_t
     },
 )
 async def profile(surface_id: str, request: Request) -> Response:
-    state = request.app.state
-    body = await request.body()
-    content = await asyncio.get_running_loop().run_in_executor(
-        state.eval_pool, _profile, state.store, state.settings, surface_id, request.headers.get("content-type"), body
-    )
-    return Response(content, media_type="application/json")
+    return await _on_eval_pool(request, _profile, surface_id)
