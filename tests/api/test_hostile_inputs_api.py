@@ -12,6 +12,7 @@ run as root, to whom every directory is writable).
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import shutil
@@ -288,6 +289,24 @@ _AS_OTHER = (
 _NOBODY = 65534
 
 
+@functools.cache
+def _why_not_read_only() -> str | None:
+    """Why a read-only data dir cannot be shown here (None: it can).
+
+    As root every directory is writable, so the server must run as nobody,
+    who must be able to run this interpreter and import the server (a venv
+    in a 0700 temporary clone is root's alone).
+    """
+    if os.geteuid() != 0:
+        return None
+    if not _AS_OTHER:
+        return "running as root without setpriv: every dir is writable"
+    probe = subprocess.run(
+        [*_AS_OTHER, sys.executable, "-c", "import breakline_api.main, uvicorn"], capture_output=True, timeout=60
+    )
+    return None if probe.returncode == 0 else "nobody cannot import the server from this venv (its folders are root's)"
+
+
 def _own_dir(path: Path) -> Path:
     """A data dir the server's user may write (nobody's when the tests run as root)."""
     path.mkdir(parents=True)
@@ -331,8 +350,8 @@ def world_tmp() -> Iterator[Path]:
     ids=["breakline-serve", "uvicorn-factory"],
 )
 def test_read_only_data_dir_is_refused_at_startup_in_one_line(world_tmp: Path, command: list[str]) -> None:
-    if os.geteuid() == 0 and not _AS_OTHER:
-        pytest.skip("running as root without setpriv: every dir is writable")
+    if (why := _why_not_read_only()) is not None:
+        pytest.skip(why)
     data = world_tmp / "data"
     data.mkdir()
     data.chmod(0o555)  # and, as root's, not nobody's
@@ -349,8 +368,8 @@ def test_read_only_data_dir_is_refused_at_startup_in_one_line(world_tmp: Path, c
 
 
 def test_data_dir_turned_read_only_gives_503_on_writes_and_reads_still_work(world_tmp: Path, problem: Any) -> None:
-    if os.geteuid() == 0 and not _AS_OTHER:
-        pytest.skip("running as root without setpriv: every dir is writable")
+    if (why := _why_not_read_only()) is not None:
+        pytest.skip(why)
     data = _own_dir(world_tmp / "data")
     proc = _serve(data, "uvicorn", "breakline_api.main:create_app", "--factory", "--log-level", "warning")
     url = f"http://127.0.0.1:{proc.port}"  # type: ignore[attr-defined]
